@@ -1,0 +1,127 @@
+"""The EP-PLY material: a well, the yield strain, the post-hop width and the modulus.
+
+:class:`EPPLY` is a frozen dataclass; every other part of the package takes one.
+Variants come from :meth:`EPPLY.replace`. The equation it parametrises is
+[Owens 2025, eq. 1]
+
+.. math::
+    \\partial_t P + \\dot\\gamma\\,\\partial_\\ell P = -r(\\ell)P + P_0(\\ell)Y(t),
+    \\qquad Y = \\int r P\\,d\\ell, \\qquad \\sigma = G\\int \\ell P\\,d\\ell,
+
+with :math:`r(\\ell) = r_{\\rm well}(\\ell/\\ell_y)` and the normalised post-hop
+Gaussian :math:`P_0(\\ell) = e^{-\\ell^2/2\\ell_0^2}/(\\ell_0\\sqrt{2\\pi})`. The paper
+prints :math:`\\exp(+\\ldots)`, which is not normalisable: a typo.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .wells import Well, check_parameter, get_well
+
+SQRT2PI = math.sqrt(2.0 * math.pi)
+
+
+@dataclasses.dataclass(frozen=True)
+class EPPLY:
+    """Parameters of the EP-PLY model in model units.
+
+    Model units: strains in units of the strain scale (``l_y = 1`` by default),
+    times in the model time unit (rates of the well are per model time), stresses in
+    units of the modulus times the strain scale.
+
+    Args:
+        well: a :class:`~epply_pde.wells.Well` or the name of a registered well (its
+            default parameters are used; see :meth:`from_params`)
+        l0: the post-hop width :math:`\\ell_0 > 0` (same units as ``l_y``)
+        l_y: the yield strain :math:`\\ell_y > 0`
+        modulus: the elastic modulus :math:`G > 0`
+    """
+
+    well: Well | str
+    l0: float
+    l_y: float = 1.0
+    modulus: float = 1.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "well", get_well(self.well))
+        object.__setattr__(self, "l0", check_parameter("l0", self.l0, strict=True))
+        object.__setattr__(self, "l_y", check_parameter("l_y", self.l_y, strict=True))
+        g = check_parameter("modulus", self.modulus, strict=True)
+        object.__setattr__(self, "modulus", g)
+
+    @classmethod
+    def from_params(
+        cls,
+        well: str | Well = "power_law",
+        *,
+        l0: float,
+        l_y: float = 1.0,
+        modulus: float = 1.0,
+        **well_params,
+    ) -> EPPLY:
+        """Create a model from flat parameters, e.g. ``from_params("power_law",
+        nu=2, eps=0.007, l0=0.8)``. Well parameters are checked against the well."""
+        return cls(get_well(well, **well_params), l0=l0, l_y=l_y, modulus=modulus)
+
+    # -- parameters -----------------------------------------------------------------
+    @property
+    def parameters(self) -> dict[str, float | str]:
+        """dict: flat parameters: the well name, its parameters, l0, l_y, modulus."""
+        out: dict[str, float | str] = {"well": self.well.name}
+        for f in dataclasses.fields(self.well):
+            out[f.name] = float(getattr(self.well, f.name))
+        out.update(l0=self.l0, l_y=self.l_y, modulus=self.modulus)
+        return out
+
+    def replace(self, **changes) -> EPPLY:
+        """Return a copy with flat parameters changed (well ones included)."""
+        own = {
+            k: changes.pop(k) for k in ("l0", "l_y", "modulus", "well") if k in changes
+        }
+        well = own.pop("well", self.well)
+        well = get_well(well) if not isinstance(well, Well) else well
+        if changes:
+            well = well.replace(**changes)
+        return dataclasses.replace(self, well=well, **own)
+
+    @property
+    def eps(self) -> float:
+        """float: the background fluidity (rate inside the well)."""
+        return self.well.floor
+
+    def describe(self) -> str:
+        """str: a one-line description."""
+        return (
+            f"EPPLY({self.well.describe()}, l0={self.l0:g}, l_y={self.l_y:g}, "
+            f"G={self.modulus:g})"
+        )
+
+    # -- the functions of the equation ------------------------------------------------
+    def rate(self, l):
+        """Return the yield rate r(l), vectorised."""
+        return self.well.rate(np.asarray(l, float) / self.l_y)
+
+    def rate_integral(self, a, b):
+        """Return the integral of r from `a` to `b` (vectorised, cancellation-free)."""
+        ly = self.l_y
+        return ly * self.well.integral(
+            np.asarray(a, float) / ly, np.asarray(b, float) / ly
+        )
+
+    def rate_derivative(self, l):
+        """Return dr/dl, vectorised."""
+        return self.well.derivative(np.asarray(l, float) / self.l_y) / self.l_y
+
+    def post_hop(self, l):
+        """Return the continuous, normalised post-hop density P0(l)."""
+        l = np.asarray(l, float)
+        return np.exp(-0.5 * (l / self.l0) ** 2) / (self.l0 * SQRT2PI)
+
+    def post_hop_on(self, l, dl: float):
+        """Return P0 sampled at nodes `l` of spacing `dl`, normalised on the nodes."""
+        p = np.exp(-0.5 * (np.asarray(l, float) / self.l0) ** 2)
+        return p / (p.sum() * dl)

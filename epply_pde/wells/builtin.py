@@ -1,0 +1,232 @@
+"""The built-in wells: power law [Owens 2025, eq. 2], top hat and smoothed top hat.
+
+Each well is a frozen dataclass of its shape parameters, registered by name. Each has
+a vectorised numpy :meth:`rate`, an exact, cancellation-free :meth:`integral` and a
+numba kernel (:attr:`jit_rate`) with the same formula, cached on disk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numba as nb
+import numpy as np
+
+from .base import Well, check_parameter
+from .registry import register_well
+
+# --------------------------------------------------------------------------- kernels
+
+
+@nb.njit(cache=True)
+def _power_law_kernel(x, p):  # pragma: no cover - compiled
+    nu, eps = p[0], p[1]
+    ax = abs(x)
+    if ax <= 1.0:
+        return eps
+    return eps + (ax - 1.0) ** nu
+
+
+@nb.njit(cache=True)
+def _top_hat_kernel(x, p):  # pragma: no cover - compiled
+    tau, eps = p[0], p[1]
+    if abs(x) <= 1.0:
+        return eps
+    return eps + 1.0 / tau
+
+
+@nb.njit(cache=True)
+def _smoothed_kernel(x, p):  # pragma: no cover - compiled
+    width, tau, eps = p[0], p[1], p[2]
+    z = (abs(x) - 1.0) / width
+    return eps + 0.5 * (1.0 + math.tanh(z)) / tau
+
+
+def _same_side_power_integral(u, v, m):
+    """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v."""
+    u, v = np.broadcast_arrays(u, v)
+    out = (v**m - u**m) / m
+    close = (u > 0) & (np.abs(v - u) < 0.5 * u)
+    if np.any(close):
+        uc, vc = u[close], v[close]
+        out[close] = uc**m * np.expm1(m * np.log1p((vc - uc) / uc)) / m
+    return out
+
+
+def _outer_length(a, b):
+    """Return the lengths of [a, b] (a <= b) that lie outside [-1, 1]."""
+    right = np.maximum(0.0, b - np.maximum(a, 1.0))
+    left = np.maximum(0.0, np.minimum(b, -1.0) - a)
+    return right + left
+
+
+def _ordered(a, b):
+    a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
+    return np.minimum(a, b), np.maximum(a, b), np.where(b >= a, 1.0, -1.0)
+
+
+# ----------------------------------------------------------------------------- wells
+
+
+@register_well("power_law")
+@dataclasses.dataclass(frozen=True)
+class PowerLaw(Well):
+    r"""The EP-PLY power-law well [Owens 2025, eq. 2].
+
+    .. math::
+        r(x) = \varepsilon + \begin{cases} (|x| - 1)^\nu & |x| > 1 \\
+        0 & |x| \le 1 \end{cases}, \qquad x = \ell/\ell_y
+
+    Args:
+        nu (float): the well incline :math:`\nu \ge 0`; ``nu=0`` is a top hat of rate 1
+        eps (float): the background fluidity :math:`\varepsilon \ge 0`
+    """
+
+    nu: float = 2.0
+    eps: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "nu", check_parameter("nu", self.nu))
+        object.__setattr__(self, "eps", check_parameter("eps", self.eps))
+
+    def rate(self, x):
+        ax = np.abs(np.asarray(x, float))
+        outer = np.maximum(ax - 1.0, 0.0)
+        if self.nu == 0:
+            shape = (ax > 1.0).astype(float)
+        else:
+            shape = outer**self.nu
+        return self.eps + shape
+
+    def integral(self, a, b):
+        lo, hi, sign = _ordered(a, b)
+        m = self.nu + 1.0
+        total = self.eps * (hi - lo)
+        # right branch, x > 1
+        u, v = np.maximum(lo - 1.0, 0.0), np.maximum(hi - 1.0, 0.0)
+        total = total + _same_side_power_integral(u, v, m)
+        # left branch, x < -1, mirrored
+        u, v = np.maximum(-hi - 1.0, 0.0), np.maximum(-lo - 1.0, 0.0)
+        total = total + _same_side_power_integral(u, v, m)
+        return sign * total
+
+    def derivative(self, x):
+        x = np.asarray(x, float)
+        ax = np.abs(x)
+        if self.nu == 0:
+            return np.zeros_like(x)
+        outer = ax > 1.0
+        d = np.zeros_like(x)
+        d[outer] = np.sign(x[outer]) * self.nu * (ax[outer] - 1.0) ** (self.nu - 1.0)
+        return d
+
+    @property
+    def jit_rate(self):
+        return _power_law_kernel
+
+
+@register_well("top_hat")
+@dataclasses.dataclass(frozen=True)
+class TopHat(Well):
+    r"""The top-hat well of classical elastoplastic models (Hebraud-Lequeux at alpha=0).
+
+    .. math::
+        r(x) = \varepsilon + \begin{cases} 1/\tau & |x| > 1 \\ 0 & |x| \le 1
+        \end{cases}
+
+    Args:
+        tau (float): the yielding time outside the well, :math:`\tau > 0`
+        eps (float): the background fluidity :math:`\varepsilon \ge 0`
+    """
+
+    tau: float = 1.0
+    eps: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "tau", check_parameter("tau", self.tau, strict=True))
+        object.__setattr__(self, "eps", check_parameter("eps", self.eps))
+
+    def rate(self, x):
+        ax = np.abs(np.asarray(x, float))
+        return self.eps + (ax > 1.0) / self.tau
+
+    def integral(self, a, b):
+        lo, hi, sign = _ordered(a, b)
+        return sign * (self.eps * (hi - lo) + _outer_length(lo, hi) / self.tau)
+
+    def derivative(self, x):
+        return np.zeros_like(np.asarray(x, float))
+
+    @property
+    def jit_rate(self):
+        return _top_hat_kernel
+
+
+@register_well("smoothed")
+@dataclasses.dataclass(frozen=True)
+class Smoothed(Well):
+    r"""A top hat whose edges are smoothed over a width :math:`w`.
+
+    .. math::
+        r(x) = \varepsilon + \frac{1}{2\tau}\left[1 + \tanh\frac{|x| - 1}{w}\right]
+
+    As :math:`w \to 0` it tends to :class:`TopHat` with the same :math:`\tau` and
+    :math:`\varepsilon` (at :math:`|x| = 1` it takes the mid value
+    :math:`\varepsilon + 1/2\tau`). Inside the well the rate above the floor is
+    :math:`\approx e^{-2(1-|x|)/w}/\tau`, which vanishes as :math:`w \to 0`. The
+    antiderivative is closed-form, :math:`\tfrac{1}{2\tau}[x + w\ln\cosh((x-1)/w)]`.
+
+    Args:
+        width (float): the smoothing width :math:`w > 0` in units of :math:`\ell_y`
+        tau (float): the yielding time far outside the well, :math:`\tau > 0`
+        eps (float): the background fluidity :math:`\varepsilon \ge 0`
+    """
+
+    width: float = 0.05
+    tau: float = 1.0
+    eps: float = 0.0
+
+    breakpoints = ()
+
+    def __post_init__(self):
+        w = check_parameter("width", self.width, strict=True)
+        object.__setattr__(self, "width", w)
+        object.__setattr__(self, "tau", check_parameter("tau", self.tau, strict=True))
+        object.__setattr__(self, "eps", check_parameter("eps", self.eps))
+
+    def rate(self, x):
+        z = (np.abs(np.asarray(x, float)) - 1.0) / self.width
+        return self.eps + 0.5 * (1.0 + np.tanh(z)) / self.tau
+
+    def _half_integral(self, y):
+        """Integral of the step part over [0, y] for y >= 0 (times 2 tau)."""
+        w = self.width
+
+        def lncosh(z):
+            az = np.abs(z)
+            return az + np.log1p(np.exp(-2.0 * az)) - math.log(2.0)
+
+        return y + w * (lncosh((y - 1.0) / w) - lncosh(-1.0 / w))
+
+    def integral(self, a, b):
+        lo, hi, sign = _ordered(a, b)
+        step = np.sign(hi) * self._half_integral(np.abs(hi))
+        step = step - np.sign(lo) * self._half_integral(np.abs(lo))
+        exact = self.eps * (hi - lo) + step / (2.0 * self.tau)
+        # for very short intervals the difference of antiderivatives cancels: use
+        # Gauss-Legendre on the (smooth) rate instead
+        short = (hi - lo) < 1e-2 * self.width
+        if np.any(short):
+            exact = np.where(short, Well.integral(self, lo, hi), exact)
+        return sign * exact
+
+    def derivative(self, x):
+        x = np.asarray(x, float)
+        e = np.exp(-2.0 * np.abs((np.abs(x) - 1.0) / self.width))
+        sech2 = 4.0 * e / (1.0 + e) ** 2  # 1/cosh^2 without overflow
+        return np.sign(x) * 0.5 * sech2 / (self.tau * self.width)
+
+    @property
+    def jit_rate(self):
+        return _smoothed_kernel
