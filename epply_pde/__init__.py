@@ -1,14 +1,42 @@
-"""epply-pde: the EP-PLY elastoplastic model of soft glassy materials on py-pde."""
+"""epply-pde: the EP-PLY elastoplastic model of soft glassy materials on py-pde.
 
+The model [C. E. Owens, "Anomalous shear stress growth during relaxation of a soft
+glass"] evolves the distribution P(l, t) of local strains l:
+
+    dP/dt + gdot dP/dl = -r(l) P + P0(l) Y(t),   Y = int r P dl,   sigma = G int l P dl.
+
+Main entry points: :class:`EPPLY` (the material), :func:`steady_state` and
+:func:`flow_curve` (exact), :class:`EPPLYPDE` (the equation for py-pde), the solver
+``"epply"`` and the protocols in :mod:`epply_pde.protocols`.
+"""
+
+from . import analytic, observables, wells
+from .drives import HoldStress, Oscillation, ShearRate
+from .engine import DomainError
+from .grid import scene_grid
 from .model import EPPLY
+from .pde import EPPLYPDE
+from .solvers import PRESETS, EPPLYSolver, preset
 from .steady import SteadyState, flow_curve, make_grid, rest_state, steady_state
 
 __all__ = [
     "EPPLY",
+    "EPPLYPDE",
+    "PRESETS",
+    "DomainError",
+    "EPPLYSolver",
+    "HoldStress",
+    "Oscillation",
+    "ShearRate",
     "SteadyState",
+    "analytic",
     "flow_curve",
     "make_grid",
+    "observables",
+    "preset",
     "rest_state",
+    "scene_grid",
     "steady_state",
+    "wells",
 ]
 __version__ = "0.1.0"

@@ -89,15 +89,17 @@ class SteadyState:
         stress (float): the continuum stress :math:`G\\int\\ell P` (not a grid sum)
         yield_rate (float): the continuum :math:`Y = \\int r P`
         field (ScalarField | None): P on the requested grid, normalised on the grid
-        mass_outside (float): the continuum mass that lies beyond the grid (0 without
-            a grid); large values mean the grid is too short for the rate
+        mass_defect (float): :math:`|1 - \\sum_i P(\\ell_i)\\Delta\\ell|` before the
+            normalisation: the quadrature error of the grid plus any mass beyond it
+            (0 without a grid). Values above ~1e-6 mean the grid is too short or too
+            coarse for the rate.
     """
 
     shear_rate: float
     stress: float
     yield_rate: float
     field: ScalarField | None = None
-    mass_outside: float = 0.0
+    mass_defect: float = 0.0
 
 
 # --------------------------------------------------------------------------- panels
@@ -148,7 +150,7 @@ class _Problem:
     def scale(self, l, r):
         """The length on which P0/r varies (smaller of the two scales)."""
         dr = np.abs(self.model.rate_derivative(l))
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             lr = np.where(dr > 0, r / dr, np.inf)
         # P0 only matters where it is not negligible
         lp = np.where(
@@ -432,7 +434,7 @@ def steady_state(model: EPPLY, shear_rate: float, grid=None) -> SteadyState:
         msg = f"the grid {grid} does not cover the steady state at shear rate {g:g}"
         raise ValueError(msg)
     field = ScalarField(grid, p / mass, label="P")
-    return SteadyState(g, sigma, Y, field, mass_outside=abs(1.0 - mass))
+    return SteadyState(g, sigma, Y, field, mass_defect=abs(1.0 - mass))
 
 
 def flow_curve(model: EPPLY, shear_rates) -> np.ndarray:

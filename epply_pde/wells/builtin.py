@@ -45,13 +45,12 @@ def _smoothed_kernel(x, p):  # pragma: no cover - compiled
 
 def _same_side_power_integral(u, v, m):
     """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v."""
-    u, v = np.broadcast_arrays(u, v)
-    out = (v**m - u**m) / m
+    naive = (v**m - u**m) / m
     close = (u > 0) & (np.abs(v - u) < 0.5 * u)
-    if np.any(close):
-        uc, vc = u[close], v[close]
-        out[close] = uc**m * np.expm1(m * np.log1p((vc - uc) / uc)) / m
-    return out
+    safe = np.where(close, u, 1.0)
+    rel = np.where(close, (v - safe) / safe, 0.0)
+    stable = safe**m * np.expm1(m * np.log1p(rel)) / m
+    return np.where(close, stable, naive)
 
 
 def _outer_length(a, b):

@@ -1,0 +1,155 @@
+"""What the rheometer imposes during one stretch of time: a rate, an oscillation or a
+stress.
+
+Rate-controlled drives are explicit: the shear rate is a known function of time and
+so is the strain it accumulates. The stress-controlled drive is implicit: the rate
+follows from holding the stress (see :func:`hold_rate`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .wells import check_parameter
+
+# drive kinds understood by the compiled kernels
+KIND_RATE, KIND_OSCILLATION, KIND_STRESS = 0, 1, 2
+
+
+@dataclasses.dataclass(frozen=True)
+class ShearRate:
+    """A constant shear rate (either sign; 0 is rest)."""
+
+    rate: float = 0.0
+
+    kind = KIND_RATE
+    stress_controlled = False
+
+    def __post_init__(self):
+        r = float(self.rate)
+        if not math.isfinite(r):
+            msg = f"shear rate {self.rate!r} is not finite; give a finite rate"
+            raise ValueError(msg)
+        object.__setattr__(self, "rate", r)
+
+    @property
+    def params(self) -> np.ndarray:
+        return np.array([self.rate, 0.0, 0.0])
+
+    def shear_rate(self, t: float) -> float:
+        return self.rate
+
+    def strain(self, t0: float, t1: float) -> float:
+        """The strain accumulated from `t0` to `t1`."""
+        return self.rate * (t1 - t0)
+
+    @property
+    def linear(self) -> bool:
+        """bool: the strain grows linearly in time (exact path integrals apply)."""
+        return True
+
+
+@dataclasses.dataclass(frozen=True)
+class Oscillation:
+    """A strain-controlled oscillation :math:`\\gamma(t) = \\gamma_0\\sin(\\omega
+    (t - t_0) + \\phi)`, rate :math:`\\gamma_0\\omega\\cos(\\ldots)`.
+
+    Args:
+        amplitude: the strain amplitude :math:`\\gamma_0 \\ge 0`
+        omega: the angular frequency :math:`\\omega > 0` (per model time)
+        phase: the phase :math:`\\phi` in radians
+        t0: the time origin of the oscillation
+    """
+
+    amplitude: float
+    omega: float
+    phase: float = 0.0
+    t0: float = 0.0
+
+    kind = KIND_OSCILLATION
+    stress_controlled = False
+    linear = False
+
+    def __post_init__(self):
+        a = check_parameter("amplitude", self.amplitude)
+        object.__setattr__(self, "amplitude", a)
+        w = check_parameter("omega", self.omega, strict=True)
+        object.__setattr__(self, "omega", w)
+        for name in ("phase", "t0"):
+            v = float(getattr(self, name))
+            if not math.isfinite(v):
+                msg = f"{name}={v!r} is not finite; give a finite number"
+                raise ValueError(msg)
+            object.__setattr__(self, name, v)
+
+    @property
+    def params(self) -> np.ndarray:
+        return np.array([self.amplitude, self.omega, self.phase - self.omega * self.t0])
+
+    def strain_at(self, t):
+        return self.amplitude * np.sin(self.omega * (t - self.t0) + self.phase)
+
+    def shear_rate(self, t: float) -> float:
+        return (
+            self.amplitude
+            * self.omega
+            * math.cos(self.omega * (t - self.t0) + self.phase)
+        )
+
+    def strain(self, t0: float, t1: float) -> float:
+        """The strain accumulated from `t0` to `t1` (difference of sines, stable)."""
+        w = self.omega
+        mid = 0.5 * w * (t0 + t1) - w * self.t0 + self.phase
+        return 2.0 * self.amplitude * math.cos(mid) * math.sin(0.5 * w * (t1 - t0))
+
+
+@dataclasses.dataclass(frozen=True)
+class HoldStress:
+    """Hold the stress at `stress`: creep, and at 0 the paper's *training*."""
+
+    stress: float = 0.0
+
+    kind = KIND_STRESS
+    stress_controlled = True
+    linear = False
+
+    def __post_init__(self):
+        s = float(self.stress)
+        if not math.isfinite(s):
+            msg = f"stress {self.stress!r} is not finite; give a finite stress"
+            raise ValueError(msg)
+        object.__setattr__(self, "stress", s)
+
+    @property
+    def params(self) -> np.ndarray:
+        return np.array([self.stress, 0.0, 0.0])
+
+
+def as_drive(drive) -> ShearRate | Oscillation | HoldStress:
+    """Return `drive` as a drive object; a number is a constant shear rate."""
+    if isinstance(drive, ShearRate | Oscillation | HoldStress):
+        return drive
+    if isinstance(drive, int | float | np.floating | np.integer):
+        return ShearRate(float(drive))
+    msg = (
+        f"drive {drive!r} is not understood; give a shear rate (number), "
+        "ShearRate(...), Oscillation(...) or HoldStress(...)"
+    )
+    raise TypeError(msg)
+
+
+def hold_rate(x, P, r, p0, dl: float) -> float:
+    """The shear rate that keeps :math:`d\\sigma/dt = 0` [derived from eq. 1].
+
+    Multiplying the equation by :math:`\\ell` and integrating gives
+    :math:`\\dot\\sigma/G = \\dot\\gamma\\int P - \\int \\ell rP + Y\\int\\ell P_0`, so
+    the stress is stationary for
+    :math:`\\dot\\gamma = (\\int\\ell rP - Y\\int\\ell P_0)/\\int P`. On the nodes `x`
+    (with `p0` normalised on them) this is exact for the discrete system too.
+    """
+    mass = P.sum() * dl
+    Y = (r * P).sum() * dl
+    return ((x * r * P).sum() - Y * (x * p0).sum()) * dl / mass

@@ -1,0 +1,483 @@
+r"""The exact-advection engine behind the package's own solvers.
+
+The distribution is carried on a lattice of material points that moves with the
+material: under a strain increment :math:`\Delta` every node moves by :math:`\Delta`,
+which is the exact solution of the advection term, for any :math:`\Delta`, sub-grid
+ones included. Whenever the lattice has drifted by a whole cell it is relabelled
+(an exact permutation), so it stays on the py-pde grid's cells up to a fractional
+offset. In the moving frame each node obeys the ODE
+
+.. math::
+    \dot P_i = -r(x_i(t))P_i + p_{0,i}(t)\,Y(t), \qquad
+    Y = \sum_i r(x_i)P_i\,\Delta\ell,
+
+coupled only through the scalar :math:`Y`. One step of length :math:`h` solves it by
+*exponential collocation*: the decay :math:`e^{-\Lambda_i}` along each node's path is
+exact (:math:`\Lambda_i = \int r\,dt`, closed form for linear motion), the rebirth
+source :math:`p_{0,i}Y` is interpolated quadratically in time through the nodes
+:math:`\theta = 0, 1/2, 1` (Lobatto IIIA), and the two unknown yield rates
+:math:`Y_{1/2}, Y_1` follow from a 2x2 linear solve (the rebirth term is rank one).
+Stiff decay (large r at the domain edges) therefore never limits the step. A
+trapezoidal companion gives the error estimate for step-size control, which lets
+relaxation take geometrically growing steps: cost grows like :math:`\log t`.
+Total mass is restored to round-off after every step by rescaling the reborn part.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numba as nb
+import numpy as np
+
+from .drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS
+from .model import EPPLY
+
+EDGE_MASS = 1e-11  # mass allowed in the outer cells before the domain counts as short
+SERIES_SWITCH = 0.5  # below this decay the moments are summed as a Taylor series
+
+
+class DomainError(RuntimeError):
+    """The distribution reached the edge of the grid: widen the domain."""
+
+    def __init__(self, side: str, mass: float, position: float):
+        self.side, self.mass, self.position = side, mass, position
+        super().__init__(
+            f"the distribution reached the {side} edge of the grid (mass {mass:.2g} "
+            f"near l={position:.4g}); widen the domain, e.g. with a larger "
+            "`strain_range` or explicit `bounds`"
+        )
+
+
+# ------------------------------------------------------------------ compiled maths
+
+
+@nb.njit(cache=True)
+def _moments(a):  # pragma: no cover - compiled
+    """mu_m(a) = int_0^1 exp(-a (1 - u)) u^m du for m = 0, 1, 2, and exp(-a)."""
+    e = math.exp(-a)
+    if a > SERIES_SWITCH:
+        m0 = -math.expm1(-a) / a
+        m1 = (1.0 - m0) / a
+        m2 = (1.0 - 2.0 * m1) / a
+        return m0, m1, m2, e
+    # Taylor series: mu_m = m! sum_j (-a)^j / (m + j + 1)!
+    m0 = 0.0
+    m1 = 0.0
+    m2 = 0.0
+    term = 1.0  # (-a)^j / j!
+    for j in range(22):
+        # 1/((m+j+1)!/ (m! j!)) = m! j! / (m+j+1)!
+        m0 += term / (j + 1)
+        m1 += term / ((j + 1) * (j + 2))
+        m2 += 2.0 * term / ((j + 1) * (j + 2) * (j + 3))
+        term *= -a / (j + 1)
+    return m0, m1, m2, e
+
+
+@nb.njit(cache=True)
+def _clip(z):  # pragma: no cover - compiled
+    return max(-30.0, min(30.0, z))
+
+
+@nb.njit(cache=True)
+def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
+    """One exponential-collocation step; the node paths are fixed by the caller.
+
+    Args:
+        P: the distribution at the start (nodes at their start positions)
+        r0, rh, r1: the rates at the node positions at theta = 0, 1/2, 1
+        q0, qh, q1: P0 normalised on the node positions at theta = 0, 1/2, 1
+        lamh, lam1: the exact decays int r dt from the start to theta = 1/2 and 1
+        Y0: the yield rate at the start
+        h: the step length
+        dl: the node spacing (quadrature weight)
+        out: receives the distribution at the end
+
+    Returns:
+        (Y_half, Y_end, error): the collocation yield rates and the L1 difference
+        between the reborn mass of this step and of its trapezoidal companion.
+    """
+    n = P.shape[0]
+    # accumulate the 2x2 system  y = b + A y  for y = (Y_half, Y_end)
+    b1 = 0.0
+    b2 = 0.0
+    a11 = 0.0
+    a12 = 0.0
+    a21 = 0.0
+    a22 = 0.0
+    for i in range(n):
+        m0, m1, m2, eh = _moments(lamh[i])
+        wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
+        whh = 0.5 * (2.0 * m1 - m2)
+        wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2)
+        ch1 = math.exp(_clip(lam1[i] - 2.0 * lamh[i]))
+        m0, m1, m2, e1 = _moments(lam1[i])
+        w10 = m0 - 3.0 * m1 + 2.0 * m2
+        w1h = 4.0 * m1 - 4.0 * m2
+        w11 = -m1 + 2.0 * m2
+        c1h = math.exp(_clip(lamh[i] - 0.5 * lam1[i]))
+        wr_h = rh[i] * dl
+        wr_1 = r1[i] * dl
+        b1 += wr_h * (eh * P[i] + h * wh0 * q0[i] * Y0)
+        a11 += wr_h * h * whh * qh[i]
+        a12 += wr_h * h * wh1 * ch1 * q1[i]
+        b2 += wr_1 * (e1 * P[i] + h * w10 * q0[i] * Y0)
+        a21 += wr_1 * h * w1h * c1h * qh[i]
+        a22 += wr_1 * h * w11 * q1[i]
+    det = (1.0 - a11) * (1.0 - a22) - a12 * a21
+    yh = ((1.0 - a22) * b1 + a12 * b2) / det
+    y1 = (a21 * b1 + (1.0 - a11) * b2) / det
+    # the end state: survivors decay exactly; the reborn part is rescaled so that
+    # the total mass is restored to round-off; the trapezoidal companion (Y linear
+    # between the ends) gives the error estimate
+    mass0 = 0.0
+    survive = 0.0
+    born = 0.0
+    err = 0.0
+    for i in range(n):
+        m0, m1, m2, e1 = _moments(lam1[i])
+        w10 = m0 - 3.0 * m1 + 2.0 * m2
+        w1h = 4.0 * m1 - 4.0 * m2
+        w11 = -m1 + 2.0 * m2
+        c1h = math.exp(_clip(lamh[i] - 0.5 * lam1[i]))
+        new = h * (w10 * q0[i] * Y0 + w1h * c1h * qh[i] * yh + w11 * q1[i] * y1)
+        trap = h * ((m0 - m1) * q0[i] * Y0 + m1 * q1[i] * y1)
+        out[i] = new
+        mass0 += P[i]
+        survive += e1 * P[i]
+        born += new
+        err += abs(new - trap)
+    scale = (mass0 - survive) / born if born > 0.0 else 0.0
+    for i in range(n):
+        out[i] = math.exp(-lam1[i]) * P[i] + scale * out[i]
+    return yh, y1, err * dl
+
+
+@nb.njit(cache=True)
+def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl):  # pragma: no cover
+    """Advance frozen nodes (no shear) from t to t_end with adaptive steps.
+
+    Returns (t, h_next, Y, steps, rejected); P is updated in place.
+    """
+    n = P.shape[0]
+    out = np.empty(n)
+    lamh = np.empty(n)
+    lam1 = np.empty(n)
+    steps = 0
+    rejected = 0
+    while t < t_end:
+        last = False
+        hh = h
+        if t + hh >= t_end:
+            hh = t_end - t
+            last = True
+        for i in range(n):
+            lam1[i] = r[i] * hh
+            lamh[i] = 0.5 * lam1[i]
+        _, _, err = collocation_step(P, r, r, r, q, q, q, lamh, lam1, Y, hh, dl, out)
+        ok = err <= tol
+        neg = False
+        for i in range(n):
+            if out[i] < 0.0:
+                neg = True
+                break
+        if ok and not neg:
+            for i in range(n):
+                P[i] = out[i]
+            Yn = 0.0
+            for i in range(n):
+                Yn += r[i] * P[i]
+            Y = Yn * dl
+            t = t_end if last else t + hh
+            steps += 1
+        else:
+            rejected += 1
+        fac = (
+            4.0 if err <= 0.0 else min(4.0, max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0)))
+        )
+        if neg:
+            fac = 0.25
+        if ok and not neg and last:
+            break
+        h = min(hh * fac, h_max)
+        if h < 1e-300:
+            break
+    return t, h, Y, steps, rejected
+
+
+# ------------------------------------------------------------------------- lattice
+
+
+@dataclasses.dataclass
+class Lattice:
+    """The working state: P on material nodes x0 + i*dl, with their history.
+
+    Attributes:
+        P: the distribution on the nodes (normalised so that sum(P)*dl = 1)
+        x0: the position of node 0; it stays within dl/2 of `anchor`
+        dl: the node spacing
+        anchor: the cell-0 centre of the py-pde grid the lattice lives on
+        strain: the macroscopic strain accumulated so far
+        t: the time
+    """
+
+    P: np.ndarray
+    x0: float
+    dl: float
+    anchor: float
+    strain: float = 0.0
+    t: float = 0.0
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.x0 + self.dl * np.arange(len(self.P))
+
+    def copy(self) -> Lattice:
+        return dataclasses.replace(self, P=self.P.copy())
+
+    def shift(self, delta: float) -> None:
+        """Move every node by `delta` (an exact strain step) and relabel if needed."""
+        self.x0 += delta
+        self.strain += delta
+        k = int(round((self.x0 - self.anchor) / self.dl))
+        if k == 0:
+            return
+        n = len(self.P)
+        P = self.P
+        new = np.zeros_like(P)
+        if k > 0:
+            if k < n:
+                new[k:] = P[: n - k]
+                new[-1] += P[n - k :].sum()
+            else:
+                new[-1] = P.sum()
+        else:
+            k2 = -k
+            if k2 < n:
+                new[: n - k2] = P[k2:]
+                new[0] += P[:k2].sum()
+            else:
+                new[0] = P.sum()
+        self.P = new
+        self.x0 -= k * self.dl
+
+    def check_edges(self, width: int | None = None) -> None:
+        """Raise :class:`DomainError` if mass has reached the outer cells."""
+        n = len(self.P)
+        w = width or max(2, n // 200)
+        left = self.P[:w].sum() * self.dl
+        right = self.P[-w:].sum() * self.dl
+        if left > EDGE_MASS:
+            raise DomainError("lower", left, self.x0)
+        if right > EDGE_MASS:
+            raise DomainError("upper", right, self.x0 + (n - 1) * self.dl)
+
+    def on_grid(self) -> np.ndarray:
+        """P interpolated onto the py-pde cells (anchor + i*dl), linearly.
+
+        Linear interpolation keeps P >= 0 and preserves the mass and the first moment
+        (the stress) exactly; it is used only to report states, never fed back.
+        """
+        f = (self.x0 - self.anchor) / self.dl  # fractional offset in cells
+        if f == 0.0:
+            return self.P.copy()
+        P = self.P
+        out = np.empty_like(P)
+        if f > 0:  # node i sits right of cell i: cell i takes from nodes i-1, i
+            out[1:] = (1.0 - f) * P[1:] + f * P[:-1]
+            out[0] = (1.0 - f) * P[0]
+            out[-1] += f * P[-1]
+        else:
+            g = -f
+            out[:-1] = (1.0 - g) * P[:-1] + g * P[1:]
+            out[-1] = (1.0 - g) * P[-1]
+            out[0] += g * P[0]
+        return out
+
+
+def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
+    """Rates and P0 (normalised on the nodes) at positions `x`."""
+    return model.rate(x), model.post_hop_on(x, dl)
+
+
+def yield_rate(model: EPPLY, lat: Lattice) -> float:
+    return float((model.rate(lat.x) * lat.P).sum() * lat.dl)
+
+
+def stress(model: EPPLY, lat: Lattice) -> float:
+    return float(model.modulus * (lat.x * lat.P).sum() * lat.dl)
+
+
+# ------------------------------------------------------------------- the stepper
+
+
+@dataclasses.dataclass
+class Controls:
+    """Tolerances of the engine.
+
+    Attributes:
+        rtol: the tolerance on the L1 error of P per step (P has unit mass)
+        h_max: the largest step
+        h_first: the first trial step
+    """
+
+    rtol: float = 1e-6
+    h_max: float = math.inf
+    h_first: float = 1e-9
+
+
+class Engine:
+    """Advance a :class:`Lattice` under one drive of a model.
+
+    Args:
+        model: the material
+        drive: the drive (rate, oscillation or stress hold)
+        controls: the tolerances
+    """
+
+    def __init__(self, model: EPPLY, drive, controls: Controls | None = None):
+        self.model = model
+        self.drive = drive
+        self.controls = controls or Controls()
+        self.h = self.controls.h_first
+        self.steps = 0
+        self.rejected = 0
+        self._rate_prev = None
+
+    # the rate observables at the current state
+    def observables(self, lat: Lattice) -> dict[str, float]:
+        x = lat.x
+        r, q = node_arrays(self.model, x, lat.dl)
+        P = lat.P
+        dl = lat.dl
+        Y = float((r * P).sum() * dl)
+        if self.drive.kind == KIND_STRESS:
+            mass = P.sum() * dl
+            gdot = ((x * r * P).sum() - Y * (x * q).sum()) * dl / mass
+        else:
+            gdot = self.drive.shear_rate(lat.t)
+        return {
+            "time": lat.t,
+            "strain": lat.strain,
+            "stress": float(self.model.modulus * (x * P).sum() * dl),
+            "shear_rate": float(gdot),
+            "yield_rate": Y,
+            "mass": float(P.sum() * dl),
+        }
+
+    def advance(self, lat: Lattice, t_end: float) -> None:
+        """Advance `lat` in place to `t_end`."""
+        if t_end <= lat.t:
+            return
+        d = self.drive
+        if d.kind == KIND_RATE and d.rate == 0.0:
+            self._relax(lat, t_end)
+        else:
+            self._moving(lat, t_end)
+        lat.check_edges()
+
+    def _relax(self, lat: Lattice, t_end: float) -> None:
+        r, q = node_arrays(self.model, lat.x, lat.dl)
+        dl = lat.dl
+        P = lat.P.copy()
+        Y = float((r * P).sum() * dl)
+        ctl = self.controls
+        _, h, _, steps, rej = relax_loop(
+            P, r, q, Y, lat.t, t_end, self.h, ctl.rtol, ctl.h_max, dl
+        )
+        lat.P = P
+        lat.t = t_end
+        self.h = h
+        self.steps += steps
+        self.rejected += rej
+
+    def _strain_increments(self, lat, h, rate0, rate_prev, h_prev):
+        """Strain at theta = 1/2 and 1 of a step, and whether it is linear in time."""
+        d = self.drive
+        if d.kind == KIND_RATE:
+            return d.rate * h * 0.5, d.rate * h, True
+        if d.kind == KIND_OSCILLATION:
+            return d.strain(lat.t, lat.t + 0.5 * h), d.strain(lat.t, lat.t + h), False
+        # stress hold: predict with a linear extrapolation of the rate
+        slope = (
+            0.0 if rate_prev is None or h_prev <= 0 else (rate0 - rate_prev) / h_prev
+        )
+        dh = h * (0.5 * rate0 + 0.125 * slope * h)
+        d1 = h * (rate0 + 0.5 * slope * h)
+        return dh, d1, False
+
+    def _moving(self, lat: Lattice, t_end: float) -> None:
+        model, d, ctl = self.model, self.drive, self.controls
+        dl = lat.dl
+        n = len(lat.P)
+        out = np.empty(n)
+        h_prev = 0.0
+        rate_prev = self._rate_prev
+        target = d.params[0] / model.modulus if d.kind == KIND_STRESS else 0.0
+        while lat.t < t_end:
+            x = lat.x
+            r0, q0 = node_arrays(model, x, dl)
+            Y0 = float((r0 * lat.P).sum() * dl)
+            mass = lat.P.sum() * dl
+            rate0 = ((x * r0 * lat.P).sum() - Y0 * (x * q0).sum()) * dl / mass
+            h = min(self.h, ctl.h_max, t_end - lat.t)
+            if d.kind == KIND_OSCILLATION:
+                h = min(h, 2 * math.pi / (16 * d.omega))
+            last = lat.t + h >= t_end
+            if last:
+                h = t_end - lat.t
+            dh, d1, linear = self._strain_increments(lat, h, rate0, rate_prev, h_prev)
+            for _ in range(2 if d.kind == KIND_STRESS else 1):
+                xh, x1 = x + dh, x + d1
+                rh, qh = node_arrays(model, xh, dl)
+                r1, q1 = node_arrays(model, x1, dl)
+                if linear and d1 != 0.0:
+                    lamh = (
+                        h * model.rate_integral(x, xh) / (2 * dh) if dh else h * r0 / 2
+                    )
+                    lam1 = h * model.rate_integral(x, x1) / d1
+                else:
+                    lamh = np.maximum(h * (5 * r0 + 8 * rh - r1) / 24, 0.0)
+                    lam1 = h * (r0 + 4 * rh + r1) / 6
+                _, y1, err = collocation_step(
+                    lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out
+                )
+                if d.kind != KIND_STRESS:
+                    break
+                # correct the path with the end rate the collocation solution implies
+                mass1 = out.sum() * dl
+                g1 = ((x1 * r1 * out).sum() - y1 * (x1 * q1).sum()) * dl / mass1
+                gh = 0.5 * (rate0 + g1)
+                new_dh = h * (5 * rate0 + 8 * gh - g1) / 24
+                new_d1 = h * (rate0 + 4 * gh + g1) / 6
+                err = max(err, abs(new_d1 - d1) / max(model.l0, 1e-300))
+                dh, d1 = new_dh, new_d1
+            neg = np.any(out < 0.0)
+            if err > ctl.rtol or neg:
+                self.rejected += 1
+                self.h = h * (
+                    0.25 if neg else max(0.2, 0.9 * (ctl.rtol / err) ** (1 / 3))
+                )
+                if self.h < 1e-300:
+                    msg = "the step size underflowed; the state is not resolvable"
+                    raise FloatingPointError(msg)
+                continue
+            # accept: move the lattice along the path and take the new state
+            lat.P = out.copy()
+            lat.t = t_end if last else lat.t + h
+            lat.shift(d1)
+            if d.kind == KIND_STRESS:
+                delta = target - (lat.x * lat.P).sum() * dl / (lat.P.sum() * dl)
+                lat.shift(delta)  # exact elastic correction of the drift
+            rate_prev, h_prev = rate0, h
+            self.steps += 1
+            fac = (
+                4.0
+                if err <= 0
+                else min(4.0, max(0.2, 0.9 * (ctl.rtol / err) ** (1 / 3)))
+            )
+            self.h = h * fac
+            lat.check_edges()
+        self._rate_prev = rate_prev

@@ -1,0 +1,86 @@
+"""Atomic output files: a result is written completely or not at all.
+
+Every writer goes to a temporary file in the target folder and is renamed over the
+target only when complete, so an interrupted or failed run never leaves a
+half-written file and never destroys an earlier result.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import os
+import tempfile
+from pathlib import Path
+
+
+class OutputExistsError(FileExistsError):
+    """The output exists and overwriting was not allowed."""
+
+
+def check_writable(path, *, force: bool = True) -> Path:
+    """Return `path` as a Path after checking that it may be written.
+
+    Raises:
+        OutputExistsError: if it exists and `force` is false
+        NotADirectoryError: if its folder is missing or not a folder
+    """
+    p = Path(path)
+    if p.exists() and not force:
+        msg = f"{p} exists; pass --force (force=True) to overwrite it"
+        raise OutputExistsError(msg)
+    if p.is_dir():
+        msg = f"{p} is a folder; give a file name"
+        raise IsADirectoryError(msg)
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.exists():
+        parent.mkdir(parents=True, exist_ok=True)
+    elif not parent.is_dir():
+        msg = f"{parent} is not a folder"
+        raise NotADirectoryError(msg)
+    return p
+
+
+@contextlib.contextmanager
+def atomic_path(path, *, force: bool = True, suffix: str | None = None):
+    """Yield a temporary path beside `path`; rename it onto `path` on success."""
+    p = check_writable(path, force=force)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{p.name}.", suffix=suffix or p.suffix or ".tmp", dir=p.parent or "."
+    )
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, p)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_text(path, text: str, *, force: bool = True) -> Path:
+    """Write `text` to `path` atomically."""
+    with atomic_path(path, force=force) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+def write_csv(path, header, rows, *, force: bool = True, comments=()) -> Path:
+    """Write a CSV (optional leading ``# comment`` lines) atomically."""
+    buf = io.StringIO()
+    for c in comments:
+        buf.write(f"# {c}\n")
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow([f"{v:.12g}" if isinstance(v, float) else v for v in row])
+    return write_text(path, buf.getvalue(), force=force)
+
+
+def save_figure(fig, path, *, force: bool = True, dpi: int = 130) -> Path:
+    """Save a matplotlib figure atomically (format from the suffix)."""
+    p = Path(path)
+    with atomic_path(p, force=force) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=p.suffix.lstrip(".") or "png")
+    return p
