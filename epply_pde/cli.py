@@ -108,6 +108,214 @@ def cmd_flow_curve(args) -> int:
     return 0
 
 
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("accuracy and output")
+    g.add_argument("--preset", default="default", help="fast, default or accurate")
+    g.add_argument("--rtol", type=float, help="override the preset's step tolerance")
+    g.add_argument("--csv", required=True, help="output CSV")
+    g.add_argument("--plot", help="optional PNG")
+    g.add_argument("--force", action="store_true", help="overwrite existing outputs")
+
+
+def _run_kwargs(args) -> dict:
+    if args.rtol is not None and not (np.isfinite(args.rtol) and args.rtol > 0):
+        raise CLIError(f"--rtol {args.rtol!r} must be a positive number")
+    return {"preset": args.preset, "rtol": args.rtol}
+
+
+def _times(values, name="--times") -> np.ndarray:
+    t = np.asarray(values, float)
+    if not np.all(np.isfinite(t)) or np.any(t <= 0):
+        raise CLIError(f"{name} must be positive finite numbers")
+    if np.any(np.diff(t) <= 0):
+        raise CLIError(f"{name} must be strictly increasing")
+    return t
+
+
+def _check_outputs(args, *names):
+    for name in names:
+        path = getattr(args, name, None)
+        if path:
+            io.check_writable(path, force=args.force)
+
+
+def cmd_rsp(args) -> int:
+    from .protocols import ResidualStressProbe
+    from .protocols.steps import Record
+
+    model = model_from_args(args)
+    for name in ("t_train", "t_read"):
+        v = getattr(args, name)
+        if not (np.isfinite(v) and v >= 0) or (name == "t_read" and v == 0):
+            raise CLIError(
+                f"--{name.replace('_', '-')} {v!r} must be a positive number"
+            )
+    if not np.isfinite(args.rate) or not np.isfinite(args.step):
+        raise CLIError("--rate and --step must be finite numbers")
+    times = _times(args.times) if args.times else None
+    if times is not None and times[-1] > args.t_read:
+        raise CLIError(f"--times go beyond --t-read {args.t_read:g}")
+    _check_outputs(args, "csv", "plot", "kymograph")
+    reading = Record(times=tuple(times)) if times is not None else Record()
+    probe = ResidualStressProbe(
+        args.rate, args.t_train, args.step, args.t_read, reading=reading
+    )
+    kw = _run_kwargs(args)
+    if args.kymograph:
+        kw["kymograph"] = "memory"
+    result = probe.run(model, **kw)
+    t, s = result.reading()
+    if times is not None:
+        keep = np.isin(t, times)
+        t, s = t[keep], s[keep]
+    io.write_csv(
+        args.csv, ["time", "stress"], zip(t.tolist(), s.tolist()), force=args.force
+    )
+    if args.plot:
+        from .plotting import plot_reading
+
+        fig = plot_reading(t, s, title=f"{probe.notation} {model.describe()}")
+        io.save_figure(fig, args.plot, force=args.force)
+    if args.kymograph:
+        result.kymograph(args.kymograph)
+    info = result.info
+    print(
+        f"{probe.notation} probe: {len(t)} points, stress {s[0]:.6g} -> {s[-1]:.6g}, "
+        f"max {s.max():.6g} at t={t[np.argmax(s)]:.4g}; "
+        f"{info['cells']} cells, {info['wall_time']:.3f} s"
+    )
+    return 0
+
+
+def _write_table(args, header, columns, title=None):
+    io.write_csv(
+        args.csv,
+        header,
+        zip(*[np.asarray(c).tolist() for c in columns]),
+        force=args.force,
+    )
+
+
+def cmd_startup(args) -> int:
+    from .plotting import _pyplot
+    from .protocols import StartUp
+
+    model = model_from_args(args)
+    if not (np.isfinite(args.rate) and args.rate != 0):
+        raise CLIError("--rate must be a non-zero finite number")
+    if not (np.isfinite(args.strain) and args.strain > 0):
+        raise CLIError("--strain must be a positive number")
+    _check_outputs(args, "csv", "plot")
+    su = StartUp(args.rate, args.strain)
+    res = su.run(model, **_run_kwargs(args))
+    tab = res.step_table("shear")
+    strain = tab["strain"] - tab["strain"][0]
+    _write_table(
+        args, ["strain", "stress", "time"], [strain, tab["stress"], tab["step_time"]]
+    )
+    o = StartUp.overshoot(res)
+    if args.plot:
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(4.5, 3.5), layout="constrained")
+        ax.plot(strain, tab["stress"])
+        ax.axhline(o["stress_steady"], ls=":", c="k")
+        ax.set_xlabel("strain")
+        ax.set_ylabel("stress")
+        io.save_figure(fig, args.plot, force=args.force)
+    print(
+        f"start-up at {args.rate:g}: max stress {o['stress_max']:.6g} at strain "
+        f"{o['strain_at_max']:.4g}; steady {o['stress_steady']:.6g}; "
+        f"overshoot {100 * o['overshoot']:.2f} %"
+    )
+    return 0
+
+
+def cmd_creep(args) -> int:
+    from .protocols import Creep
+
+    model = model_from_args(args)
+    if not (np.isfinite(args.stress) and args.stress != 0):
+        raise CLIError("--stress must be a non-zero finite number")
+    if not (np.isfinite(args.duration) and args.duration > 0):
+        raise CLIError("--duration must be a positive number")
+    _check_outputs(args, "csv", "plot")
+    creep = Creep(args.stress, args.duration)
+    res = creep.run(model, **_run_kwargs(args))
+    t, J = creep.compliance(res)
+    _write_table(args, ["time", "compliance"], [t, J])
+    if args.plot:
+        from .plotting import _pyplot
+
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(4.5, 3.5), layout="constrained")
+        ax.loglog(t, np.abs(J))
+        ax.set_xlabel("time")
+        ax.set_ylabel("|J(t)|")
+        io.save_figure(fig, args.plot, force=args.force)
+    print(f"creep at {args.stress:g}: J({t[-1]:.4g}) = {J[-1]:.6g}")
+    return 0
+
+
+def cmd_saos(args) -> int:
+    from .protocols import saos
+
+    model = model_from_args(args)
+    w = _times(args.omegas, "--omegas")
+    _check_outputs(args, "csv", "plot")
+    _, g1, g2 = saos(model, w, preset=args.preset)
+    _write_table(args, ["omega", "storage_modulus", "loss_modulus"], [w, g1, g2])
+    if args.plot:
+        from .plotting import _pyplot
+
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(4.5, 3.5), layout="constrained")
+        ax.loglog(w, g1, "o-", label="G'")
+        ax.loglog(w, np.abs(g2), "s-", label="G''")
+        ax.set_xlabel("omega")
+        ax.legend()
+        io.save_figure(fig, args.plot, force=args.force)
+    print(f"SAOS of the rest state at {len(w)} frequencies")
+    return 0
+
+
+def cmd_laos(args) -> int:
+    from .protocols import LAOS
+
+    model = model_from_args(args)
+    if not (np.isfinite(args.amplitude) and args.amplitude > 0):
+        raise CLIError("--amplitude must be a positive number")
+    if not (np.isfinite(args.omega) and args.omega > 0):
+        raise CLIError("--omega must be a positive number")
+    if not (np.isfinite(args.cycles) and args.cycles >= 1):
+        raise CLIError("--cycles must be at least 1")
+    _check_outputs(args, "csv", "plot")
+    laos = LAOS(args.amplitude, args.omega, args.cycles)
+    res = laos.run(model, **_run_kwargs(args))
+    tab = res.step_table("oscillate")
+    _write_table(
+        args,
+        ["time", "strain", "shear_rate", "stress"],
+        [
+            tab["step_time"],
+            tab["strain"] - tab["strain"][0],
+            tab["shear_rate"],
+            tab["stress"],
+        ],
+    )
+    lj = laos.lissajous(res)
+    if args.plot:
+        from .plotting import _pyplot
+
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(4.5, 3.5), layout="constrained")
+        ax.plot(lj["strain"], lj["stress"])
+        ax.set_xlabel("strain")
+        ax.set_ylabel("stress")
+        io.save_figure(fig, args.plot, force=args.force)
+    print(f"LAOS: last cycle I3/I1 = {lj['I3/I1']:.4g}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="epply",
@@ -123,6 +331,53 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", help="optional PNG of the flow curve")
     p.add_argument("--force", action="store_true", help="overwrite outputs")
     p.set_defaults(func=cmd_flow_curve)
+
+    p = sub.add_parser(
+        "rsp", help="the residual stress probe (conditioning, training, step, reading)"
+    )
+    _add_model_options(p)
+    p.add_argument(
+        "--rate", type=float, required=True, help="conditioning rate; 0: (0,+)"
+    )
+    p.add_argument("--t-train", dest="t_train", type=float, required=True)
+    p.add_argument("--step", type=float, required=True, help="step strain")
+    p.add_argument("--t-read", dest="t_read", type=float, required=True)
+    p.add_argument(
+        "--times", type=float, nargs="+", help="reading times since the step"
+    )
+    p.add_argument("--kymograph", help="optional PNG of the reading kymograph")
+    _add_run_options(p)
+    p.set_defaults(func=cmd_rsp)
+
+    p = sub.add_parser("startup", help="start-up of steady shear from rest")
+    _add_model_options(p)
+    p.add_argument("--rate", type=float, required=True)
+    p.add_argument("--strain", type=float, required=True, help="total strain")
+    _add_run_options(p)
+    p.set_defaults(func=cmd_startup)
+
+    p = sub.add_parser("creep", help="creep under a constant stress from rest")
+    _add_model_options(p)
+    p.add_argument("--stress", type=float, required=True)
+    p.add_argument("--duration", type=float, required=True)
+    _add_run_options(p)
+    p.set_defaults(func=cmd_creep)
+
+    p = sub.add_parser(
+        "saos", help="linear moduli G'(omega), G''(omega) of the rest state"
+    )
+    _add_model_options(p)
+    p.add_argument("--omegas", type=float, nargs="+", required=True)
+    _add_run_options(p)
+    p.set_defaults(func=cmd_saos)
+
+    p = sub.add_parser("laos", help="large-amplitude oscillation from rest")
+    _add_model_options(p)
+    p.add_argument("--amplitude", type=float, required=True)
+    p.add_argument("--omega", type=float, required=True)
+    p.add_argument("--cycles", type=float, default=10.0)
+    _add_run_options(p)
+    p.set_defaults(func=cmd_laos)
     return parser
 
 

@@ -33,8 +33,14 @@ import numpy as np
 
 from .drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS
 from .model import EPPLY
+from .wells.builtin import kernel_integral, kernel_rate
 
 EDGE_MASS = 1e-11  # mass allowed in the outer cells before the domain counts as short
+ORDER = {"relax": 4, "shear": 4, "hold": 3, "oscillation": 3}
+"""Measured global orders in the step size (``tests/test_pde.py::test_engine_order``):
+exponential collocation is fourth order when the node paths are known exactly
+(relaxation, constant shear); the predicted path of a stress hold and the
+quadrature of the decay along an oscillating path make those third order."""
 SERIES_SWITCH = 0.5  # below this decay the moments are summed as a Taylor series
 
 
@@ -207,6 +213,215 @@ def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl):  # pragma: no cover
     return t, h, Y, steps, rejected
 
 
+@nb.njit(cache=True)
+def _relabel(P, x0, anchor, dl):  # pragma: no cover - compiled
+    """Relabel the nodes so that x0 stays within dl/2 of anchor (in place)."""
+    k = int(round((x0 - anchor) / dl))
+    if k == 0:
+        return x0
+    n = P.shape[0]
+    new = np.zeros(n)
+    if k > 0:
+        if k < n:
+            for i in range(n - k):
+                new[i + k] = P[i]
+            for i in range(n - k, n):
+                new[n - 1] += P[i]
+        else:
+            new[n - 1] = P.sum()
+    else:
+        k2 = -k
+        if k2 < n:
+            for i in range(k2, n):
+                new[i - k2] = P[i]
+            for i in range(k2):
+                new[0] += P[i]
+        else:
+            new[0] = P.sum()
+    P[:] = new
+    return x0 - k * dl
+
+
+@nb.njit(cache=True)
+def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q):  # pragma: no cover - compiled
+    """Rates and normalised P0 at the nodes x0 + i dl + shift."""
+    n = r.shape[0]
+    z = 0.0
+    for i in range(n):
+        x = x0 + i * dl + shift
+        r[i] = kernel_rate(kind, wp, ly, x)
+        q[i] = math.exp(-0.5 * (x / l0) ** 2)
+        z += q[i]
+    z *= dl
+    for i in range(n):
+        q[i] /= z
+
+
+@nb.njit(cache=True)
+def _first_moment(P, x0, dl):  # pragma: no cover - compiled
+    m = 0.0
+    s = 0.0
+    for i in range(P.shape[0]):
+        m += P[i]
+        s += (x0 + i * dl) * P[i]
+    return s / m
+
+
+@nb.njit(cache=True)
+def _hold_rate_nodes(P, x0, dl, r, q):  # pragma: no cover - compiled
+    n = P.shape[0]
+    Y = 0.0
+    for i in range(n):
+        Y += r[i] * P[i]
+    num = 0.0
+    mass = 0.0
+    for i in range(n):
+        x = x0 + i * dl
+        num += x * (r[i] * P[i] - Y * q[i])
+        mass += P[i]
+    return num / mass
+
+
+@nb.njit(cache=True)
+def moving_loop(
+    P,
+    x0,
+    anchor,
+    dl,
+    strain,
+    t,
+    t_end,
+    h,
+    tol,
+    h_max,
+    dkind,
+    dp,
+    wkind,
+    wp,
+    ly,
+    l0,
+    G,
+    rate_prev,
+    h_prev,
+):  # pragma: no cover - compiled
+    """Advance a moving lattice (shear, oscillation or stress hold) to t_end.
+
+    The compiled twin of :meth:`Engine._moving`, for the built-in wells. Returns
+    (x0, strain, t, h, steps, rejected, status, rate_prev, h_prev) with status 0 on
+    success, 1 or 2 when mass reached the lower or upper edge, 3 on step underflow.
+    """
+    n = P.shape[0]
+    out = np.empty(n)
+    r0 = np.empty(n)
+    q0 = np.empty(n)
+    rh = np.empty(n)
+    qh = np.empty(n)
+    r1 = np.empty(n)
+    q1 = np.empty(n)
+    lamh = np.empty(n)
+    lam1 = np.empty(n)
+    target = dp[0] / G
+    steps = 0
+    rejected = 0
+    width = max(2, n // 200)
+    while t < t_end:
+        _nodes(wkind, wp, ly, l0, x0, 0.0, dl, r0, q0)
+        Y0 = 0.0
+        for i in range(n):
+            Y0 += r0[i] * P[i]
+        Y0 *= dl
+        rate0 = _hold_rate_nodes(P, x0, dl, r0, q0)
+        hh = min(h, h_max, t_end - t)
+        if dkind == KIND_OSCILLATION:
+            hh = min(hh, 2.0 * math.pi / (16.0 * dp[1]))
+        last = t + hh >= t_end
+        if last:
+            hh = t_end - t
+        linear = dkind == KIND_RATE
+        if dkind == KIND_RATE:
+            dh = dp[0] * hh * 0.5
+            d1 = dp[0] * hh
+        elif dkind == KIND_OSCILLATION:
+            a, w, ph = dp[0], dp[1], dp[2]
+            dh = a * (math.sin(w * (t + 0.5 * hh) + ph) - math.sin(w * t + ph))
+            d1 = a * (math.sin(w * (t + hh) + ph) - math.sin(w * t + ph))
+        else:
+            slope = 0.0
+            if h_prev > 0.0:
+                slope = (rate0 - rate_prev) / h_prev
+            dh = hh * (0.5 * rate0 + 0.125 * slope * hh)
+            d1 = hh * (rate0 + 0.5 * slope * hh)
+        passes = 2 if dkind == KIND_STRESS else 1
+        err = 0.0
+        for _ in range(passes):
+            _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh)
+            _nodes(wkind, wp, ly, l0, x0, d1, dl, r1, q1)
+            for i in range(n):
+                x = x0 + i * dl
+                if linear and d1 != 0.0:
+                    lamh[i] = (
+                        hh * kernel_integral(wkind, wp, ly, x, x + dh) / (2.0 * dh)
+                    )
+                    lam1[i] = hh * kernel_integral(wkind, wp, ly, x, x + d1) / d1
+                else:
+                    lamh[i] = max(hh * (5.0 * r0[i] + 8.0 * rh[i] - r1[i]) / 24.0, 0.0)
+                    lam1[i] = hh * (r0[i] + 4.0 * rh[i] + r1[i]) / 6.0
+            _, _, err = collocation_step(
+                P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, hh, dl, out
+            )
+            if dkind != KIND_STRESS:
+                break
+            g1 = _hold_rate_nodes(out, x0 + d1, dl, r1, q1)
+            gh = 0.5 * (rate0 + g1)
+            new_dh = hh * (5.0 * rate0 + 8.0 * gh - g1) / 24.0
+            new_d1 = hh * (rate0 + 4.0 * gh + g1) / 6.0
+            err = max(err, abs(new_d1 - d1) / l0)
+            dh, d1 = new_dh, new_d1
+        neg = False
+        for i in range(n):
+            if out[i] < 0.0:
+                neg = True
+                break
+        if err > tol or neg:
+            rejected += 1
+            if neg:
+                h = hh * 0.25
+            else:
+                h = hh * max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0))
+            if h < 1e-300:
+                return x0, strain, t, h, steps, rejected, 3, rate_prev, h_prev
+            continue
+        for i in range(n):
+            P[i] = out[i]
+        t = t_end if last else t + hh
+        x0 += d1
+        strain += d1
+        x0 = _relabel(P, x0, anchor, dl)
+        if dkind == KIND_STRESS:
+            delta = target - _first_moment(P, x0, dl)
+            x0 += delta
+            strain += delta
+            x0 = _relabel(P, x0, anchor, dl)
+        rate_prev = rate0
+        h_prev = hh
+        steps += 1
+        if err <= 0.0:
+            fac = 4.0
+        else:
+            fac = min(4.0, max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0)))
+        h = hh * fac
+        left = 0.0
+        right = 0.0
+        for i in range(width):
+            left += P[i]
+            right += P[n - 1 - i]
+        if left * dl > EDGE_MASS:
+            return x0, strain, t, h, steps, rejected, 1, rate_prev, h_prev
+        if right * dl > EDGE_MASS:
+            return x0, strain, t, h, steps, rejected, 2, rate_prev, h_prev
+    return x0, strain, t, h, steps, rejected, 0, rate_prev, h_prev
+
+
 # ------------------------------------------------------------------------- lattice
 
 
@@ -345,6 +560,8 @@ class Engine:
         self.steps = 0
         self.rejected = 0
         self._rate_prev = None
+        self._h_prev = 0.0
+        self.compiled = True  # False runs the numpy reference loop
 
     # the rate observables at the current state
     def observables(self, lat: Lattice) -> dict[str, float]:
@@ -374,9 +591,31 @@ class Engine:
         d = self.drive
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
+        elif self.model.well.kernel_id is not None and self.compiled:
+            self._moving_compiled(lat, t_end)
         else:
             self._moving(lat, t_end)
         lat.check_edges()
+
+    def _moving_compiled(self, lat: Lattice, t_end: float) -> None:
+        m, d, ctl = self.model, self.drive, self.controls
+        h_prev = self._h_prev
+        rate_prev = self._rate_prev if self._rate_prev is not None else 0.0
+        out = moving_loop(
+            lat.P, lat.x0, lat.anchor, lat.dl, lat.strain, lat.t, t_end, self.h,
+            ctl.rtol, ctl.h_max, d.kind, d.params, m.well.kernel_id, m.well.params,
+            m.l_y, m.l0, m.modulus, rate_prev, h_prev,
+        )  # fmt: skip
+        x0, strain, t, h, steps, rej, status, rate_prev, h_prev = out
+        lat.x0, lat.strain, lat.t = x0, strain, t
+        self.h, self._rate_prev, self._h_prev = h, rate_prev, h_prev
+        self.steps += steps
+        self.rejected += rej
+        if status == 3:
+            msg = "the step size underflowed; the state is not resolvable"
+            raise FloatingPointError(msg)
+        if status in (1, 2):
+            lat.check_edges()
 
     def _relax(self, lat: Lattice, t_end: float) -> None:
         r, q = node_arrays(self.model, lat.x, lat.dl)

@@ -19,6 +19,8 @@ from pde.solvers.base import SolverBase
 
 from .engine import Controls, Engine, Lattice
 
+TIME_RESOLUTION = 2e-9  # relative; see the note in the stepper
+
 PRESETS: dict[str, dict[str, float]] = {
     # step tolerances (L1 error per step of the trapezoidal companion) and grid
     # resolution: cells per l0 and per l_y; chosen on the measured Pareto front
@@ -129,6 +131,10 @@ class EPPLYSolver(SolverBase):
             field.data[:] = lat.on_grid()
             reported["data"] = field.data.copy()
             obs = engine.observables(lat)
+            # py-pde's controller compares interrupt times with 1e-6 * info["dt"]
+            # (1e-12 without it), below the float resolution at large times, so an
+            # interrupt at t_end = 1e5 would be missed: publish a relative resolution
+            self.info["dt"] = TIME_RESOLUTION * max(abs(t_end), 1e-300)
             self.info["steps"] = engine.steps
             self.info["rejected"] = engine.rejected
             self.info["observables"] = obs

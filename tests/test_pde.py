@@ -302,3 +302,67 @@ def test_relabelling_keeps_mass_that_leaves_the_grid():
         lat.shift(delta)
         assert lat.P.sum() == pytest.approx(20.0, rel=1e-15)
         assert abs(lat.x0 - lat.anchor) <= 0.05 + 1e-12
+
+
+@pytest.mark.parametrize(
+    "name, drive, T",
+    [
+        ("relax", ep.ShearRate(0.0), 2.0),
+        ("shear", ep.ShearRate(0.5), 2.0),
+        ("hold", ep.HoldStress(0.0), 1.0),
+        ("oscillation", ep.Oscillation(0.5, 2.0), 3.0),
+    ],
+)
+def test_engine_order(young_foam, name, drive, T):
+    """Fixed steps h = 0.2 ... 0.05 against h = 1e-4: the error (L1 of P, and the
+    strain) falls at the declared order engine.ORDER."""
+    grid = ep.make_grid((-6, 6), 600)
+    base = _lattice(ep.steady_state(young_foam, 0.01, grid).field)
+    base.shift(-E.stress(young_foam, base))
+
+    def run(h):
+        lat = base.copy()
+        E.Engine(young_foam, drive, E.Controls(rtol=1e300, h_max=h, h_first=h)).advance(
+            lat, T
+        )
+        return lat
+
+    ref = run(1e-4)
+    errs = []
+    for h in (0.2, 0.1, 0.05):
+        lat = run(h)
+        errs.append(
+            max(np.abs(lat.P - ref.P).sum() * lat.dl, abs(lat.strain - ref.strain))
+        )
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > E.ORDER[name] - 0.4), (errs, orders)
+
+
+@pytest.mark.parametrize(
+    "drive, T",
+    [
+        (ep.ShearRate(0.1), 20.0),
+        (ep.HoldStress(0.0), 1.0),
+        (ep.HoldStress(0.45), 10.0),
+        (ep.Oscillation(0.3, 1.0), 7.0),
+    ],
+    ids=str,
+)
+def test_compiled_loop_equals_numpy_loop(young_foam, drive, T):
+    """The compiled moving loop (built-in wells) against the numpy reference loop
+    (which plugin wells run): the same steps, and P, position and strain to
+    round-off."""
+    grid = ep.make_grid((-6, 8), 350)
+    out = []
+    for compiled in (True, False):
+        lat = _lattice(ep.steady_state(young_foam, 0.01, grid).field)
+        eng = E.Engine(young_foam, drive, E.Controls(rtol=1e-6))
+        eng.compiled = compiled
+        eng.advance(lat, T)
+        out.append((lat, eng.steps))
+    (a, na), (b, nb) = out
+    assert na == nb
+    assert np.max(np.abs(a.P - b.P)) < 1e-11
+    assert a.x0 == pytest.approx(b.x0, abs=1e-11) and a.strain == pytest.approx(
+        b.strain, abs=1e-11
+    )

@@ -64,6 +64,10 @@ class Well(ABC):
     symmetric: ClassVar[bool] = True
     """bool: whether r(-x) = r(x); the exact reading formula relies on it"""
 
+    kernel_id: ClassVar[int | None] = None
+    """int: the built-in compiled kernel of the engine (None: plugin wells run the
+    engine's numpy path)"""
+
     # -- to implement ---------------------------------------------------------------
     @abstractmethod
     def rate(self, x):

@@ -229,3 +229,75 @@ class Smoothed(Well):
     @property
     def jit_rate(self):
         return _smoothed_kernel
+
+
+# ------------------------------------------------ compiled kernels for the engine
+# The engine's compiled loop calls these by kind; each mirrors the numpy method of
+# its well (tests compare them), with l_y folded in: x is the local strain l.
+KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED = 0, 1, 2
+
+
+@nb.njit(cache=True)
+def kernel_rate(kind, p, ly, l):  # pragma: no cover - compiled
+    x = l / ly
+    if kind == KERNEL_POWER_LAW:
+        return _power_law_kernel(x, p)
+    if kind == KERNEL_TOP_HAT:
+        return _top_hat_kernel(x, p)
+    return _smoothed_kernel(x, p)
+
+
+@nb.njit(cache=True)
+def _power_piece(u, v, m):  # pragma: no cover - compiled
+    """(v^m - u^m)/m for 0 <= u, v, without cancellation."""
+    if u > 0.0 and abs(v - u) < 0.5 * u:
+        return u**m * math.expm1(m * math.log1p((v - u) / u)) / m
+    return (v**m - u**m) / m
+
+
+@nb.njit(cache=True)
+def _lncosh(z):  # pragma: no cover - compiled
+    az = abs(z)
+    return az + math.log1p(math.exp(-2.0 * az)) - math.log(2.0)
+
+
+@nb.njit(cache=True)
+def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
+    """The integral of r(l) dl from la to lb."""
+    a, b = la / ly, lb / ly
+    sign = 1.0
+    if b < a:
+        a, b = b, a
+        sign = -1.0
+    if kind == KERNEL_POWER_LAW:
+        nu, eps = p[0], p[1]
+        m = nu + 1.0
+        tot = eps * (b - a)
+        tot += _power_piece(max(a - 1.0, 0.0), max(b - 1.0, 0.0), m)
+        tot += _power_piece(max(-b - 1.0, 0.0), max(-a - 1.0, 0.0), m)
+    elif kind == KERNEL_TOP_HAT:
+        tau, eps = p[0], p[1]
+        outer = max(0.0, b - max(a, 1.0)) + max(0.0, min(b, -1.0) - a)
+        tot = eps * (b - a) + outer / tau
+    else:
+        w, tau, eps = p[0], p[1], p[2]
+        if b - a < 1e-2 * w:  # Gauss-Legendre (3 points) on the smooth rate
+            c, h = 0.5 * (a + b), 0.5 * (b - a)
+            g = 0.7745966692414834 * h
+            s = 5.0 * (_smoothed_kernel(c - g, p) + _smoothed_kernel(c + g, p))
+            s += 8.0 * _smoothed_kernel(c, p)
+            tot = s * h / 9.0
+        else:
+
+            def half(y):
+                return y + w * (_lncosh((y - 1.0) / w) - _lncosh(-1.0 / w))
+
+            hb = half(abs(b)) * (1.0 if b >= 0 else -1.0)
+            ha = half(abs(a)) * (1.0 if a >= 0 else -1.0)
+            tot = eps * (b - a) + (hb - ha) / (2.0 * tau)
+    return sign * ly * tot
+
+
+PowerLaw.kernel_id = KERNEL_POWER_LAW
+TopHat.kernel_id = KERNEL_TOP_HAT
+Smoothed.kernel_id = KERNEL_SMOOTHED

@@ -1,0 +1,352 @@
+"""The rheometer repertoire, composed from the typed steps.
+
+* :class:`ResidualStressProbe`: conditioning, training at zero stress, a step and
+  reading [Owens 2025, Fig. 1a];
+* :class:`StartUp`: start-up of steady shear, with the overshoot located;
+* :class:`FlowCurveSweep`: a time-stepped flow curve (up, down or both);
+* :class:`Creep`: a stress hold and its compliance;
+* :func:`relaxation_modulus`, :func:`saos`: the linear response of a state;
+* :class:`LAOS`: large-amplitude oscillation with stress waveforms and Lissajous
+  data.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from ..grid import scene_grid
+from ..model import EPPLY
+from ..steady import flow_curve
+from .result import Result
+from .runner import Protocol, initial_lattice
+from .steps import LOG, Hold, Oscillate, Record, Relax, Shear, StepStrain
+
+
+def _state_lattice(model, state, *, preset="default", grid=None):
+    """The exact lattice of `state` ("rest", "post_hop", a field or a Result)."""
+    if isinstance(state, Result):
+        return state.final
+    grid = grid if grid is not None else scene_grid(model, preset_name=preset)
+    return initial_lattice(model, state, grid)
+
+
+# -------------------------------------------------------- residual stress probe
+
+
+@dataclasses.dataclass(frozen=True)
+class ResidualStressProbe:
+    """The paper's Residual Stress Probe [Owens 2025, Fig. 1a].
+
+    Conditioning at `rate` until steady state, training at zero stress for
+    `t_train`, a step strain `step`, and reading (relaxation at zero rate) for
+    `t_read`. The sign of `rate` sets the notation: ``rate > 0`` is (+,+),
+    ``rate < 0`` is (-,+). ``rate = 0`` is (0,+): no conditioning and no training;
+    the probe starts from the fully relaxed state (P proportional to P0/r; P0
+    truncated to the well for eps = 0).
+
+    Args:
+        rate: the conditioning rate (model units)
+        t_train: the training time at zero stress
+        step: the step strain (positive is the + direction)
+        t_read: the reading time
+        reading: when to record during the reading (default: 20 per decade from 1e-3)
+        shortcut: condition by jumping to the exact steady state (True) or by
+            time-stepping until steady (False); the results agree (tested)
+    """
+
+    rate: float
+    t_train: float
+    step: float
+    t_read: float
+    reading: Record = LOG
+    shortcut: bool = True
+
+    @property
+    def notation(self) -> str:
+        sign = "+" if self.rate > 0 else "-" if self.rate < 0 else "0"
+        return f"({sign},{'+' if self.step >= 0 else '-'})"
+
+    @property
+    def protocol(self) -> Protocol:
+        steps = []
+        if self.rate != 0:
+            steps.append(Shear(self.rate, until_steady=True, shortcut=self.shortcut))
+            if self.t_train > 0:
+                steps.append(Hold(0.0, self.t_train))
+        steps.append(StepStrain(self.step))
+        steps.append(Relax(self.t_read, record=self.reading))
+        return Protocol(steps, initial="rest")
+
+    def run(self, model: EPPLY, **kwargs) -> Result:
+        """Run the probe; see :meth:`Protocol.run` for the options."""
+        return self.protocol.run(model, **kwargs)
+
+    def reading_stress(self, model: EPPLY, times, **kwargs) -> np.ndarray:
+        """The reading stress at `times` after the step, without time-stepping the
+        reading: the exact survivor sum over the state at the step (symmetric wells).
+        The fast path for fitting."""
+        times = np.asarray(times, float)
+        if not model.well.symmetric:
+            tab = self.run(model, **kwargs)
+            t, s = tab.reading()
+            return np.interp(times, t, s)
+        steps = self.protocol.steps[:-1]
+        lat = Protocol(steps, initial="rest").run(model, **kwargs).final
+        x, P, dl = lat.x, lat.P, lat.dl
+        r = model.rate(x)
+        decay = np.exp(-np.outer(times, r))
+        return model.modulus * decay @ (x * P) * dl
+
+
+# ------------------------------------------------------------------- start-up
+
+
+@dataclasses.dataclass(frozen=True)
+class StartUp:
+    """Start-up of steady shear at `rate` up to a total `strain`.
+
+    Args:
+        rate: the shear rate
+        strain: the total strain to shear to
+        initial: the starting state ("rest", "post_hop", a field or a Result)
+        points: the number of recorded points
+    """
+
+    rate: float
+    strain: float
+    initial: object = "rest"
+    points: int = 400
+
+    def run(self, model: EPPLY, **kwargs) -> Result:
+        duration = abs(self.strain / self.rate)
+        step = Shear(
+            self.rate, duration, record=Record(spacing="linear", points=self.points)
+        )
+        return Protocol([step], initial=self.initial).run(model, **kwargs)
+
+    @staticmethod
+    def overshoot(result: Result, model: EPPLY | None = None) -> dict[str, float]:
+        """Locate the stress maximum; compare with the exact steady stress."""
+        tab = result.step_table("shear")
+        strain = tab["strain"] - tab["strain"][0]
+        stress = tab["stress"] * np.sign(tab["shear_rate"][-1] or 1.0)
+        i = int(np.argmax(stress))
+        model = model or result.model
+        rate = float(tab["shear_rate"][-1])
+        steady = abs(float(flow_curve(model, [rate])[0])) if rate else float("nan")
+        return {
+            "strain_at_max": float(strain[i]),
+            "stress_max": float(stress[i]),
+            "stress_end": float(stress[-1]),
+            "stress_steady": steady,
+            "overshoot": float(stress[i] / steady - 1.0),
+        }
+
+
+# ---------------------------------------------------------- time-stepped flow curve
+
+
+@dataclasses.dataclass(frozen=True)
+class FlowCurveSweep:
+    """A flow curve measured like a rheometer: shear at each rate for a dwell.
+
+    Args:
+        rates: the rates, in the order of the up sweep (increasing magnitudes)
+        dwell_strain: the strain sheared at each rate (the dwell time is
+            dwell_strain/|rate|); or give `dwell_time`
+        dwell_time: the time per rate
+        direction: "up", "down" or "up-down"
+        initial: the starting state
+    """
+
+    rates: tuple[float, ...]
+    dwell_strain: float | None = 10.0
+    dwell_time: float | None = None
+    direction: str = "up"
+    initial: object = "rest"
+
+    def __post_init__(self):
+        if self.direction not in ("up", "down", "up-down"):
+            msg = f"direction={self.direction!r}: use 'up', 'down' or 'up-down'"
+            raise ValueError(msg)
+        if (self.dwell_strain is None) == (self.dwell_time is None):
+            msg = "give either dwell_strain or dwell_time"
+            raise ValueError(msg)
+        object.__setattr__(self, "rates", tuple(float(r) for r in self.rates))
+
+    def sequence(self) -> list[float]:
+        up = list(self.rates)
+        return {"up": up, "down": up[::-1], "up-down": up + up[::-1]}[self.direction]
+
+    def run(self, model: EPPLY, **kwargs) -> dict[str, np.ndarray]:
+        """Return the rates, the stress at the end of each dwell, the exact steady
+        stress, and the full :class:`Result`."""
+        seq = self.sequence()
+        steps = []
+        for r in seq:
+            d = (
+                self.dwell_time
+                if self.dwell_time is not None
+                else self.dwell_strain / abs(r)
+            )
+            steps.append(Shear(r, d, record=Record(spacing="linear", points=20)))
+        res = Protocol(steps, initial=self.initial).run(model, **kwargs)
+        end = np.array([res.step_table(i)["stress"][-1] for i in range(len(seq))])
+        return {
+            "shear_rate": np.array(seq),
+            "stress": end,
+            "exact": flow_curve(model, seq),
+            "result": res,
+        }
+
+
+# ---------------------------------------------------------------------- creep
+
+
+@dataclasses.dataclass(frozen=True)
+class Creep:
+    """Creep under a constant stress from a chosen state; J(t) = strain/stress."""
+
+    stress: float
+    duration: float
+    initial: object = "rest"
+    record: Record = LOG
+
+    def run(self, model: EPPLY, **kwargs) -> Result:
+        step = Hold(self.stress, self.duration, record=self.record)
+        return Protocol([step], initial=self.initial).run(model, **kwargs)
+
+    def compliance(self, result: Result) -> tuple[np.ndarray, np.ndarray]:
+        """(time since the load, J = creep strain / stress)."""
+        tab = result.step_table("hold")
+        strain = tab["strain"] - tab["strain"][0]
+        keep = tab["step_time"] > 0
+        return tab["step_time"][keep], strain[keep] / self.stress
+
+
+# ------------------------------------------------------------ linear response
+
+
+def _survivor_sum(model, lat, shift, kernel):
+    x = lat.x + shift
+    return model.modulus * kernel(x, model.rate(x)) @ lat.P * lat.dl
+
+
+def relaxation_modulus(
+    model: EPPLY, state="rest", times=None, *, strain=1e-6, **state_kw
+):
+    r"""The linear relaxation modulus :math:`G(t) = d\sigma(t)/d\gamma` of a state.
+
+    The response to a step :math:`\gamma` at zero rate is the exact survivor sum
+    :math:`\sigma_\gamma(t) = G\sum_i (x_i+\gamma)P_i e^{-r(x_i+\gamma)t}\Delta\ell`
+    (symmetric wells); G(t) is its central difference in :math:`\gamma`, minus
+    nothing else: reborn elements carry no stress. For a stationary state (the rest
+    state) this is the modulus of linear viscoelasticity.
+
+    Returns:
+        (times, G(t))
+    """
+    lat = _state_lattice(model, state, **state_kw)
+    times = np.logspace(-3, 5, 161) if times is None else np.asarray(times, float)
+
+    def kernel(x, r):
+        return x[None, :] * np.exp(-np.outer(times, r))
+
+    up = _survivor_sum(model, lat, strain, kernel)
+    down = _survivor_sum(model, lat, -strain, kernel)
+    return times, (up - down) / (2 * strain)
+
+
+def saos(model: EPPLY, omegas, state="rest", *, strain=1e-6, **state_kw):
+    r"""Storage and loss moduli :math:`G'(\omega), G''(\omega)` of a state.
+
+    From the exact relaxation modulus, :math:`G^*(\omega) = i\omega\int_0^\infty
+    G(t)e^{-i\omega t}dt`, evaluated in closed form: each survivor term
+    :math:`e^{-rt}` transforms to :math:`i\omega/(r + i\omega)`.
+
+    Returns:
+        (omegas, G', G'')
+    """
+    lat = _state_lattice(model, state, **state_kw)
+    w = np.asarray(omegas, float)
+    if np.any(w <= 0) or not np.all(np.isfinite(w)):
+        raise ValueError("omegas must be positive and finite")
+
+    def kernel(x, r):
+        iw = 1j * w[:, None]
+        return x[None, :] * iw / (r[None, :] + iw)
+
+    gstar = (
+        _survivor_sum(model, lat, strain, kernel)
+        - _survivor_sum(model, lat, -strain, kernel)
+    ) / (2 * strain)
+    return w, gstar.real, gstar.imag
+
+
+def moduli_from_waveform(t, strain, stress, omega):
+    """G', G'' (and the offset) by least squares of sigma = gamma0 (G' sin + G''
+    cos) + c over whole cycles of a strain waveform gamma0 sin(omega t)."""
+    t = np.asarray(t, float)
+    A = np.column_stack([np.sin(omega * t), np.cos(omega * t), np.ones_like(t)])
+    coef_strain = np.linalg.lstsq(A, np.asarray(strain, float), rcond=None)[0]
+    gamma0 = math.hypot(coef_strain[0], coef_strain[1])
+    phase = math.atan2(coef_strain[1], coef_strain[0])
+    A = np.column_stack(
+        [np.sin(omega * t + phase), np.cos(omega * t + phase), np.ones_like(t)]
+    )
+    coef = np.linalg.lstsq(A, np.asarray(stress, float), rcond=None)[0]
+    return coef[0] / gamma0, coef[1] / gamma0
+
+
+# ----------------------------------------------------------------------- LAOS
+
+
+@dataclasses.dataclass(frozen=True)
+class LAOS:
+    """Large-amplitude oscillatory shear from a chosen state.
+
+    Args:
+        amplitude: the strain amplitude
+        omega: the angular frequency
+        cycles: the number of cycles
+        initial: the starting state
+        points_per_cycle: recorded points per cycle
+    """
+
+    amplitude: float
+    omega: float
+    cycles: float = 10.0
+    initial: object = "rest"
+    points_per_cycle: int = 128
+
+    def run(self, model: EPPLY, **kwargs) -> Result:
+        rec = Record(
+            spacing="linear", points=int(round(self.points_per_cycle * self.cycles))
+        )
+        step = Oscillate(self.amplitude, self.omega, self.cycles, record=rec)
+        return Protocol([step], initial=self.initial).run(model, **kwargs)
+
+    def lissajous(self, result: Result, cycle: int = -1) -> dict[str, np.ndarray]:
+        """Strain, rate and stress over one cycle (default: the last), the
+        Lissajous-Bowditch data, with the odd harmonics of the stress."""
+        tab = result.step_table("oscillate")
+        period = 2 * math.pi / self.omega
+        k = int(self.cycles) + cycle if cycle < 0 else cycle
+        t = tab["step_time"]
+        sel = (t >= k * period - 1e-12) & (t <= (k + 1) * period + 1e-12)
+        ts = t[sel]
+        harmonics = {}
+        for n in (1, 3, 5):
+            c = np.trapezoid(tab["stress"][sel] * np.exp(-1j * n * self.omega * ts), ts)
+            harmonics[n] = 2 * abs(c) / period
+        return {
+            "time": ts,
+            "strain": tab["strain"][sel] - tab["strain"][0],
+            "shear_rate": tab["shear_rate"][sel],
+            "stress": tab["stress"][sel],
+            "I3/I1": harmonics[3] / harmonics[1] if harmonics[1] else float("nan"),
+            "I5/I1": harmonics[5] / harmonics[1] if harmonics[1] else float("nan"),
+        }

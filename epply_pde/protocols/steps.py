@@ -1,0 +1,363 @@
+"""The typed steps of a protocol. Each step knows how to apply itself to a run.
+
+Rate-controlled steps (:class:`Shear`, :class:`Relax`, :class:`Oscillate`) are
+explicit; the stress-controlled :class:`Hold` is implicit (the rate follows from the
+exact control law, :func:`epply_pde.drives.hold_rate`). :class:`StepStrain` is an
+instantaneous, exact shift of P. Times and rates are in model units; a
+:class:`~epply_pde.units.Scaling` converts physical ones.
+
+A step can also be written as a short string, parsed by :func:`parse_step`:
+
+    "shear at 0.01 until steady"      "shear at -0.01 for 100"
+    "hold stress 0 for 1"             "step 0.01"
+    "relax for 1e4"                   "oscillate 0.01 at 2 for 10 cycles"
+
+Options (recording, tolerances) are keyword arguments of the step classes, never
+more grammar.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+
+import numpy as np
+
+from ..drives import HoldStress, Oscillation, ShearRate
+from ..wells import check_parameter
+
+
+def _finite(name, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        msg = f"{name}={value!r} is not a number"
+        raise ValueError(msg) from None
+    if not math.isfinite(v):
+        msg = f"{name}={value!r} is not finite; give a finite number"
+        raise ValueError(msg)
+    return v
+
+
+@dataclasses.dataclass(frozen=True)
+class Record:
+    """When a step records its observables (and kymograph frames).
+
+    Args:
+        spacing: ``"log"`` (geometric in the time since the step start) or
+            ``"linear"``
+        points: the number of points (per decade for log spacing)
+        first: the first recorded time after the step start (log spacing)
+        times: explicit times since the step start (override the above)
+    """
+
+    spacing: str = "log"
+    points: int = 20
+    first: float | None = None
+    times: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        if self.spacing not in ("log", "linear"):
+            msg = f"spacing={self.spacing!r}: use 'log' or 'linear'"
+            raise ValueError(msg)
+        if int(self.points) < 1:
+            msg = f"points={self.points!r} must be a positive integer"
+            raise ValueError(msg)
+        if self.times is not None:
+            t = np.asarray(self.times, float)
+            if t.ndim != 1 or not np.all(np.isfinite(t)) or np.any(t < 0):
+                msg = "record times must be finite, non-negative numbers"
+                raise ValueError(msg)
+            if np.any(np.diff(t) <= 0):
+                msg = "record times must be strictly increasing"
+                raise ValueError(msg)
+            object.__setattr__(self, "times", tuple(t.tolist()))
+
+    def offsets(self, duration: float) -> np.ndarray:
+        """Recording times relative to the step start, from 0 to `duration`."""
+        if self.times is not None:
+            t = np.asarray(self.times)
+            if t.size and t[-1] > duration * (1 + 1e-12):
+                msg = (
+                    f"record time {t[-1]:g} lies beyond the step duration {duration:g}"
+                )
+                raise ValueError(msg)
+            return np.unique(np.concatenate([[0.0], t, [duration]]))
+        if self.spacing == "linear":
+            return np.linspace(0.0, duration, int(self.points) + 1)
+        first = self.first if self.first is not None else min(1e-3, duration / 10)
+        first = min(first, duration)
+        n = max(2, int(math.ceil(self.points * math.log10(duration / first))) + 1)
+        return np.concatenate([[0.0], np.geomspace(first, duration, n)])
+
+
+LOG = Record()
+
+
+class Step:
+    """Base class of protocol steps."""
+
+    #: the label used in results and plots
+    kind: str = "step"
+
+    def apply(self, run) -> None:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    # what the scene needs, for sizing the grid
+    def rates(self) -> list[float]:
+        return []
+
+    def strain_bounds(self) -> tuple[float, float]:
+        return (0.0, 0.0)
+
+    @property
+    def label(self) -> str:
+        return self.kind
+
+
+@dataclasses.dataclass(frozen=True)
+class Shear(Step):
+    """Shear at a constant rate, for a duration or until steady.
+
+    Args:
+        rate: the shear rate (either sign)
+        duration: how long to shear (model time); ``None`` with `until_steady`
+        until_steady: shear until the steady state is reached
+        shortcut: with `until_steady`, jump straight to the exact steady state
+            (:func:`~epply_pde.steady_state`); otherwise time-step until the stress
+            and yield rate change by less than `steady_tol` over a unit strain
+        steady_tol: relative change that counts as steady (time-stepped)
+        record: when to record
+    """
+
+    rate: float
+    duration: float | None = None
+    until_steady: bool = False
+    shortcut: bool = True
+    steady_tol: float = 1e-9
+    record: Record = Record(spacing="linear", points=100)
+
+    kind = "shear"
+
+    def __post_init__(self):
+        object.__setattr__(self, "rate", _finite("rate", self.rate))
+        if self.until_steady == (self.duration is not None):
+            msg = "give Shear either a duration or until_steady=True (not both)"
+            raise ValueError(msg)
+        if self.duration is not None:
+            d = check_parameter("duration", self.duration, strict=True)
+            object.__setattr__(self, "duration", d)
+        if self.until_steady and self.rate == 0:
+            msg = "Shear(rate=0, until_steady=True): the rest state is rest_state()"
+            raise ValueError(msg)
+        check_parameter("steady_tol", self.steady_tol, strict=True)
+
+    def apply(self, run) -> None:
+        if self.until_steady:
+            if self.shortcut:
+                run.jump_to_steady_state(self.rate)
+            else:
+                run.shear_until_steady(self.rate, self.steady_tol)
+        else:
+            run.evolve(ShearRate(self.rate), self.duration, self.record)
+
+    def rates(self):
+        return [self.rate]
+
+    def strain_bounds(self):
+        if self.duration is None:
+            return (0.0, 0.0)
+        s = self.rate * self.duration
+        return (min(0.0, s), max(0.0, s))
+
+    @property
+    def label(self):
+        how = "until steady" if self.until_steady else f"for {self.duration:g}"
+        return f"shear at {self.rate:g} {how}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Hold(Step):
+    """Hold the stress at `stress` for `duration`: creep, or at 0 *training*.
+
+    At the start the stress jumps to the target through an elastic strain step of
+    (stress - sigma_now)/G; then the rate follows the exact control law. The strain
+    recorded during the hold is the creep (or recovery) strain.
+    """
+
+    stress: float
+    duration: float
+    record: Record = LOG
+
+    kind = "hold"
+
+    def __post_init__(self):
+        object.__setattr__(self, "stress", _finite("stress", self.stress))
+        d = check_parameter("duration", self.duration, strict=True)
+        object.__setattr__(self, "duration", d)
+
+    def apply(self, run) -> None:
+        run.elastic_jump_to(self.stress)
+        run.evolve(HoldStress(self.stress), self.duration, self.record)
+
+    @property
+    def label(self):
+        return f"hold stress {self.stress:g} for {self.duration:g}"
+
+
+@dataclasses.dataclass(frozen=True)
+class StepStrain(Step):
+    """An instantaneous strain step: P shifts exactly by `strain` (any size)."""
+
+    strain: float
+
+    kind = "step"
+
+    def __post_init__(self):
+        object.__setattr__(self, "strain", _finite("strain", self.strain))
+
+    def apply(self, run) -> None:
+        run.strain_step(self.strain)
+
+    def strain_bounds(self):
+        return (min(0.0, self.strain), max(0.0, self.strain))
+
+    @property
+    def label(self):
+        return f"step {self.strain:g}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Relax(Step):
+    """Hold the strain (zero rate) for `duration`: stress relaxation, *reading*.
+
+    Cost grows like log(duration): steps grow geometrically. For a symmetric well the
+    stress is the exact survivor sum G * int l P(l, t0) exp(-r(l)(t - t0)) dl,
+    because elements reborn at zero rate are symmetric and carry no stress.
+    """
+
+    duration: float
+    record: Record = LOG
+
+    kind = "relax"
+
+    def __post_init__(self):
+        d = check_parameter("duration", self.duration, strict=True)
+        object.__setattr__(self, "duration", d)
+
+    def apply(self, run) -> None:
+        run.evolve(ShearRate(0.0), self.duration, self.record)
+
+    @property
+    def label(self):
+        return f"relax for {self.duration:g}"
+
+
+@dataclasses.dataclass(frozen=True)
+class Oscillate(Step):
+    """Strain-controlled oscillation gamma = amplitude sin(omega t) for `cycles`.
+
+    Serves SAOS, LAOS and oscillatory annealing of the P(l) tails.
+    """
+
+    amplitude: float
+    omega: float
+    cycles: float = 10.0
+    phase: float = 0.0
+    record: Record | None = None
+
+    kind = "oscillate"
+
+    def __post_init__(self):
+        object.__setattr__(
+            self, "amplitude", check_parameter("amplitude", self.amplitude)
+        )
+        object.__setattr__(
+            self, "omega", check_parameter("omega", self.omega, strict=True)
+        )
+        c = check_parameter("cycles", self.cycles, strict=True)
+        object.__setattr__(self, "cycles", c)
+        object.__setattr__(self, "phase", _finite("phase", self.phase))
+
+    @property
+    def duration(self) -> float:
+        return 2 * math.pi * self.cycles / self.omega
+
+    def apply(self, run) -> None:
+        rec = self.record or Record(
+            spacing="linear", points=max(1, int(round(64 * self.cycles)))
+        )
+        run.evolve(
+            Oscillation(self.amplitude, self.omega, phase=self.phase, t0=run.t),
+            self.duration,
+            rec,
+        )
+
+    def rates(self):
+        return [self.amplitude * self.omega] if self.amplitude > 0 else []
+
+    def strain_bounds(self):
+        return (-self.amplitude, self.amplitude)
+
+    @property
+    def label(self):
+        return (
+            f"oscillate {self.amplitude:g} at {self.omega:g} for {self.cycles:g} cycles"
+        )
+
+
+# --------------------------------------------------------------------- the grammar
+
+_NUM = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
+_GRAMMAR = [
+    (
+        re.compile(rf"shear at {_NUM} until steady"),
+        lambda m, kw: Shear(float(m[1]), until_steady=True, **kw),
+    ),
+    (
+        re.compile(rf"shear at {_NUM} for {_NUM}"),
+        lambda m, kw: Shear(float(m[1]), float(m[2]), **kw),
+    ),
+    (
+        re.compile(rf"hold stress {_NUM} for {_NUM}"),
+        lambda m, kw: Hold(float(m[1]), float(m[2]), **kw),
+    ),
+    (re.compile(rf"step {_NUM}"), lambda m, kw: StepStrain(float(m[1]), **kw)),
+    (re.compile(rf"relax for {_NUM}"), lambda m, kw: Relax(float(m[1]), **kw)),
+    (
+        re.compile(rf"oscillate {_NUM} at {_NUM} for {_NUM} cycles?"),
+        lambda m, kw: Oscillate(float(m[1]), float(m[2]), float(m[3]), **kw),
+    ),
+]
+FORMS = (
+    "shear at RATE until steady",
+    "shear at RATE for TIME",
+    "hold stress STRESS for TIME",
+    "step STRAIN",
+    "relax for TIME",
+    "oscillate AMPLITUDE at OMEGA for N cycles",
+)
+
+
+def parse_step(text: str, **options) -> Step:
+    """Parse one step from the tiny grammar; `options` go to the step's class.
+
+    Raises:
+        ValueError: for text that matches no form (the message lists the forms)
+    """
+    if isinstance(text, Step):
+        if options:
+            msg = "options can only be given with a step string"
+            raise ValueError(msg)
+        return text
+    if not isinstance(text, str):
+        msg = f"a step must be a Step or a string, not {type(text).__name__}"
+        raise TypeError(msg)
+    s = " ".join(text.strip().lower().split())
+    for pattern, make in _GRAMMAR:
+        m = pattern.fullmatch(s)
+        if m:
+            return make(m, options)
+    msg = f"cannot read step {text!r}; the forms are: " + "; ".join(FORMS)
+    raise ValueError(msg)

@@ -1,0 +1,184 @@
+"""py-pde trackers for EP-PLY runs: stress records, kymographs and live plots.
+
+All are ordinary :class:`pde.trackers.base.TrackerBase` subclasses, usable in any
+``EPPLYPDE.solve(..., tracker=[...])``. With the ``"epply"`` solver the observables
+come from its exact internal state; with py-pde's own solvers they are computed from
+the field (and the strain from the PDE's post-step hook).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+from pde.storage import FileStorage, MemoryStorage
+from pde.storage.base import StorageTracker
+from pde.trackers.base import TrackerBase
+from pde.trackers.interrupts import FixedInterrupts
+
+from . import observables as obs
+
+COLUMNS = ("time", "strain", "stress", "shear_rate", "yield_rate", "mass")
+UNITS = {
+    "time": "model time",
+    "step_time": "model time",
+    "strain": "strain (units of the strain scale)",
+    "stress": "stress (units of G times the strain scale)",
+    "shear_rate": "1 / model time",
+    "yield_rate": "1 / model time",
+    "mass": "1",
+}
+
+
+def log_interrupts(t_min: float, t_max: float, per_decade: int = 20, *, start=0.0):
+    """Interrupts at `start` and at geometrically spaced times `start + t` with
+    `t` from `t_min` to `t_max` (`per_decade` per factor 10)."""
+    if not (0 < t_min < t_max) or not math.isfinite(t_max):
+        msg = f"need 0 < t_min < t_max, got t_min={t_min!r}, t_max={t_max!r}"
+        raise ValueError(msg)
+    n = max(2, int(math.ceil(per_decade * math.log10(t_max / t_min))) + 1)
+    return FixedInterrupts(
+        np.concatenate([[start], start + np.geomspace(t_min, t_max, n)])
+    )
+
+
+class StressTracker(TrackerBase):
+    """Record time, strain, stress, shear rate, yield rate Y and mass.
+
+    Args:
+        pde: the :class:`~epply_pde.EPPLYPDE` being solved
+        interrupts: when to record (py-pde interrupt data, or
+            :func:`log_interrupts` for geometric spacing over many decades)
+
+    Attributes:
+        rows (list[dict]): one dict per recorded time, keys :data:`COLUMNS`
+    """
+
+    def __init__(self, pde, interrupts=1):
+        super().__init__(interrupts=interrupts)
+        self.pde = pde
+        self.rows: list[dict[str, float]] = []
+        self._info: dict = {}
+
+    def initialize(self, field, info=None) -> float:
+        self._info = (info or {}).get("solver", {})
+        return super().initialize(field, info)
+
+    def _strain(self, t: float) -> float:
+        data = self._info.get("post_step_data")
+        drive = self.pde.drive
+        if not drive.stress_controlled:
+            return drive.strain(self.pde.t_start, t)
+        return float(data[0]) if data is not None else 0.0
+
+    def handle(self, field, t: float) -> None:
+        exact = self._info.get("observables")
+        if exact is not None and exact["time"] == t:
+            self.rows.append(dict(exact))
+            return
+        model = self.pde.model
+        self.rows.append(
+            {
+                "time": float(t),
+                "strain": self._strain(t),
+                "stress": obs.stress(field, model),
+                "shear_rate": float(self.pde.shear_rate(field, t)),
+                "yield_rate": obs.yield_rate(field, model),
+                "mass": obs.mass(field),
+            }
+        )
+
+    def table(self) -> dict[str, np.ndarray]:
+        """The records as named columns."""
+        return {c: np.array([r[c] for r in self.rows]) for c in COLUMNS}
+
+
+class StreamingFileStorage(FileStorage):
+    """A :class:`~pde.storage.FileStorage` that closes the HDF5 file after every
+    frame, so that the file is complete after any interruption and frames stream to
+    disk. Works around py-pde 0.59, whose ``end_writing`` writes attributes to the
+    already closed file when ``keep_opened=False``."""
+
+    def __init__(self, filename, **kwargs):
+        kwargs.setdefault("keep_opened", False)
+        super().__init__(filename, **kwargs)
+
+    def end_writing(self) -> None:
+        if self._is_writing and not self.keep_opened and self._file is None:
+            self._open("appending")
+        super().end_writing()
+
+
+def kymograph_tracker(interrupts, path=None, *, compression=True) -> StorageTracker:
+    """A tracker storing P(l, t) frames in py-pde storage.
+
+    Args:
+        interrupts: when to store a frame
+        path: an HDF5 file for a :class:`~pde.storage.FileStorage`, closed after
+            every frame so that an interrupted run keeps what it recorded and frames
+            stream to disk instead of accumulating in memory; ``None`` keeps frames in
+            a :class:`~pde.storage.MemoryStorage`
+    """
+    if path is None:
+        storage = MemoryStorage()
+    else:
+        storage = StreamingFileStorage(path, compression=compression)
+    return StorageTracker(storage, interrupts=interrupts)
+
+
+def log_time_derivative(times, frames) -> np.ndarray:
+    """dP/d ln t of stored frames (times > 0), by second-order finite differences."""
+    times = np.asarray(times, float)
+    if np.any(times <= 0):
+        msg = "d/d ln t needs positive times; measure time from the step start"
+        raise ValueError(msg)
+    return np.gradient(np.asarray(frames), np.log(times), axis=0)
+
+
+class LivePlotTracker(TrackerBase):
+    """Write a live figure to an image file during a run: the stress against log time
+    beside the current P(l).
+
+    The file is replaced atomically, so an image viewer never sees half a file.
+
+    Args:
+        stress_tracker: the :class:`StressTracker` whose records to draw
+        path: the image file (PNG, SVG or PDF)
+        interrupts: when to redraw (default: every 2 s of wall time)
+        t_origin: times are drawn relative to this (e.g. the step start)
+    """
+
+    def __init__(
+        self, stress_tracker: StressTracker, path, interrupts="0:02", t_origin=0.0
+    ):
+        super().__init__(interrupts=interrupts)
+        self.source = stress_tracker
+        self.path = path
+        self.t_origin = float(t_origin)
+        self.frames_written = 0
+        self._last = -math.inf
+
+    def handle(self, field, t: float) -> None:
+        from .io import save_figure
+        from .plotting import _pyplot
+
+        plt = _pyplot()
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(8, 3.2), layout="constrained")
+        rows = self.source.rows
+        if rows:
+            tt = np.array([r["time"] for r in rows]) - self.t_origin
+            ss = np.array([r["stress"] for r in rows])
+            keep = tt > 0
+            ax1.semilogx(tt[keep], ss[keep], "-")
+        ax1.set_xlabel("time since start")
+        ax1.set_ylabel("stress")
+        x = field.grid.cell_coords[:, 0]
+        ax2.plot(x, field.data)
+        ax2.set_xlabel("local strain l")
+        ax2.set_ylabel("P(l)")
+        ax2.set_title(f"t = {t:.4g}")
+        save_figure(fig, self.path)
+        plt.close(fig)
+        self.frames_written += 1
+        self._last = _time.monotonic()

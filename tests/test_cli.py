@@ -1,0 +1,209 @@
+"""The epply command line: outputs, and one-line errors for bad input."""
+
+import numpy as np
+import pytest
+
+import epply_pde as ep
+from epply_pde.cli import main
+
+FOAM = ["--well", "power_law", "--nu", "2", "--eps", "0.007", "--l0", "0.8"]
+
+
+def run(capsys, *args):
+    code = main([str(a) for a in args])
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_flow_curve(tmp_path, capsys):
+    csv = tmp_path / "fc.csv"
+    code, out, err = run(
+        capsys, "flow-curve", "--well", "power_law", "--nu", 2, "--eps", 0,
+        "--l0", 0.65, "--rates", 1e-3, 1, 100, "--csv", csv, "--plot", tmp_path / "fc.png",
+    )  # fmt: skip
+    assert code == 0 and err == ""
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    header = csv.read_text().splitlines()[0]
+    assert header == "shear_rate,stress"
+    model = ep.EPPLY.from_params("power_law", nu=2, l0=0.65)
+    assert np.allclose(data[:, 1], ep.flow_curve(model, data[:, 0]), rtol=1e-11)
+    assert (tmp_path / "fc.png").exists()
+
+
+def test_rsp_requested_times(tmp_path, capsys):
+    csv = tmp_path / "rsp.csv"
+    code, out, _ = run(
+        capsys, "rsp", *FOAM, "--rate", 0.01, "--t-train", 1, "--step", 0.01,
+        "--t-read", 1e4, "--times", 1, 10, 100, 1000, "--csv", csv,
+    )  # fmt: skip
+    assert code == 0 and "(+,+) probe" in out
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert np.allclose(data[:, 0], [1, 10, 100, 1000])
+    model = ep.EPPLY.from_params("power_law", nu=2, eps=0.007, l0=0.8)
+    probe = ep.protocols.ResidualStressProbe(0.01, 1, 0.01, 1e4)
+    assert np.allclose(data[:, 1], probe.reading_stress(model, data[:, 0]), rtol=1e-10)
+
+
+def test_rsp_rest_start_and_well_without_nu(tmp_path, capsys):
+    code, out, _ = run(
+        capsys, "rsp", "--well", "top_hat", "--l0", 0.3, "--rate", 0, "--t-train", 0,
+        "--step", 0.1, "--t-read", 100, "--csv", tmp_path / "r.csv", "--plot",
+        tmp_path / "r.png", "--kymograph", tmp_path / "k.png",
+    )  # fmt: skip
+    assert code == 0 and "(0,+)" in out
+    assert (tmp_path / "k.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    "sub, extra",
+    [
+        ("startup", ["--rate", 0.1, "--strain", 5]),
+        ("creep", ["--stress", 0.2, "--duration", 10]),
+        ("saos", ["--omegas", 0.01, 1, 100]),
+        ("laos", ["--amplitude", 1, "--omega", 1, "--cycles", 2]),
+    ],
+)
+def test_other_protocols(tmp_path, capsys, sub, extra):
+    csv = tmp_path / f"{sub}.csv"
+    code, out, err = run(
+        capsys, sub, *FOAM, *extra, "--csv", csv, "--plot", tmp_path / "p.png"
+    )
+    assert code == 0, err
+    assert len(csv.read_text().splitlines()) > 2
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ["flow-curve", "--well", "nope", "--l0", 1, "--rates", 1],
+            "unknown well 'nope'",
+        ),
+        (["flow-curve", "--nu", -1, "--l0", 1, "--rates", 1], "nu=-1"),
+        (["flow-curve", "--nu", "nan", "--l0", 1, "--rates", 1], "not finite"),
+        (["flow-curve", "--l0", -0.5, "--rates", 1], "l0=-0.5"),
+        (["flow-curve", "--l0", 0.5, "--rates", 0], "must not contain 0"),
+        (["flow-curve", "--l0", "x", "--rates", 1], "invalid float"),
+        (
+            ["flow-curve", "--well", "top_hat", "--nu", 2, "--l0", 1, "--rates", 1],
+            "--nu does not apply",
+        ),
+        (
+            [
+                "rsp",
+                *FOAM,
+                "--rate",
+                0.01,
+                "--t-train",
+                1,
+                "--step",
+                0.01,
+                "--t-read",
+                0,
+            ],
+            "--t-read",
+        ),
+        (
+            [
+                "rsp",
+                *FOAM,
+                "--rate",
+                0.01,
+                "--t-train",
+                -1,
+                "--step",
+                0.01,
+                "--t-read",
+                1,
+            ],
+            "--t-train",
+        ),
+        (
+            [
+                "rsp",
+                *FOAM,
+                "--rate",
+                "inf",
+                "--t-train",
+                1,
+                "--step",
+                0.01,
+                "--t-read",
+                1,
+            ],
+            "finite",
+        ),
+        (
+            [
+                "rsp",
+                *FOAM,
+                "--rate",
+                0.01,
+                "--t-train",
+                1,
+                "--step",
+                0.01,
+                "--t-read",
+                10,
+                "--times",
+                5,
+                2,
+            ],
+            "increasing",
+        ),
+        (
+            [
+                "rsp",
+                *FOAM,
+                "--rate",
+                0.01,
+                "--t-train",
+                1,
+                "--step",
+                0.01,
+                "--t-read",
+                10,
+                "--times",
+                50,
+            ],
+            "beyond",
+        ),
+        (
+            [
+                "rsp",
+                *FOAM,
+                "--rate",
+                0.01,
+                "--t-train",
+                1,
+                "--step",
+                0.01,
+                "--t-read",
+                10,
+                "--preset",
+                "quick",
+            ],
+            "unknown preset",
+        ),
+        (["startup", *FOAM, "--rate", 0, "--strain", 1], "--rate"),
+        (["laos", *FOAM, "--amplitude", 1, "--omega", -1], "--omega"),
+    ],
+)
+def test_bad_input_is_one_line(tmp_path, capsys, args, message):
+    code, out, err = run(capsys, *args, "--csv", tmp_path / "o.csv")
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in err
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_existing_output_needs_force(tmp_path, capsys):
+    csv = tmp_path / "fc.csv"
+    csv.write_text("precious\n")
+    code, _, err = run(capsys, "flow-curve", "--l0", 0.5, "--rates", 1, "--csv", csv)
+    assert code == 2 and "--force" in err
+    assert csv.read_text() == "precious\n"
+    code, _, _ = run(
+        capsys, "flow-curve", "--l0", 0.5, "--rates", 1, "--csv", csv, "--force"
+    )
+    assert code == 0 and csv.read_text().startswith("shear_rate,stress")

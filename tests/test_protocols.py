@@ -1,0 +1,281 @@
+"""Protocols: steps, the residual stress probe and the rheometer repertoire."""
+
+import math
+
+import numpy as np
+import pytest
+
+import epply_pde as ep
+from epply_pde.protocols import (
+    LAOS,
+    Creep,
+    FlowCurveSweep,
+    Hold,
+    Oscillate,
+    Protocol,
+    Record,
+    Relax,
+    ResidualStressProbe,
+    Shear,
+    StartUp,
+    StepStrain,
+    moduli_from_waveform,
+    parse_step,
+    relaxation_modulus,
+    saos,
+)
+
+
+@pytest.fixture
+def old_foam():
+    """Fig. 4b: nu = 2, eps = 5e-4, l0 = 0.35."""
+    return ep.EPPLY.from_params("power_law", nu=2, eps=5e-4, l0=0.35)
+
+
+def test_grammar():
+    assert parse_step("shear at 0.01 until steady") == Shear(0.01, until_steady=True)
+    assert parse_step("Shear at -1e-2 for 100") == Shear(-0.01, 100.0)
+    assert parse_step("hold stress 0 for 1") == Hold(0.0, 1.0)
+    assert parse_step("step 1e-4") == StepStrain(1e-4)
+    assert parse_step("relax  for 1e4") == Relax(1e4)
+    assert parse_step("oscillate 0.01 at 2 for 10 cycles") == Oscillate(0.01, 2.0, 10.0)
+    rec = Record(points=5)
+    assert parse_step("relax for 10", record=rec).record == rec
+    with pytest.raises(ValueError, match="the forms are"):
+        parse_step("wait 10 seconds")
+    with pytest.raises(ValueError, match="duration"):
+        parse_step("relax for 0")
+    with pytest.raises(ValueError, match="either a duration"):
+        Shear(0.1)
+
+
+def test_record_times():
+    off = Record(points=10, first=0.01).offsets(100.0)
+    assert off[0] == 0 and off[-1] == pytest.approx(100.0)
+    assert np.allclose(np.diff(np.log10(off[1:])), 0.1)
+    with pytest.raises(ValueError, match="increasing"):
+        Record(times=(1.0, 0.5))
+    with pytest.raises(ValueError, match="beyond"):
+        Record(times=(1.0, 50.0)).offsets(10.0)
+
+
+def test_probe_invariants(young_foam):
+    """Mass 1 to round-off throughout, |sigma| < 1e-10 in training while the strain
+    recovers, and the step raises sigma by exactly G * step."""
+    model = young_foam.replace(modulus=2.5)
+    res = ResidualStressProbe(0.01, 1.0, 1e-4, 1e3).run(model)
+    assert np.max(np.abs(res["mass"] - 1)) < 1e-12
+    hold = res.step_table("hold")
+    assert np.max(np.abs(hold["stress"])) < 1e-10
+    assert np.all(np.diff(hold["strain"][1:]) < 0)  # recovery continues
+    before = hold["stress"][-1]
+    after = res.step_table("step")["stress"][0]
+    assert after - before == pytest.approx(2.5 * 1e-4, abs=1e-14)
+
+
+@pytest.mark.parametrize("step", [1e-4, 3.3e-3, 0.37])
+def test_step_is_exact_for_any_size(carbopol, step):
+    grid = ep.make_grid((-7, 7), 1400)  # dl = 1e-2: 1e-4 is a hundredth of a cell
+    res = Protocol(["shear at 0.1 until steady", f"step {step}"]).run(
+        carbopol, grid=grid
+    )
+    s = res["stress"]
+    assert s[-1] - s[-2] == pytest.approx(step, abs=1e-14)
+
+
+def test_shortcut_equals_time_stepped_conditioning(young_foam):
+    """Jumping to the exact steady state or shearing until steady: same reading.
+
+    They differ by the grid's discretisation (the lattice's own steady state against
+    the sampled continuum one): measured 2.8e-6 at the default spacing 1/60 and
+    2.2e-9 at 1/120, so the test uses the finer grid."""
+    kw = dict(preset="default", rtol=1e-7, cells_per_l0=24, cells_per_ly=120)
+    times = np.logspace(-2, 3, 11)
+    fast = ResidualStressProbe(0.1, 1.0, 0.01, 1e3).reading_stress(
+        young_foam, times, **kw
+    )
+    slow = ResidualStressProbe(0.1, 1.0, 0.01, 1e3, shortcut=False).run(
+        young_foam, **kw
+    )
+    t, s = slow.reading()
+    assert np.allclose(np.interp(times, t, s), fast, rtol=0, atol=2e-8)
+
+
+def test_directionality(old_foam):
+    """(+,+) rises, (-,+) dips below zero and returns, (0,+) decays monotonically."""
+    read = Record(first=1e-3, points=10)
+    pp = ResidualStressProbe(0.01, 1.0, 0.003, 1e5, reading=read).run(old_foam)
+    mp = ResidualStressProbe(-0.01, 1.0, 0.003, 1e5, reading=read).run(old_foam)
+    zp = ResidualStressProbe(0.0, 1.0, 0.003, 1e5, reading=read).run(old_foam)
+    t, s = pp.reading()
+    assert s.max() > 3 * s[0]  # the anomalous rise
+    assert abs(s[-1]) < 1e-6
+    t, s = mp.reading()
+    assert s[0] > 0 and s.min() < -0.5 * s[0] and abs(s[-1]) < 1e-6
+    t, s = zp.reading()
+    assert np.all(np.diff(s) <= 1e-15) and abs(s[-1]) < 1e-6
+    assert zp.info["widened"] == [] and len(zp.steps) == 2  # no conditioning, training
+
+
+def test_reading_fast_path_equals_full_run(young_foam):
+    probe = ResidualStressProbe(0.01, 1.0, 0.01, 1e4)
+    res = probe.run(young_foam)
+    t, s = res.reading()
+    assert np.allclose(probe.reading_stress(young_foam, t), s, rtol=1e-13, atol=1e-16)
+
+
+def test_reading_cost_is_logarithmic(old_foam):
+    runs = [ResidualStressProbe(0.01, 1.0, 0.03, t).run(old_foam) for t in (1e4, 1e5)]
+    steps = [r._step("relax").solver_steps for r in runs]
+    assert steps[1] < 1.3 * steps[0]
+
+
+def test_probe_converges_under_refinement(young_foam):
+    """Grid refinement: the reading error against a 256-cells-per-l0 reference falls
+    at a fitted order above 2.5 (measured 3.6; single pairs scatter because the
+    lattice offset relative to the well edges changes with the spacing)."""
+    times = np.logspace(-2, 3, 11)
+    probe = ResidualStressProbe(0.01, 1.0, 0.01, 1e3)
+
+    def read(c):
+        kw = dict(cells_per_l0=c, cells_per_ly=5 * c, rtol=1e-9)
+        return probe.reading_stress(young_foam, times, **kw)
+
+    ref = read(256)
+    cells = np.array([8, 12, 16, 24, 32, 48, 64])
+    errs = np.array([np.max(np.abs(read(c) - ref)) for c in cells])
+    order = -np.polyfit(np.log(cells), np.log(errs), 1)[0]
+    assert order > 2.5, (errs, order)
+    assert errs[-1] < 1e-8
+
+
+def test_probe_converges_in_time(young_foam):
+    """At a fixed grid the time error is below 1e-8 even at the loosest tolerance
+    (the order in the step size is measured in test_pde.py::test_engine_order)."""
+    times = np.logspace(-2, 3, 11)
+    probe = ResidualStressProbe(0.01, 1.0, 0.01, 1e3)
+    ref = probe.reading_stress(young_foam, times, rtol=1e-11)
+    errs = [
+        np.max(np.abs(probe.reading_stress(young_foam, times, rtol=tol) - ref))
+        for tol in (1e-3, 1e-5, 1e-7)
+    ]
+    assert max(errs) < 1e-8, errs
+
+
+def test_startup_is_elastic_at_small_strain(carbopol):
+    res = StartUp(1.0, 0.02, points=40).run(carbopol)
+    tab = res.step_table("shear")
+    strain = tab["strain"] - tab["strain"][0]
+    slope = np.polyfit(strain[:5], tab["stress"][:5], 1)[0]
+    assert slope == pytest.approx(carbopol.modulus, rel=1e-6)
+
+
+def test_startup_reaches_the_exact_steady_state(carbopol):
+    res = StartUp(0.1, 20.0).run(carbopol, rtol=1e-7)
+    o = StartUp.overshoot(res)
+    assert o["stress_end"] == pytest.approx(o["stress_steady"], rel=1e-5)
+    assert 0 < o["strain_at_max"] < 3 and o["overshoot"] > 0
+
+
+def test_time_stepped_flow_curve_matches_exact(carbopol):
+    sweep = FlowCurveSweep((0.01, 0.1, 1.0), dwell_strain=30.0, direction="up-down")
+    out = sweep.run(carbopol, rtol=1e-7)
+    assert np.allclose(out["stress"], out["exact"], rtol=2e-5)
+
+
+def test_creep_below_and_above_yield(carbopol):
+    sy = ep.analytic.yield_stress(carbopol.l0)
+    below = Creep(0.5 * sy, 1e3).run(carbopol)
+    above = Creep(1.5 * sy, 1e3).run(carbopol)
+    t, J = Creep(0.5 * sy, 1e3).compliance(below)
+    assert J[-1] < 2.0  # arrested: bounded strain
+    t2, J2 = Creep(1.5 * sy, 1e3).compliance(above)
+    assert J2[-1] > 50 * J[-1]  # flows
+    assert np.max(np.abs(above.step_table("hold")["stress"] - 1.5 * sy)) < 1e-10
+
+
+def test_saos_identity_with_relaxation_modulus():
+    """G*(w) = i w int G(t) e^{-i w t} dt: closed form, quadrature of G(t), and a
+    time-stepped small-amplitude oscillation (independent) agree."""
+    model = ep.EPPLY.from_params("power_law", nu=2, eps=0.05, l0=0.65)
+    w = 0.5
+    _, g1, g2 = saos(model, [w])
+    t, G = relaxation_modulus(model, times=np.geomspace(1e-6, 2e3, 20001))
+    integrand = G * np.exp(-1j * w * t)
+    gstar = 1j * w * (np.trapezoid(integrand, t) + G[0] * t[0])
+    assert gstar.real == pytest.approx(g1[0], rel=1e-5)
+    assert gstar.imag == pytest.approx(g2[0], rel=1e-5)
+    gamma0, cycles = 1e-4, 40
+    res = Protocol([Oscillate(gamma0, w, cycles)]).run(model, rtol=1e-8)
+    tab = res.step_table("oscillate")
+    period = 2 * math.pi / w
+    last = tab["step_time"] >= (cycles - 2) * period
+    G1, G2 = moduli_from_waveform(
+        tab["step_time"][last],
+        tab["strain"][last] - tab["strain"][0],
+        tab["stress"][last],
+        w,
+    )
+    assert G1 == pytest.approx(g1[0], rel=1e-3)
+    assert G2 == pytest.approx(g2[0], rel=1e-3)
+
+
+def test_saos_limits():
+    """Elastic at high frequency (G' -> G); viscous at low (G'' -> eta0 w)."""
+    model = ep.EPPLY.from_params("power_law", nu=2, eps=0.05, l0=0.65)
+    w, g1, g2 = saos(model, [1e-5, 1e4])
+    assert g1[1] == pytest.approx(model.modulus, rel=1e-3)
+    eta0 = g2[0] / w[0]
+    low_rate = 1e-7
+    assert eta0 == pytest.approx(
+        ep.steady_state(model, low_rate).stress / low_rate, rel=1e-3
+    )
+
+
+def test_laos_lissajous(carbopol):
+    laos = LAOS(2.0, 0.5, cycles=3)
+    res = laos.run(carbopol)
+    lj = laos.lissajous(res)
+    assert lj["strain"].max() == pytest.approx(2.0, rel=1e-2)
+    assert 0.01 < lj["I3/I1"] < 0.5  # non-linear: odd harmonics
+    small = LAOS(1e-3, 0.5, cycles=3)
+    assert small.lissajous(small.run(carbopol))["I3/I1"] < 1e-3
+
+
+def test_result_outputs(tmp_path, young_foam):
+    res = ResidualStressProbe(0.01, 1.0, 0.01, 100).run(young_foam, kymograph="memory")
+    res.to_csv(tmp_path / "all.csv")
+    res.to_csv(tmp_path / "reading.csv", step="relax", columns=["step_time", "stress"])
+    lines = (tmp_path / "reading.csv").read_text().splitlines()
+    assert lines[0] == "step_time,stress" and len(lines) == len(res.reading()[0]) + 2
+    res.plot(tmp_path / "plot.png")
+    res.plot_snapshots(tmp_path / "snap.png")
+    for q in ("P", "dlnt", "yielding"):
+        res.kymograph(tmp_path / f"k_{q}.png", quantity=q)
+    assert all((tmp_path / f).stat().st_size > 1000 for f in ("plot.png", "k_P.png"))
+    with pytest.raises(KeyError, match="columns are"):
+        res["nope"]
+    with pytest.raises(KeyError, match="steps are"):
+        res.step_table("oscillate")
+
+
+def test_bad_protocols(young_foam):
+    with pytest.raises(ValueError, match="at least one"):
+        Protocol([])
+    with pytest.raises(ValueError, match="initial"):
+        Protocol(["relax for 1"], initial="cold")
+    with pytest.raises(ValueError, match="unknown preset"):
+        Protocol(["relax for 1"]).run(young_foam, preset="sloppy")
+    with pytest.raises(ValueError, match="rtol"):
+        Protocol(["relax for 1"]).run(young_foam, rtol=-1)
+    with pytest.raises(TypeError, match="EPPLY"):
+        Protocol(["relax for 1"]).run("foam")
+
+
+def test_domain_widens_automatically(carbopol):
+    """A creep above yield flows into tails the initial grid did not foresee."""
+    grid = ep.make_grid((-4.5, 4.5), 450)
+    res = Protocol(["hold stress 1.2 for 200"]).run(carbopol, grid=grid)
+    assert res.info["widened"], res.info
+    assert res.info["cells"] > 450
+    assert abs(res["mass"][-1] - 1) < 1e-12

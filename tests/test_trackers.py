@@ -1,0 +1,99 @@
+"""py-pde trackers for EP-PLY runs, in plain solve() calls."""
+
+import h5py
+import numpy as np
+import pytest
+from pde.storage import FileStorage
+from pde.trackers.base import TrackerBase
+
+import epply_pde as ep
+from epply_pde import trackers as T
+
+
+def _setup(model, drive):
+    grid = ep.make_grid((-6, 6), 300)
+    state = ep.steady_state(model, 0.01, grid).field
+    return ep.EPPLYPDE(model, drive), state
+
+
+@pytest.mark.parametrize("solver", ["epply", "euler"])
+def test_stress_tracker_in_any_solve(young_foam, solver):
+    eq, state = _setup(young_foam, 0.0)
+    state.data[:] = np.roll(state.data, -25)  # shifted left: P will creep back
+    sigma0 = ep.observables.stress(state, young_foam)
+    eq = ep.EPPLYPDE(young_foam, ep.HoldStress(sigma0))
+    interrupts = T.log_interrupts(1e-3, 1.0, per_decade=5)
+    st = T.StressTracker(eq, interrupts)
+    kw = {"dt": 1e-4, "backend": "numba"} if solver == "euler" else {}
+    eq.solve(state, t_range=1.0, solver=solver, tracker=[st], **kw)
+    tab = st.table()
+    assert list(tab) == list(T.COLUMNS)
+    assert len(tab["time"]) == 17 and tab["time"][0] == 0
+    assert np.max(np.abs(tab["mass"] - 1)) < 1e-10
+    # the hold keeps the stress where it started, the strain records the recovery
+    assert np.max(np.abs(tab["stress"] - tab["stress"][0])) < 1e-8
+    assert tab["strain"][-1] < tab["strain"][1] < 0 or solver == "euler"
+
+
+def test_geometric_interrupts_span_eight_decades(young_foam):
+    eq, state = _setup(young_foam, 0.0)
+    st = T.StressTracker(eq, T.log_interrupts(1e-3, 1e5, per_decade=4))
+    eq.solve(state, t_range=1e5, solver="epply", tracker=[st])
+    t = st.table()["time"]
+    assert t[1] == pytest.approx(1e-3) and t[-1] == pytest.approx(1e5)
+    assert np.allclose(np.diff(np.log10(t[1:])), 0.25)
+
+
+def test_kymograph_streams_to_hdf5_and_survives_interruption(tmp_path, young_foam):
+    eq, state = _setup(young_foam, 0.0)
+    path = tmp_path / "kymo.h5"
+
+    class Stop(TrackerBase):
+        def handle(self, field, t):
+            if t >= 10:
+                raise KeyboardInterrupt  # a user pressing Ctrl-C
+
+    times = T.log_interrupts(1e-3, 1e3, per_decade=10)
+    kt = T.kymograph_tracker(times, path)
+    eq.solve(state, t_range=1e3, solver="epply", tracker=[kt, Stop(interrupts=times)])
+    # frames up to the interruption are on disk, in a file that opens cleanly
+    with h5py.File(path, "r") as f:
+        n = f["data"].shape[0]
+        assert n == 42 and f["data"].shape[1] == 300
+    back = FileStorage(path, write_mode="readonly")
+    assert len(back) == 42 and back.times[-1] == pytest.approx(10.0)
+    assert isinstance(kt.storage.data, h5py.Dataset)  # not an in-memory array
+
+
+def test_log_time_derivative():
+    t = np.geomspace(1e-2, 1e2, 41)
+    frames = np.outer(np.log(t) ** 2, np.ones(3))
+    d = T.log_time_derivative(t, frames)
+    assert np.allclose(d[1:-1, 0], 2 * np.log(t[1:-1]), atol=1e-12)
+    with pytest.raises(ValueError, match="positive"):
+        T.log_time_derivative(np.array([0.0, 1.0]), frames[:2])
+
+
+def test_live_plot_writes_files(tmp_path, young_foam):
+    eq, state = _setup(young_foam, 0.0)
+    st = T.StressTracker(eq, T.log_interrupts(1e-2, 100, per_decade=3))
+    live = T.LivePlotTracker(
+        st, tmp_path / "live.png", interrupts=T.log_interrupts(1e-1, 100, 1)
+    )
+    eq.solve(state, t_range=100, solver="epply", tracker=[st, live])
+    assert live.frames_written == 5
+    assert (tmp_path / "live.png").stat().st_size > 5000
+    assert not list(tmp_path.glob(".live.png*"))  # no half-written temporaries
+
+
+def test_protocol_kymograph_file(tmp_path, young_foam):
+    from epply_pde.protocols import ResidualStressProbe
+
+    res = ResidualStressProbe(0.01, 1.0, 0.01, 100).run(
+        young_foam, kymograph=str(tmp_path / "k.h5")
+    )
+    files = sorted(p.name for p in tmp_path.glob("k_step*.h5"))
+    assert files == ["k_step1.h5", "k_step3.h5"]  # the hold and the reading
+    t, x, P = res.kymograph_data("relax")
+    assert P.shape == (len(t), len(x))
+    assert np.allclose(P.sum(axis=1) * (x[1] - x[0]), 1.0, atol=1e-12)
