@@ -19,7 +19,8 @@ def test_flow_curve(tmp_path, capsys):
     csv = tmp_path / "fc.csv"
     code, out, err = run(
         capsys, "flow-curve", "--well", "power_law", "--nu", 2, "--eps", 0,
-        "--l0", 0.65, "--rates", 1e-3, 1, 100, "--csv", csv, "--plot", tmp_path / "fc.png",
+        "--l0", 0.65, "--rates", 1e-3, 1, 100, "--csv", csv,
+        "--plot", tmp_path / "fc.png",
     )  # fmt: skip
     assert code == 0 and err == ""
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
