@@ -17,6 +17,10 @@ from .wells import available_wells, well_parameters
 
 WELL_OPTIONS = ("nu", "eps", "tau", "width")
 
+# modules that add subcommands: each defines add_commands(subparsers, cli), where
+# `cli` is this module (for the shared helpers such as add_model_options)
+EXTENSIONS = ("epply_pde.scenes", "epply_pde.fitting")
+
 
 class CLIError(Exception):
     """An input error reported as one line."""
@@ -378,7 +382,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cycles", type=float, default=10.0)
     _add_run_options(p)
     p.set_defaults(func=cmd_laos)
+
+    import importlib
+
+    for name in EXTENSIONS:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as err:
+            if err.name != name:
+                raise
+            continue  # not written yet
+        module.add_commands(sub, sys.modules[__name__])
     return parser
+
+
+# public names of the shared helpers, for the extension modules
+add_model_options = _add_model_options
+add_run_options = _add_run_options
+run_kwargs = _run_kwargs
+check_outputs = _check_outputs
 
 
 def main(argv=None) -> int:

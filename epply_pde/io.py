@@ -15,6 +15,12 @@ import tempfile
 from pathlib import Path
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 class OutputExistsError(FileExistsError):
     """The output exists and overwriting was not allowed."""
 
@@ -52,6 +58,7 @@ def atomic_path(path, *, force: bool = True, suffix: str | None = None):
     os.close(fd)
     try:
         yield Path(tmp)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give normal modes
         os.replace(tmp, p)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

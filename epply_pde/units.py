@@ -1,0 +1,183 @@
+"""Physical units: the map between model units and seconds, pascals and strain.
+
+The paper [Owens 2025] collapses flow curves by the Herschel-Bulkley (HB) rate
+:math:`\\dot\\gamma^* = (\\sigma_y/k)^{1/n}` and the yield stress, and takes
+:math:`\\tau_0 = 1/\\dot\\gamma^*` as the time scale. A :class:`Scaling` holds
+
+* ``tau0`` [s]: the physical duration of one model time unit;
+* ``stress_scale`` [Pa]: the physical stress of one model stress unit;
+* ``strain_scale``: the physical strain of one model strain unit (the paper compares
+  strains one to one, ``strain_scale = 1``; a choice it leaves open).
+
+:meth:`Scaling.from_flow_curves` derives ``tau0`` and ``stress_scale`` by matching
+the HB fits of a model flow curve and a measured one: equal :math:`\\sigma/\\sigma_y`
+at equal :math:`\\dot\\gamma/\\dot\\gamma^*`. This gives
+:math:`\\tau_0 = s\\,\\dot\\gamma^*_{model}/\\hat{\\dot\\gamma}^*` and
+:math:`\\sigma_{scale} = \\hat\\sigma_y/\\sigma_{y,model}`; it reduces to the paper's
+:math:`\\tau_0 = 1/\\hat{\\dot\\gamma}^*` only if the model's own
+:math:`\\dot\\gamma^*` is 1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .wells import check_parameter
+
+# the scales the paper's parameter table gives [Owens 2025, SI table]
+TAU0_FOAM = 22.0  # s
+TAU0_CARBOPOL = 44.0  # s
+
+
+@dataclasses.dataclass(frozen=True)
+class HBFit:
+    """A Herschel-Bulkley fit sigma = sigma_y + k gdot^n, with 1-sigma errors."""
+
+    sigma_y: float
+    k: float
+    n: float
+    errors: tuple[float, float, float] = (math.nan, math.nan, math.nan)
+    rms_log_residual: float = math.nan
+
+    @property
+    def rate_scale(self) -> float:
+        """:math:`\\dot\\gamma^* = (\\sigma_y/k)^{1/n}`, the HB characteristic rate."""
+        return (self.sigma_y / self.k) ** (1.0 / self.n)
+
+    def __call__(self, rates):
+        return self.sigma_y + self.k * np.asarray(rates, float) ** self.n
+
+
+def fit_herschel_bulkley(rates, stress, *, n_bounds=(0.05, 1.5)) -> HBFit:
+    """Fit HB to a flow curve by least squares in log stress.
+
+    Args:
+        rates, stress: positive shear rates and stresses (any consistent units)
+        n_bounds: the admissible range of the index n
+
+    Raises:
+        ValueError: for fewer than 3 points, or non-positive or non-finite values
+    """
+    from scipy.optimize import least_squares
+
+    g = np.asarray(rates, float)
+    s = np.asarray(stress, float)
+    if g.shape != s.shape or g.ndim != 1 or len(g) < 3:
+        raise ValueError("need at least 3 (rate, stress) pairs of equal length")
+    if not (np.all(np.isfinite(g)) and np.all(np.isfinite(s))):
+        raise ValueError("rates and stresses must be finite")
+    if np.any(g <= 0) or np.any(s <= 0):
+        raise ValueError("HB fits need positive rates and stresses")
+    ls = np.log(s)
+
+    def resid(p):
+        sy, k, n = np.exp(p[0]), np.exp(p[1]), p[2]
+        return np.log(sy + k * g**n) - ls
+
+    best = None
+    for n0 in (0.3, 0.5, 0.8):
+        sy0 = max(0.5 * s.min(), 1e-300)
+        k0 = max((s.max() - sy0) / g.max() ** n0, 1e-300)
+        p0 = [math.log(sy0), math.log(k0), n0]
+        sol = least_squares(
+            resid,
+            p0,
+            bounds=([-np.inf, -np.inf, n_bounds[0]], [np.inf, np.inf, n_bounds[1]]),
+            x_scale="jac",
+        )
+        if best is None or sol.cost < best.cost:
+            best = sol
+    p = best.x
+    dof = max(1, len(g) - 3)
+    r = best.fun
+    try:
+        cov = np.linalg.inv(best.jac.T @ best.jac) * (r @ r / dof)
+        err = np.sqrt(np.diag(cov))
+    except np.linalg.LinAlgError:
+        err = np.full(3, math.nan)
+    sy, k = math.exp(p[0]), math.exp(p[1])
+    return HBFit(
+        sigma_y=sy,
+        k=k,
+        n=float(p[2]),
+        errors=(sy * err[0], k * err[1], float(err[2])),
+        rms_log_residual=float(np.sqrt(np.mean(r**2))),
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Scaling:
+    """Physical scales of the model units.
+
+    Args:
+        tau0: seconds per model time unit
+        stress_scale: pascals per model stress unit
+        strain_scale: physical strain per model strain unit
+    """
+
+    tau0: float = 1.0
+    stress_scale: float = 1.0
+    strain_scale: float = 1.0
+
+    def __post_init__(self):
+        for name in ("tau0", "stress_scale", "strain_scale"):
+            v = check_parameter(name, getattr(self, name), strict=True)
+            object.__setattr__(self, name, v)
+
+    @classmethod
+    def from_yield_stress(cls, model_sigma_y, sigma_y_pa, tau0, strain_scale=1.0):
+        """Scales from a physical yield stress [Pa] matched to the model's, and tau0."""
+        return cls(
+            tau0=tau0,
+            stress_scale=sigma_y_pa / model_sigma_y,
+            strain_scale=strain_scale,
+        )
+
+    @classmethod
+    def from_flow_curves(
+        cls, model_rates, model_stress, rates_per_s, stress_pa, *, strain_scale=1.0
+    ):
+        """Match the HB fits of a model flow curve and a measured one (see module)."""
+        m = fit_herschel_bulkley(model_rates, model_stress)
+        d = fit_herschel_bulkley(rates_per_s, stress_pa)
+        tau0 = strain_scale * m.rate_scale / d.rate_scale
+        return cls(
+            tau0=tau0, stress_scale=d.sigma_y / m.sigma_y, strain_scale=strain_scale
+        )
+
+    # conversions (vectorised)
+    def time_s(self, t_model):
+        return np.asarray(t_model, float) * self.tau0
+
+    def time_model(self, t_s):
+        return np.asarray(t_s, float) / self.tau0
+
+    def stress_pa(self, s_model):
+        return np.asarray(s_model, float) * self.stress_scale
+
+    def stress_model(self, s_pa):
+        return np.asarray(s_pa, float) / self.stress_scale
+
+    def strain(self, g_model):
+        return np.asarray(g_model, float) * self.strain_scale
+
+    def strain_model(self, g):
+        return np.asarray(g, float) / self.strain_scale
+
+    def rate_per_s(self, rate_model):
+        return np.asarray(rate_model, float) * self.strain_scale / self.tau0
+
+    def rate_model(self, rate_per_s):
+        return np.asarray(rate_per_s, float) * self.tau0 / self.strain_scale
+
+    def viscosity_pa_s(self, eta_model):
+        """Model viscosity (stress * time / strain) in Pa s."""
+        return (
+            np.asarray(eta_model, float)
+            * self.stress_scale
+            * self.tau0
+            / self.strain_scale
+        )
