@@ -215,30 +215,30 @@ def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl):  # pragma: no cover
 
 @nb.njit(cache=True)
 def _relabel(P, x0, anchor, dl):  # pragma: no cover - compiled
-    """Relabel the nodes so that x0 stays within dl/2 of anchor (in place)."""
-    k = int(round((x0 - anchor) / dl))
+    """Relabel the nodes so that x0 stays within dl/2 of anchor (in place).
+
+    Mass that would leave the grid is kept in the outermost cell. Written with plain
+    loops: numba compiles ``round`` and array methods here ten times slower.
+    """
+    k = int(math.floor((x0 - anchor) / dl + 0.5))
     if k == 0:
         return x0
     n = P.shape[0]
-    new = np.zeros(n)
     if k > 0:
-        if k < n:
-            for i in range(n - k):
-                new[i + k] = P[i]
-            for i in range(n - k, n):
-                new[n - 1] += P[i]
-        else:
-            new[n - 1] = P.sum()
+        edge = 0.0
+        for i in range(max(n - k, 0), n):
+            edge += P[i]
+        for i in range(n - 1, -1, -1):
+            P[i] = P[i - k] if i - k >= 0 else 0.0
+        P[n - 1] += edge
     else:
         k2 = -k
-        if k2 < n:
-            for i in range(k2, n):
-                new[i - k2] = P[i]
-            for i in range(k2):
-                new[0] += P[i]
-        else:
-            new[0] = P.sum()
-    P[:] = new
+        edge = 0.0
+        for i in range(min(k2, n)):
+            edge += P[i]
+        for i in range(n):
+            P[i] = P[i + k2] if i + k2 < n else 0.0
+        P[0] += edge
     return x0 - k * dl
 
 

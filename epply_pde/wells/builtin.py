@@ -288,12 +288,13 @@ def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
             s += 8.0 * _smoothed_kernel(c, p)
             tot = s * h / 9.0
         else:
-
-            def half(y):
-                return y + w * (_lncosh((y - 1.0) / w) - _lncosh(-1.0 / w))
-
-            hb = half(abs(b)) * (1.0 if b >= 0 else -1.0)
-            ha = half(abs(a)) * (1.0 if a >= 0 else -1.0)
+            base = _lncosh(-1.0 / w)
+            hb = abs(b) + w * (_lncosh((abs(b) - 1.0) / w) - base)
+            ha = abs(a) + w * (_lncosh((abs(a) - 1.0) / w) - base)
+            if b < 0:
+                hb = -hb
+            if a < 0:
+                ha = -ha
             tot = eps * (b - a) + (hb - ha) / (2.0 * tau)
     return sign * ly * tot
 
