@@ -43,13 +43,28 @@ SLOW_DECAY = 200.0  # least decay across a slow-manifold panel (keeps the series
 RATIO = 1.5  # largest rate ratio across a panel (unless it barely decays)
 SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond this * l0
 TAIL_DECAY = 50.0  # e-folds of decay beyond the source that the march covers
-N_GL = 8
+# Gauss-Legendre orders of the resolved panels and the errors they gave against the
+# independent references (tests/reference.py): 8 points 2e-15, 6 points 1.5e-12,
+# 5 points 8e-10 (relative, worst case over power-law and top-hat wells)
+GL_ORDERS = {8: 1e-14, 6: 1e-11, 5: 1e-8}
 N_CHEB = 16
 MAX_SERIES = 14
 
-_GL_U, _GL_W = np.polynomial.legendre.leggauss(N_GL)
-_GL_U = 0.5 * (_GL_U + 1.0)
-_GL_W = 0.5 * _GL_W
+
+def _gauss(n):
+    u, w = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (u + 1.0), 0.5 * w
+
+
+_GL = {n: _gauss(n) for n in GL_ORDERS}
+
+
+def _gl_order(rtol: float) -> int:
+    """The cheapest rule whose measured error is below `rtol`."""
+    for n in sorted(GL_ORDERS):
+        if GL_ORDERS[n] <= rtol:
+            return n
+    return max(GL_ORDERS)
 
 
 def _chebyshev(n: int):
@@ -218,11 +233,12 @@ class _Problem:
 # ---------------------------------------------------------------- panel quantities
 
 
-def _resolved(prob: _Problem, a, b):
+def _resolved(prob: _Problem, a, b, gl):
     """Panel terms (E, J, H0, H1, I0, I1) of resolved panels by Gauss-Legendre."""
+    gl_u, gl_w = gl
     width = (b - a)[:, None]
-    s = a[:, None] + width * _GL_U  # (P, m)
-    w = width * _GL_W
+    s = a[:, None] + width * gl_u  # (P, m)
+    w = width * gl_w
     ks = prob.dK(a[:, None], s)  # decay from a to s_j
     kb = prob.dK(a, b)
     fs = prob.f(s)
@@ -231,8 +247,8 @@ def _resolved(prob: _Problem, a, b):
     H0 = np.sum(w * e_s, axis=1)
     H1 = np.sum(w * s * e_s, axis=1)
     # J at the nodes: inner rule on [a, s_j]
-    inner_w = (s - a[:, None])[:, :, None] * _GL_W  # (P, m, m)
-    inner_s = a[:, None, None] + (s - a[:, None])[:, :, None] * _GL_U
+    inner_w = (s - a[:, None])[:, :, None] * gl_w  # (P, m, m)
+    inner_s = a[:, None, None] + (s - a[:, None])[:, :, None] * gl_u
     inner_k = prob.dK(a[:, None, None], inner_s)
     Js = np.sum(inner_w * np.exp(-(ks[:, :, None] - inner_k)) * prob.f(inner_s), axis=2)
     I0 = np.sum(w * Js, axis=1)
@@ -310,7 +326,8 @@ def _march(E, J, H0, H1, I0, I1):  # pragma: no cover - compiled
 class _Solution:
     """The marched solution of one rate, able to evaluate Q anywhere."""
 
-    def __init__(self, model: EPPLY, shear_rate: float):
+    def __init__(self, model: EPPLY, shear_rate: float, rtol: float = 1e-14):
+        self.gl = _GL[_gl_order(rtol)]
         prob = _Problem(model, shear_rate)
         edges, slow = prob.panels()
         a, b = edges[:-1], edges[1:]
@@ -320,7 +337,7 @@ class _Solution:
         res = ~slow
         if np.any(res):
             E[res], J[res], H0[res], H1[res], I0[res], I1[res] = _resolved(
-                prob, a[res], b[res]
+                prob, a[res], b[res], self.gl
             )
         if np.any(slow):
             out = _slow(prob, a[slow], b[slow])
@@ -361,11 +378,12 @@ class _Solution:
         rs = ii[~slow]
         if rs.size:
             pa, xr = xa[~slow], x[rs]
+            gl_u, gl_w = self.gl
             width = (xr - pa)[:, None]
-            s = pa[:, None] + width * _GL_U
+            s = pa[:, None] + width * gl_u
             kx = prob.dK(pa, xr)
             ks = prob.dK(pa[:, None], s)
-            part = np.sum(width * _GL_W * np.exp(-(kx[:, None] - ks)) * prob.f(s), 1)
+            part = np.sum(width * gl_w * np.exp(-(kx[:, None] - ks)) * prob.f(s), 1)
             out[rs] = qa[~slow] * np.exp(-kx) + part
         ss = ii[slow]
         if ss.size:
@@ -403,7 +421,9 @@ def _check_rate(shear_rate) -> float:
     return g
 
 
-def steady_state(model: EPPLY, shear_rate: float, grid=None) -> SteadyState:
+def steady_state(
+    model: EPPLY, shear_rate: float, grid=None, *, rtol=1e-14
+) -> SteadyState:
     """Return the exact steady state at a constant shear rate.
 
     Args:
@@ -411,6 +431,8 @@ def steady_state(model: EPPLY, shear_rate: float, grid=None) -> SteadyState:
         shear_rate: the imposed rate (either sign, not zero)
         grid: an optional 1D :class:`~pde.CartesianGrid`; P is then sampled at its
             cells and normalised on them
+        rtol: the relative accuracy asked for; it picks the quadrature order (see
+            :data:`GL_ORDERS`: round-off by default, 1e-11 and 1e-8 are faster)
 
     Returns:
         :class:`SteadyState` with the continuum stress and yield rate, and P on the
@@ -421,7 +443,7 @@ def steady_state(model: EPPLY, shear_rate: float, grid=None) -> SteadyState:
     if not model.well.symmetric and g < 0:
         msg = "negative rates need a symmetric well (mirror symmetry is used)"
         raise NotImplementedError(msg)
-    sol = _Solution(model, abs(g))
+    sol = _Solution(model, abs(g), rtol)
     Y, sigma = sol.yield_rate, sign * sol.stress
     if grid is None:
         return SteadyState(g, sigma, Y)
@@ -437,10 +459,10 @@ def steady_state(model: EPPLY, shear_rate: float, grid=None) -> SteadyState:
     return SteadyState(g, sigma, Y, field, mass_defect=abs(1.0 - mass))
 
 
-def flow_curve(model: EPPLY, shear_rates) -> np.ndarray:
-    """Return the steady stress at each rate (exact; a few ms per rate)."""
+def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-10) -> np.ndarray:
+    """Return the steady stress at each rate (exact to `rtol`; a few ms per rate)."""
     rates = np.atleast_1d(np.asarray(shear_rates, float))
-    return np.array([steady_state(model, g).stress for g in rates])
+    return np.array([steady_state(model, g, rtol=rtol).stress for g in rates])
 
 
 def rest_state(model: EPPLY, grid: CartesianGrid) -> ScalarField:

@@ -302,3 +302,17 @@ def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
 PowerLaw.kernel_id = KERNEL_POWER_LAW
 TopHat.kernel_id = KERNEL_TOP_HAT
 Smoothed.kernel_id = KERNEL_SMOOTHED
+
+
+@nb.njit(cache=True)
+def kernel_rate_array(kind, p, ly, l, out):  # pragma: no cover - compiled
+    """kernel_rate over a flat array."""
+    for i in range(l.shape[0]):
+        out[i] = kernel_rate(kind, p, ly, l[i])
+
+
+@nb.njit(cache=True)
+def kernel_integral_array(kind, p, ly, a, b, out):  # pragma: no cover - compiled
+    """kernel_integral over flat arrays."""
+    for i in range(a.shape[0]):
+        out[i] = kernel_integral(kind, p, ly, a[i], b[i])
