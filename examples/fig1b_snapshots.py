@@ -133,19 +133,20 @@ def main(out, fast=False):
     # the step
     before = snaps[f"before step {STEP:g}"]
     after = snaps[f"after step {STEP:g}"]
-    dP = after.P - before.P
+    # the nodes move with the material (exact shift): compare on the same strains
+    dP = np.interp(before.x, after.x, after.P, left=0.0, right=0.0) - before.P
     for row in (0, 1):
         ax = axes[row, 2]
         ax.plot(before.x, before.P, color="0.6", lw=1.0, label="before the step")
         ax.plot(after.x, after.P, "k--", lw=1.0, label="after the step")
     twin = axes[0, 2].twinx()
-    twin.plot(after.x, dP, color="C3", lw=1.2)
+    twin.plot(before.x, dP, color="C3", lw=1.2)
     twin.set_ylabel(r"$P_{after}-P_{before}$", color="C3")
     twin.tick_params(axis="y", colors="C3")
     lim = 1.1 * np.max(np.abs(dP))
     twin.set_ylim(-lim, lim)
     axes[0, 2].plot([], [], color="C3", label=r"$P_{after}-P_{before}$ (right)")
-    xs, ps = thin(after.x, dP)
+    xs, ps = thin(before.x, dP)
     tab.add("step", "difference", xs, ps)
     axes[0, 2].set_title(rf"step $\gamma_{{step}}$ = {STEP:.0%}: P shifts by {STEP:g}")
 

@@ -41,6 +41,7 @@ from _common import (
 NAME = "fig1d_reading"
 FIGURE = "Fig. 1d"
 STEPS = (0.001, 0.003, 0.01, 0.03, 0.1, 0.3)
+FAST_STEPS = (0.003, 0.01, 0.3)
 ALT_RATE = 0.1
 
 
@@ -49,7 +50,7 @@ def main(out, fast=False):
     out = output_folder(out)
     mat = MATERIALS["young_foam"]
     t = times_s(0.1, 1e5, 6 if fast else 25)
-    steps = STEPS[1::2] if fast else STEPS
+    steps = FAST_STEPS if fast else STEPS
     main_curves = readings(mat, steps, t, fast=fast)
     alt_curves = readings(mat, steps, t, rate=ALT_RATE, fast=fast)
     scan = np.geomspace(1e-3, 0.5, 6 if fast else 24)

@@ -172,9 +172,9 @@ def main(out, fast=False):
     # (e), (f): the open choices
     variants = [(s, CONDITIONING_RATE) for s in (ALT_STEPS[0], STEP, ALT_STEPS[1])]
     variants.append((STEP, ALT_RATE))
-    l0_scan = np.array(L0S[::2] if fast else L0S)
+    l0_scan = np.array((0.3, 1.0) if fast else L0S)
     eps_scan = np.array(
-        (1e-4, 1e-2) if fast else (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
+        (1e-3, 1e-1) if fast else (1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1)
     )
     for axis, letter, scan, make, xlabel in (
         (ex, "e", l0_scan, lambda v: base.replace(l0=v), r"$\ell_0/\ell_y$"),
