@@ -1,0 +1,677 @@
+"""Sweeps: a scene evaluated over a grid of parameters, through any Executor.
+
+:func:`sweep` takes a scene (file, preset name or :class:`~epply_pde.scenes.Scene`)
+and a grid, and evaluates every point with :func:`evaluate_point` on a
+:class:`concurrent.futures.Executor`: local processes by default, a Dask cluster
+with ``dask.distributed.Client(...).get_executor()`` unchanged, or none (serial).
+The points run wherever the executor puts them; only the calling process writes
+files, so a cluster needs no shared file system.
+
+What is swept. The grid names are
+
+* material parameters, in model units: the well's (``nu``, ``eps``, ``tau``,
+  ``width``, ...), ``l0``, ``l_y``, ``modulus``;
+* the physical scales: ``tau0`` [s], ``sigma_y`` [Pa] (or ``stress_scale`` [Pa],
+  whichever the scene gives), ``strain_scale``;
+* for a residual stress probe protocol (conditioning until steady, training at zero
+  stress, a step, reading), the probe parameters ``rate`` [1/s], ``t_train`` [s],
+  ``step`` [strain, a fraction] and ``t_read`` [s]
+  (:meth:`~epply_pde.scenes.Scene.probe_parameters`).
+
+The protocol stays in physical units: sweeping ``tau0`` at a fixed ``t_train`` in
+seconds changes the training time in model units, as it would on a rheometer.
+
+What is recorded. The stress during the *last step* of the protocol (the reading
+for a probe) at its recorded times, or at `times` [s since the step start]. When
+the last step is a relaxation and the well is symmetric, the reading is the exact
+survivor sum over the state at the step, :math:`\\sigma(t) = G\\sum_i x_i P_i
+e^{-r(x_i)t}\\Delta\\ell`, the same formula the time-stepped reading uses (so the
+reading is never time-stepped; ~0.1 s per point). The results form one tidy table,
+one row per point and recorded time (``sweep.csv``: ``point``, the parameters,
+``time_s``, ``stress_Pa``), and a summary with one row per point
+(``summary.csv``: first, largest, smallest and last stress, with their times).
+Parameter columns carry their unit in the name (``tau0_s``, ``rate_1/s``).
+
+Restarts. Each finished point is written at once, atomically, to
+``<out>/points/<key>.json``, the key being a hash of the point's full scene, the
+accuracy settings and the package version; a sweep run again (after Ctrl-C, a
+crash, or with a larger grid) skips every point whose file exists and merges all
+at the end. Delete ``<out>/points`` to recompute everything.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import re
+import sys
+import time as _time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import io
+from .scenes import SceneError, load_scene
+
+__all__ = [
+    "SweepError",
+    "SweepResult",
+    "dask_executor",
+    "evaluate_point",
+    "grid_points",
+    "parse_grid",
+    "sweep",
+]
+
+GRID_SYNTAX = (
+    "name=start:stop:count (linear), name=start:stop:count:log (geometric) or "
+    "name=v1,v2,..."
+)
+SUMMARY_COLUMNS = (
+    "stress_first_Pa",
+    "stress_max_Pa",
+    "time_at_max_s",
+    "stress_min_Pa",
+    "time_at_min_s",
+    "stress_last_Pa",
+)
+
+
+class SweepError(ValueError):
+    """A sweep that cannot run; the message is one line with the fix."""
+
+
+# ------------------------------------------------------------------------- grid
+
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _number(text: str, spec: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        msg = f"grid {spec!r}: {text!r} is not a number; use {GRID_SYNTAX}"
+        raise SweepError(msg) from None
+    if not math.isfinite(v):
+        msg = f"grid {spec!r}: {text!r} is not finite; give finite numbers"
+        raise SweepError(msg)
+    return v
+
+
+def _parse_values(spec: str, body: str) -> np.ndarray:
+    if ":" in body:
+        parts = body.split(":")
+        if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] != "log"):
+            msg = f"grid {spec!r}: a range is start:stop:count[:log]; use {GRID_SYNTAX}"
+            raise SweepError(msg)
+        start, stop = _number(parts[0], spec), _number(parts[1], spec)
+        try:
+            count = int(parts[2])
+        except ValueError:
+            count = 0
+        if count < 1 or str(count) != parts[2].strip():
+            msg = f"grid {spec!r}: count {parts[2]!r} must be a positive integer"
+            raise SweepError(msg)
+        if len(parts) == 4:
+            if start <= 0 or stop <= 0:
+                msg = f"grid {spec!r}: log spacing needs positive start and stop"
+                raise SweepError(msg)
+            return np.geomspace(start, stop, count)
+        return np.linspace(start, stop, count)
+    items = [s for s in body.split(",")]
+    if not body or any(not s.strip() for s in items):
+        msg = f"grid {spec!r}: empty value; use {GRID_SYNTAX}"
+        raise SweepError(msg)
+    return np.array([_number(s.strip(), spec) for s in items])
+
+
+def parse_grid(specs) -> dict[str, np.ndarray]:
+    """Read a grid: ``{name: values}`` in the order given.
+
+    Args:
+        specs: strings ``"l0=0.3:0.9:7"`` (7 values, linear), ``"eps=1e-3:1e-1:5:log"``
+            (geometric) or ``"eps=1e-3,1e-2"`` (a list); or a mapping from names to
+            value sequences (or to such strings without ``name=``)
+
+    Raises:
+        SweepError: for a malformed spec, repeated names, non-finite or repeated
+            values
+    """
+    items: list[tuple[str, np.ndarray]] = []
+    if isinstance(specs, Mapping):
+        for name, values in specs.items():
+            spec = f"{name}={values}"
+            if isinstance(values, str):
+                vals = _parse_values(spec, values.strip())
+            else:
+                vals = np.atleast_1d(np.asarray(values, float))
+                if vals.ndim != 1 or vals.size == 0:
+                    msg = f"grid {name!r}: give a non-empty list of numbers"
+                    raise SweepError(msg)
+                if not np.all(np.isfinite(vals)):
+                    msg = f"grid {name!r}: values {vals.tolist()} must be finite"
+                    raise SweepError(msg)
+            items.append((name, vals))
+    else:
+        if isinstance(specs, str):
+            specs = [specs]
+        for spec in specs:
+            name, sep, body = str(spec).partition("=")
+            name = name.strip()
+            if not sep or not _NAME.fullmatch(name):
+                msg = f"grid {spec!r} must look like {GRID_SYNTAX}"
+                raise SweepError(msg)
+            items.append((name, _parse_values(spec, body.strip())))
+    if not items:
+        raise SweepError(f"the grid is empty; give at least one {GRID_SYNTAX}")
+    grid: dict[str, np.ndarray] = {}
+    for name, vals in items:
+        if name in grid:
+            msg = f"grid parameter {name!r} is given twice; give each once"
+            raise SweepError(msg)
+        if len(np.unique(vals)) != len(vals):
+            msg = f"grid {name!r}: values {vals.tolist()} repeat; give each once"
+            raise SweepError(msg)
+        grid[name] = vals
+    return grid
+
+
+def grid_points(grid: Mapping[str, Sequence[float]]) -> list[dict[str, float]]:
+    """All points of the Cartesian product, the first name varying slowest."""
+    names = list(grid)
+    return [
+        dict(zip(names, map(float, combo)))
+        for combo in itertools.product(*(grid[n] for n in names))
+    ]
+
+
+# -------------------------------------------------------------------- one point
+
+
+def _reading_times(scene, times) -> np.ndarray | None:
+    """The model times since the last step's start, or None for its own record."""
+    if times is None:
+        return None
+    t = np.asarray(times, float)
+    if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or np.any(t <= 0):
+        msg = f"times {np.asarray(times).tolist()} must be positive finite numbers [s]"
+        raise SweepError(msg)
+    if np.any(np.diff(t) <= 0):
+        msg = "times must be strictly increasing [s]; sort them and drop repeats"
+        raise SweepError(msg)
+    return np.asarray(scene.scaling.time_model(t), float)
+
+
+def evaluate_point(scene, params=None, *, preset="fast", rtol=None, times=None):
+    """Evaluate one grid point: the stress during the last step of the protocol.
+
+    Runs in a worker: everything it needs comes in the arguments, and it returns
+    plain lists (JSON-ready). See the module docstring for the fast exact reading.
+
+    Args:
+        scene: a :class:`~epply_pde.scenes.Scene` (or file, or preset name)
+        params: ``{name: value}`` applied with :meth:`Scene.replace`
+        preset, rtol: accuracy of the time-stepped steps
+        times: times since the last step's start [s] (default: its record)
+
+    Returns:
+        dict with ``time_s``, ``stress_Pa``, ``stress`` (model units) and
+        ``wall_time`` [s]
+    """
+    from .protocols import Protocol
+    from .protocols.runner import initial_lattice
+
+    wall = _time.perf_counter()
+    s = load_scene(scene)
+    if params:
+        s = s.replace(**params)
+    model, sc = s.model, s.scaling
+    steps = [spec.to_step(sc) for spec in s.steps]
+    t_model = _reading_times(s, times)
+    last = steps[-1]
+    kw = {"preset": preset, "rtol": rtol}
+    if s.steps[-1].kind == "relax" and model.well.symmetric:
+        if t_model is None:
+            t_model = last.record.offsets(last.duration)
+            t_model = t_model[t_model > 0]
+        elif t_model[-1] > last.duration * (1 + 1e-12):
+            msg = f"times go beyond the last step ({sc.time_s(last.duration):g} s)"
+            raise SweepError(msg)
+        grid = Protocol(steps, initial=s.initial).grid_for(model, preset)
+        if len(steps) > 1:
+            head = Protocol(steps[:-1], initial=s.initial)
+            lat = head.run(model, grid=grid, **kw).final
+        else:
+            lat = initial_lattice(model, s.initial, grid)
+        # the exact survivor sum [Owens 2025, eq. 1 at zero rate]: reborn elements
+        # are symmetric and carry no stress
+        x, P, dl = lat.x, lat.P, lat.dl
+        stress = model.modulus * (np.exp(-np.outer(t_model, model.rate(x))) @ (x * P))
+        stress = stress * dl
+    else:
+        res = Protocol(steps, initial=s.initial).run(model, **kw)
+        tab = res.step_table(len(steps) - 1)
+        t, st = tab["step_time"], tab["stress"]
+        if t_model is None:
+            keep = t > 0 if np.any(t > 0) else slice(None)
+            t_model, stress = t[keep], st[keep]
+        else:
+            stress = np.interp(t_model, t, st)
+    return {
+        "time_s": sc.time_s(t_model).tolist(),
+        "stress_Pa": sc.stress_pa(stress).tolist(),
+        "stress": np.asarray(stress, float).tolist(),
+        "wall_time": _time.perf_counter() - wall,
+    }
+
+
+# ------------------------------------------------------------------------ sweep
+
+
+@dataclasses.dataclass
+class SweepResult:
+    """The outcome of :func:`sweep`.
+
+    Attributes:
+        table: the tidy table, one row per point and recorded time: ``point``, the
+            parameter columns, ``time_s``, ``stress_Pa``
+        summary: one row per point: ``point``, the parameters and
+            :data:`SUMMARY_COLUMNS`
+        points: the grid points, in order
+        columns: parameter name -> column name (with its unit)
+        computed, reused: how many points were evaluated now, and how many were
+            taken from an earlier, interrupted run
+        files: the files written, by role
+    """
+
+    table: dict[str, np.ndarray]
+    summary: dict[str, np.ndarray]
+    points: list[dict[str, float]]
+    columns: dict[str, str]
+    computed: int
+    reused: int
+    files: dict
+
+
+def _column_names(scene, names) -> dict[str, str]:
+    units = scene.parameters()
+    return {n: f"{n}_{units[n]}" if units[n] else n for n in names}
+
+
+def _point_key(scene, preset, rtol, times) -> str:
+    from . import __version__
+
+    blob = json.dumps(
+        {
+            "scene": scene.fingerprint(),
+            "preset": preset,
+            "rtol": rtol,
+            "times": None if times is None else [float(t) for t in times],
+            "version": __version__,
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _summarise(t, s) -> list[float]:
+    i, j = int(np.argmax(s)), int(np.argmin(s))
+    return [s[0], s[i], t[i], s[j], t[j], s[-1]]
+
+
+def sweep(
+    scene,
+    grid,
+    *,
+    out=None,
+    executor: cf.Executor | None = None,
+    workers: int | None = None,
+    preset: str | None = None,
+    rtol: float | None = None,
+    times=None,
+    force: bool = False,
+    parquet: bool = False,
+    log=None,
+) -> SweepResult:
+    """Evaluate `scene` at every point of `grid`; merge into one tidy table.
+
+    Args:
+        scene: a scene file, preset name or :class:`~epply_pde.scenes.Scene`
+        grid: see :func:`parse_grid` (strings or a mapping)
+        out: a folder for ``sweep.csv``, ``summary.csv``, ``sweep.json`` and the
+            per-point files ``points/*.json`` (None: in memory only, no restarts)
+        executor: any :class:`concurrent.futures.Executor`, e.g.
+            ``dask.distributed.Client(...).get_executor()`` (left running); None: a
+            local process pool of `workers` processes, or serial for 1 worker
+        workers: the local processes (default: the CPU count, at most the points)
+        preset, rtol: accuracy (default: the scene's [run] preset)
+        times: the recorded times since the last step's start [s]
+        force: overwrite an existing ``sweep.csv`` (finished points are reused)
+        parquet: also write ``sweep.parquet`` (needs pyarrow, the parquet extra)
+        log: a callable receiving one line per finished point
+
+    Raises:
+        SweepError: for a bad grid, an unknown or invalid parameter (checked for
+            every point before anything runs), existing outputs, a failed point
+        KeyboardInterrupt: the finished points are kept in ``points/``
+    """
+    from .solvers import preset as preset_settings
+
+    base = load_scene(scene)
+    grid = parse_grid(grid)
+    preset = preset or base.run_options["preset"]
+    if rtol is None:
+        rtol = base.run_options["rtol"]
+    try:
+        preset_settings(preset, rtol=rtol)
+    except ValueError as err:
+        raise SweepError(str(err)) from None
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise SweepError(f"workers={workers!r} must be a positive integer")
+    if times is not None:
+        _reading_times(base, times)
+        times = [float(t) for t in times]
+    points = grid_points(grid)
+    known = base.parameters()
+    for name in grid:
+        if name not in known:
+            hint = ""
+            if name in ("rate", "t_train", "step", "t_read"):
+                hint = " (a probe parameter: the scene is no residual stress probe)"
+            msg = (
+                f"cannot sweep {name!r}{hint}; the parameters of scene "
+                f"{base.name!r} are: {', '.join(known)}"
+            )
+            raise SweepError(msg)
+    scenes = []
+    for k, p in enumerate(points):  # every point is validated before any runs
+        try:
+            scenes.append(base.replace(**p))
+        except SceneError as err:
+            msg = f"point {k} ({_describe(p)}): {str(err).split(': ', 1)[-1]}"
+            raise SweepError(msg) from None
+        last = scenes[-1].steps[-1].duration
+        if times is not None and last is not None and times[-1] > last * (1 + 1e-12):
+            msg = (
+                f"point {k} ({_describe(p)}): times go beyond the last step "
+                f"({last:g} s); drop the later times or lengthen the step"
+            )
+            raise SweepError(msg)
+    columns = _column_names(base, grid)
+    keys = [_point_key(s, preset, rtol, times) for s in scenes]
+
+    folder = Path(out) if out is not None else None
+    planned = {}
+    if folder is not None:
+        if folder.exists() and not folder.is_dir():
+            raise SweepError(f"{folder} is a file; give an output folder")
+        planned = {
+            "csv": folder / "sweep.csv",
+            "summary": folder / "summary.csv",
+            "json": folder / "sweep.json",
+        }
+        if parquet:
+            planned["parquet"] = folder / "sweep.parquet"
+            try:
+                import pyarrow  # noqa: F401
+            except ImportError:
+                msg = "parquet output needs pyarrow: pip install 'epply-pde[parquet]'"
+                raise SweepError(msg) from None
+        for path in planned.values():
+            io.check_writable(path, force=force)
+        (folder / "points").mkdir(parents=True, exist_ok=True)
+
+    results: dict[int, dict] = {}
+    for k, key in enumerate(keys):
+        path = folder / "points" / f"{key}.json" if folder is not None else None
+        if path is not None and path.is_file():
+            with contextlib.suppress(OSError, ValueError):
+                results[k] = json.loads(path.read_text())
+    reused = len(results)
+    todo = [k for k in range(len(points)) if k not in results]
+    if log is not None:
+        shape = " x ".join(f"{n} ({len(v)})" for n, v in grid.items())
+        log(
+            f"sweep of {base.name} over {shape} = {len(points)} points: "
+            f"{len(todo)} to compute, {reused} done before"
+        )
+
+    def finished(k: int, res: dict) -> None:
+        res = {"params": points[k], "scene": base.name, **res}
+        results[k] = res
+        if folder is not None:
+            io.write_text(folder / "points" / f"{keys[k]}.json", json.dumps(res))
+        if log is not None:
+            t, s = res["time_s"], res["stress_Pa"]
+            i = int(np.argmax(s))
+            log(
+                f"  point {k + 1}/{len(points)} {_describe(points[k])}: max "
+                f"{s[i]:.6g} Pa at {t[i]:.4g} s ({res['wall_time']:.2f} s)"
+            )
+
+    kw = {"preset": preset, "rtol": rtol, "times": times}
+    if todo:
+        if executor is None:
+            n = workers if workers is not None else (os.cpu_count() or 1)
+            n = min(n, len(todo))
+            if n <= 1:
+                for k in todo:
+                    finished(k, _guarded(evaluate_point, scenes[k], points[k], kw, k))
+            else:
+                ex = cf.ProcessPoolExecutor(max_workers=n)
+                try:
+                    _drain(ex, scenes, points, todo, kw, finished)
+                finally:
+                    ex.shutdown(wait=True, cancel_futures=True)
+        else:
+            _drain(executor, scenes, points, todo, kw, finished)
+
+    table, summary = _merge(points, results, columns)
+    files = {}
+    if folder is not None:
+        files = _write(folder, planned, table, summary, base, grid, columns, kw)
+    return SweepResult(table, summary, points, columns, len(todo), reused, files)
+
+
+def _describe(p: Mapping) -> str:
+    return ", ".join(f"{k}={v:g}" for k, v in p.items())
+
+
+def _guarded(fn, scene, params, kw, k):
+    try:
+        return fn(scene, None, **kw)
+    except (ValueError, RuntimeError, ArithmeticError) as err:
+        msg = f"point {k} ({_describe(params)}) failed: {err}"
+        raise SweepError(msg) from err
+
+
+def _drain(executor, scenes, points, todo, kw, finished) -> None:
+    """Submit the points, record each as it finishes; cancel the rest on failure."""
+    futures = {executor.submit(evaluate_point, scenes[k], None, **kw): k for k in todo}
+    try:
+        for fut in cf.as_completed(futures):
+            k = futures[fut]
+            try:
+                res = fut.result()
+            except (ValueError, RuntimeError, ArithmeticError) as err:
+                msg = f"point {k} ({_describe(points[k])}) failed: {err}"
+                raise SweepError(msg) from err
+            finished(k, res)
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+
+
+def _merge(points, results, columns):
+    names = list(columns)
+    table: dict[str, list] = {"point": []}
+    table.update({columns[n]: [] for n in names})
+    table.update(time_s=[], stress_Pa=[])
+    summary: dict[str, list] = {"point": []}
+    summary.update({columns[n]: [] for n in names})
+    summary.update({c: [] for c in SUMMARY_COLUMNS})
+    for k, p in enumerate(points):
+        res = results[k]
+        t, s = np.asarray(res["time_s"]), np.asarray(res["stress_Pa"])
+        table["point"] += [k] * len(t)
+        for n in names:
+            table[columns[n]] += [p[n]] * len(t)
+        table["time_s"] += t.tolist()
+        table["stress_Pa"] += s.tolist()
+        summary["point"].append(k)
+        for n in names:
+            summary[columns[n]].append(p[n])
+        for c, v in zip(SUMMARY_COLUMNS, _summarise(t, s)):
+            summary[c].append(float(v))
+    as_arrays = {
+        k: np.asarray(v, int if k == "point" else float) for k, v in table.items()
+    }
+    return as_arrays, {
+        k: np.asarray(v, int if k == "point" else float) for k, v in summary.items()
+    }
+
+
+def _write(folder, planned, table, summary, base, grid, columns, kw) -> dict:
+    files = {}
+    for role, tab in (("csv", table), ("summary", summary)):
+        cols = list(tab)
+        io.write_csv(planned[role], cols, zip(*[tab[c].tolist() for c in cols]))
+        files[role] = planned[role]
+    if "parquet" in planned:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        with io.atomic_path(planned["parquet"]) as tmp:
+            pq.write_table(pa.Table.from_pydict(table), tmp)
+        files["parquet"] = planned["parquet"]
+    meta = {
+        "scene": base.name,
+        "scene_fingerprint": base.fingerprint(),
+        "grid": {columns[n]: v.tolist() for n, v in grid.items()},
+        "points": len(summary["point"]),
+        "preset": kw["preset"],
+        "rtol": kw["rtol"],
+        "times_s": kw["times"],
+        "recorded": "the stress during the last step of the protocol",
+        "tau0_s": base.scaling.tau0,
+    }
+    io.write_text(planned["json"], json.dumps(meta, indent=1) + "\n")
+    files["json"] = planned["json"]
+    return files
+
+
+# ------------------------------------------------------------------------- dask
+
+
+@contextlib.contextmanager
+def dask_executor(address: str | None = None, *, workers: int | None = None):
+    """A :class:`concurrent.futures.Executor` on a Dask cluster (the dask extra).
+
+    Args:
+        address: a scheduler address (``"tcp://host:8786"``), or None / ``"local"``
+            for a :class:`~dask.distributed.LocalCluster` of `workers` processes
+        workers: the local workers (default 2)
+
+    Raises:
+        SweepError: if dask.distributed is not installed
+    """
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        msg = "--dask needs dask.distributed: pip install 'epply-pde[dask]'"
+        raise SweepError(msg) from None
+    cluster = None
+    if address in (None, "local"):
+        cluster = LocalCluster(
+            n_workers=workers or 2, threads_per_worker=1, dashboard_address=None
+        )
+        client = Client(cluster)
+    else:
+        client = Client(address)
+    try:
+        yield client.get_executor()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# -------------------------------------------------------------------------- CLI
+
+
+def add_command(subparsers, cli) -> None:
+    """Register ``epply sweep``."""
+    from .scenes import _add_accuracy
+
+    p = subparsers.add_parser(
+        "sweep", help="evaluate a scene over a parameter grid (local or Dask)"
+    )
+    p.add_argument("scene", help="a scene .toml file or a preset name")
+    p.add_argument(
+        "--grid",
+        nargs="+",
+        required=True,
+        metavar="SPEC",
+        help=GRID_SYNTAX.replace("%", "%%"),
+    )
+    p.add_argument("--out", help="output folder (default: <scene>_sweep)")
+    p.add_argument("--workers", type=int, help="local worker processes")
+    p.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run on a Dask scheduler at ADDRESS, or 'local' for a LocalCluster",
+    )
+    p.add_argument("--times", type=float, nargs="+", help="times since the step [s]")
+    p.add_argument("--parquet", action="store_true", help="also write sweep.parquet")
+    p.add_argument("--force", action="store_true", help="overwrite sweep.csv")
+    _add_accuracy(p)
+    p.set_defaults(func=lambda args: cmd_sweep(args, cli))
+
+
+def cmd_sweep(args, cli) -> int:
+    """``epply sweep``: run the grid, print one line per point, write the tables."""
+    from .scenes import accuracy_from_args
+
+    preset, rtol = accuracy_from_args(args, cli)
+    if args.workers is not None and args.workers < 1:
+        raise cli.CLIError(f"--workers {args.workers} must be at least 1")
+    scene = load_scene(args.scene)
+    out = Path(args.out or f"{scene.name}_sweep")
+    kw = {
+        "out": out,
+        "workers": args.workers,
+        "preset": preset,
+        "rtol": rtol,
+        "times": args.times,
+        "force": args.force,
+        "parquet": args.parquet,
+        "log": print,
+    }
+    try:
+        if args.dask:
+            with dask_executor(args.dask, workers=args.workers) as ex:
+                res = sweep(scene, args.grid, executor=ex, **kw)
+        else:
+            res = sweep(scene, args.grid, **kw)
+    except KeyboardInterrupt:
+        done = len(list((out / "points").glob("*.json"))) if out.is_dir() else 0
+        print(
+            f"epply: interrupted; {done} finished points are kept in {out / 'points'};"
+            " run the same command again to continue",
+            file=sys.stderr,
+        )
+        return 130
+    print(
+        f"{len(res.points)} points ({res.computed} computed, {res.reused} reused); "
+        f"{len(res.table['point'])} rows"
+    )
+    print("wrote " + ", ".join(str(p) for p in res.files.values()))
+    return 0
