@@ -36,6 +36,8 @@ from .model import EPPLY
 from .wells.builtin import kernel_integral, kernel_rate
 
 EDGE_MASS = 1e-11  # mass allowed in the outer cells before the domain counts as short
+EDGE_CELLS = 16  # the outer cells watched for that mass
+ACTIVE = 1e-30  # cells below this fraction of the largest P (and P0) are inactive
 ORDER = {"relax": 4, "shear": 4, "hold": 3, "oscillation": 3}
 """Measured global orders in the step size (``tests/test_pde.py::test_engine_order``):
 exponential collocation is fourth order when the node paths are known exactly
@@ -323,7 +325,7 @@ def moving_loop(
     target = dp[0] / G
     steps = 0
     rejected = 0
-    width = max(2, n // 200)
+    width = min(EDGE_CELLS, max(1, n // 4))
     while t < t_end:
         _nodes(wkind, wp, ly, l0, x0, 0.0, dl, r0, q0)
         Y0 = 0.0
@@ -478,10 +480,10 @@ class Lattice:
         self.P = new
         self.x0 -= k * self.dl
 
-    def check_edges(self, width: int | None = None) -> None:
+    def check_edges(self, width: int = EDGE_CELLS) -> None:
         """Raise :class:`DomainError` if mass has reached the outer cells."""
         n = len(self.P)
-        w = width or max(2, n // 200)
+        w = min(width, max(1, n // 4))
         left = self.P[:w].sum() * self.dl
         right = self.P[-w:].sum() * self.dl
         if left > EDGE_MASS:
@@ -621,10 +623,15 @@ class Engine:
         r, q = node_arrays(self.model, lat.x, lat.dl)
         dl = lat.dl
         P = lat.P.copy()
-        Y = float((r * P).sum() * dl)
+        # at zero rate nothing moves: cells holding neither P nor reborn mass stay
+        # (numerically) empty, so the loop runs over the active window only
+        live = np.nonzero((P > ACTIVE * P.max()) | (q > ACTIVE * q.max()))[0]
+        lo, hi = (live[0], live[-1] + 1) if live.size else (0, len(P))
+        window = P[lo:hi]
+        Y = float((r[lo:hi] * window).sum() * dl)
         ctl = self.controls
         _, h, _, steps, rej = relax_loop(
-            P, r, q, Y, lat.t, t_end, self.h, ctl.rtol, ctl.h_max, dl
+            window, r[lo:hi], q[lo:hi], Y, lat.t, t_end, self.h, ctl.rtol, ctl.h_max, dl
         )
         lat.P = P
         lat.t = t_end

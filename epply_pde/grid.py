@@ -108,6 +108,8 @@ def scene_grid(
         if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
             msg = f"bounds {bounds!r} must be finite and increasing"
             raise ValueError(msg)
+    if bounds is None:  # room beyond the watched edge cells (engine.EDGE_CELLS)
+        lo, hi = lo - 32 * dl, hi + 32 * dl
     n = int(cells) if cells is not None else int(math.ceil((hi - lo) / dl))
     if n < 8:
         msg = f"cells={n} is too few; use at least 8"

@@ -184,8 +184,8 @@ def test_time_stepping_converges_to_exact_steady_state(young_foam):
     faster; the time error is below it at rtol 1e-7."""
     exact = ep.steady_state(young_foam, 0.1)
     errs = []
-    for n in (150, 300, 600):
-        grid = ep.make_grid((-6, 6), n)
+    for n in (200, 400, 800):
+        grid = ep.make_grid((-8, 8), n)
         lat = _lattice(ep.rest_state(young_foam, grid))
         eng = E.Engine(young_foam, ep.ShearRate(0.1), E.Controls(rtol=1e-7))
         eng.advance(lat, 200.0)

@@ -11,7 +11,7 @@ from epply_pde import trackers as T
 
 
 def _setup(model, drive):
-    grid = ep.make_grid((-6, 6), 300)
+    grid = ep.make_grid((-8, 8), 400)
     state = ep.steady_state(model, 0.01, grid).field
     return ep.EPPLYPDE(model, drive), state
 
@@ -59,7 +59,7 @@ def test_kymograph_streams_to_hdf5_and_survives_interruption(tmp_path, young_foa
     # frames up to the interruption are on disk, in a file that opens cleanly
     with h5py.File(path, "r") as f:
         n = f["data"].shape[0]
-        assert n == 42 and f["data"].shape[1] == 300
+        assert n == 42 and f["data"].shape[1] == 400
     back = FileStorage(path, write_mode="readonly")
     assert len(back) == 42 and back.times[-1] == pytest.approx(10.0)
     assert isinstance(kt.storage.data, h5py.Dataset)  # not an in-memory array

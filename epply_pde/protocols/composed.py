@@ -84,21 +84,57 @@ class ResidualStressProbe:
         """Run the probe; see :meth:`Protocol.run` for the options."""
         return self.protocol.run(model, **kwargs)
 
-    def reading_stress(self, model: EPPLY, times, **kwargs) -> np.ndarray:
+    def reading_stress(
+        self, model: EPPLY, times, *, steps=None, **kwargs
+    ) -> np.ndarray:
         """The reading stress at `times` after the step, without time-stepping the
         reading: the exact survivor sum over the state at the step (symmetric wells).
-        The fast path for fitting."""
+        The fast path for fitting.
+
+        Args:
+            model: the material
+            times: times since the step
+            steps: optionally several step strains; they share the conditioning and
+                the training, and the result has one row per step
+            **kwargs: options of :meth:`Protocol.run` (preset, rtol, grid, ...)
+        """
         times = np.asarray(times, float)
+        many = steps is not None
+        step_list = np.atleast_1d(np.asarray(steps if many else self.step, float))
         if not model.well.symmetric:
-            tab = self.run(model, **kwargs)
-            t, s = tab.reading()
-            return np.interp(times, t, s)
-        steps = self.protocol.steps[:-1]
-        lat = Protocol(steps, initial="rest").run(model, **kwargs).final
-        x, P, dl = lat.x, lat.P, lat.dl
-        r = model.rate(x)
-        decay = np.exp(-np.outer(times, r))
-        return model.modulus * decay @ (x * P) * dl
+            rows = []
+            for st in step_list:
+                res = dataclasses.replace(self, step=float(st)).run(model, **kwargs)
+                t, s = res.reading()
+                rows.append(np.interp(times, t, s))
+            return np.array(rows) if many else rows[0]
+        # conditioning and training once, on a grid wide enough for every step
+        before = self.protocol.steps[:-2]
+        lo = min(0.0, float(step_list.min()))
+        hi = max(0.0, float(step_list.max()))
+        proto = Protocol([*before, StepStrain(lo), StepStrain(hi - lo)], initial="rest")
+        if "grid" not in kwargs:
+            preset = kwargs.get("preset", "default")
+            res_kw = {
+                k: kwargs[k] for k in ("cells_per_l0", "cells_per_ly") if k in kwargs
+            }
+            kwargs["grid"] = proto.grid_for(model, preset, **res_kw)
+        kwargs.pop("cells_per_l0", None), kwargs.pop("cells_per_ly", None)
+        lat = (
+            Protocol(before, initial="rest").run(model, **kwargs).final
+            if before
+            else None
+        )
+        if lat is None:
+            grid = kwargs["grid"]
+            lat = initial_lattice(model, "rest", grid)
+        rows = []
+        for st in step_list:
+            x = lat.x + st
+            decay = np.exp(-np.outer(times, model.rate(x)))
+            rows.append(model.modulus * decay @ (x * lat.P) * lat.dl)
+        out = np.array(rows)
+        return out if many else out[0]
 
 
 # ------------------------------------------------------------------- start-up

@@ -22,7 +22,7 @@ from pde.solvers import Controller
 from pde.trackers.interrupts import FixedInterrupts
 
 from ..drives import KIND_RATE, ShearRate
-from ..engine import DomainError, Lattice
+from ..engine import EDGE_CELLS, EDGE_MASS, DomainError, Lattice
 from ..grid import MAX_CELLS, scene_grid
 from ..model import EPPLY
 from ..pde import EPPLYPDE
@@ -145,15 +145,29 @@ class Run:
 
     # --------------------------------------------------------- instantaneous steps
     def strain_step(self, strain: float) -> None:
-        self.lat.shift(strain)
-        self.lat.check_edges()
+        self._jump(strain)
         self.record_now()
 
     def elastic_jump_to(self, stress: float) -> None:
         now = self.observables()["stress"]
-        self.lat.shift((stress - now) / self.model.modulus)
-        self.lat.check_edges()
+        self._jump((stress - now) / self.model.modulus)
         self.record_now()
+
+    def _jump(self, delta: float) -> None:
+        """Shift P exactly by `delta`, widening the grid first if P would leave it."""
+        lat = self.lat
+        held = np.nonzero(lat.P > EDGE_MASS * 1e-3)[0]
+        if held.size:
+            margin = EDGE_CELLS + 16
+            k = delta / lat.dl
+            low = int(held[0] + math.floor(k)) - margin
+            high = int(held[-1] + math.ceil(k)) + margin - (self.n - 1)
+            if low < 0:
+                self._pad(lat, "lower", -low)
+            if high > 0:
+                self._pad(lat, "upper", high)
+        self.lat.shift(delta)
+        self.lat.check_edges()
 
     def jump_to_steady_state(self, rate: float) -> None:
         ss = steady_state(self.model, rate, self.node_grid())
@@ -244,27 +258,29 @@ class Run:
         return stress_tracker.rows
 
     def _widen(self, err: DomainError, start: Lattice) -> None:
-        pad = max(self.n // 2, 8)
+        self._pad(start, err.side, max(self.n // 2, 8), reason=str(err))
+        self.lat = start
+
+    def _pad(self, lat: Lattice, side: str, pad: int, reason: str = "") -> None:
+        """Add `pad` empty cells on `side` of the grid (and of `lat`)."""
         if self.n + pad > self.max_cells:
             msg = (
-                f"{err}; widening to {self.n + pad} cells would exceed "
-                f"max_cells={self.max_cells}"
+                f"the distribution needs {self.n + pad} cells on the {side} side, more "
+                f"than max_cells={self.max_cells}; use a coarser preset or raise "
+                f"max_cells"
             )
-            raise RuntimeError(msg) from err
-        P = start.P
-        if err.side == "lower":
-            P = np.concatenate([np.zeros(pad), P])
-            start.x0 -= pad * start.dl
-            self.anchor -= pad * start.dl
+            raise RuntimeError(msg)
+        if side == "lower":
+            lat.P = np.concatenate([np.zeros(pad), lat.P])
+            lat.x0 -= pad * lat.dl
+            self.anchor -= pad * lat.dl
         else:
-            P = np.concatenate([P, np.zeros(pad)])
-        start.P = P
-        start.anchor = self.anchor
+            lat.P = np.concatenate([lat.P, np.zeros(pad)])
+        lat.anchor = self.anchor
         self.n += pad
-        self.lat = start
-        note = f"step {self._index}: widened the {err.side} side by {pad} cells"
+        note = f"step {self._index}: widened the {side} side by {pad} cells"
         self.widened.append(note)
-        _logger.warning("%s (%s)", note, err)
+        _logger.warning("%s%s", note, f" ({reason})" if reason else "")
 
     # ----------------------------------------------------------------- the loop
     def apply(self, index: int, step: Step) -> None:

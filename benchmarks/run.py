@@ -1,0 +1,465 @@
+"""Speed against accuracy, measured: ``python benchmarks/run.py`` regenerates
+``docs/performance.md`` and its plots.
+
+Every row gives the error against a converged reference beside the wall time (best of
+several repeats), and every scene times a baseline in the same run, so that ratios
+survive a noisy machine. The scenes are those of the performance issue:
+
+* S1 flow curve: 41 rates 1e-5..1e3, power_law nu = 2, l0 = 0.65, eps = 0;
+* S2 young-foam probe: nu = 2, eps = 0.007, l0 = 0.8, rate 0.01, t_train = 1, steps
+  0.001, 0.01, 0.1, 0.3, reading to 1e4;
+* S3 old-foam directionality: nu = 2, eps = 5e-4, l0 = 0.35, (+,+) and (-,+), steps
+  0.003, 0.03, 0.24, reading to 1e5 (and 1e4, to measure the log-time cost);
+* S4 start-up: nu = 2, l0 = 0.65, eps = 0, rates 0.01, 0.1, 1, to strain 10;
+* S5 extremes: timings of the corners of the stability matrix (which itself is the
+  parametrised test ``tests/test_extremes.py``);
+
+plus the time to the first result in a fresh process and the memory of a 1e4-frame
+kymograph streamed to HDF5. ``--quick`` runs tiny versions (a smoke test, no claims).
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(ROOT / "tests"))
+
+import baseline  # noqa: E402
+
+import epply_pde as ep  # noqa: E402
+from epply_pde.protocols import ResidualStressProbe, StartUp  # noqa: E402
+
+
+def best_time(fn, repeat=3):
+    """(result, best wall time of `repeat` calls) after one warm-up call."""
+    out = fn()
+    best = np.inf
+    for _ in range(repeat):
+        gc.collect()
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return out, best
+
+
+def once(fn):
+    gc.collect()
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+class Scene:
+    """Rows of (method, setting, error, seconds) and notes, rendered as Markdown."""
+
+    def __init__(self, key, title, error_label):
+        self.key, self.title, self.error_label = key, title, error_label
+        self.rows: list[dict] = []
+        self.notes: list[str] = []
+
+    def add(self, method, setting, error, seconds, *, baseline=False, **extra):
+        row = dict(method=method, setting=setting, error=float(error), seconds=float(seconds))
+        row.update(baseline=baseline, **extra)
+        self.rows.append(row)
+        mark = " (baseline)" if baseline else ""
+        print(f"  {self.key} {method:34s} {setting:28s} err {error:9.2e}  {seconds:8.3f} s{mark}")
+
+    def markdown(self, plot=None) -> str:
+        lines = [f"## {self.key}: {self.title}", ""]
+        lines += [f"{n}" for n in self.notes]
+        lines += ["", f"| method | setting | {self.error_label} | wall time [s] |", "| --- | --- | ---: | ---: |"]
+        for r in self.rows:
+            b = " **(baseline)**" if r["baseline"] else ""
+            lines.append(
+                f"| {r['method']}{b} | {r['setting']} | {r['error']:.2e} | {r['seconds']:.4g} |"
+            )
+        if plot:
+            lines += ["", f"![{self.key}](performance/{plot})"]
+        return "\n".join(lines) + "\n"
+
+    def plot(self, path, *, pareto=False):
+        from epply_pde.plotting import _pyplot
+
+        plt = _pyplot()
+        fig, ax = plt.subplots(figsize=(6, 4.2), layout="constrained")
+        methods = sorted({r["method"] for r in self.rows}, key=lambda m: [r["method"] for r in self.rows].index(m))
+        markers = "osD^v<>ph*"
+        for i, m in enumerate(methods):
+            rows = [r for r in self.rows if r["method"] == m]
+            t = [r["seconds"] for r in rows]
+            e = [max(r["error"], 1e-17) for r in rows]
+            ax.loglog(t, e, markers[i % len(markers)] + ("--" if rows[0]["baseline"] else "-"), label=m, ms=5)
+        if pareto:
+            pts = sorted((r["seconds"], max(r["error"], 1e-17)) for r in self.rows)
+            front, best = [], np.inf
+            for t, e in pts:
+                if e < best:
+                    front.append((t, e))
+                    best = e
+            ft, fe = zip(*front)
+            ax.step(ft, fe, where="post", color="k", alpha=0.3, lw=3, label="Pareto front")
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel(self.error_label)
+        ax.set_title(f"{self.key}: {self.title}", fontsize=9)
+        ax.legend(fontsize=7)
+        from epply_pde.io import save_figure
+
+        save_figure(fig, path)
+        plt.close(fig)
+
+
+# ------------------------------------------------------------------------ scenes
+
+S1_MODEL = ep.EPPLY.from_params("power_law", nu=2, eps=0.0, l0=0.65)
+S2_MODEL = ep.EPPLY.from_params("power_law", nu=2, eps=0.007, l0=0.8)
+S3_MODEL = ep.EPPLY.from_params("power_law", nu=2, eps=5e-4, l0=0.35)
+
+
+def scene_s1(quick):
+    import reference
+
+    sc = Scene("S1", "flow curve, 41 rates from 1e-5 to 1e3", "max relative error")
+    rates = np.logspace(-5, 3, 9 if quick else 41)
+    ref, t_ref = once(lambda: np.array([reference.power_law_stress(2.0, 0.65, g)[0] for g in rates]))
+    sc.notes.append(
+        "Reference and baseline: the renewal-reward stress by nested adaptive quadrature "
+        "(scipy `quad`, `tests/reference.py`), an independent method exact to ~1e-13."
+    )
+    sc.add("scipy quad renewal-reward", "epsrel 1e-13", 0.0, t_ref, baseline=True)
+    for rtol in (1e-14, 1e-10, 1e-8):
+        out, t = best_time(lambda rtol=rtol: ep.flow_curve(S1_MODEL, rates, rtol=rtol))
+        sc.add("exact steady state (panels)", f"rtol {rtol:g}", np.max(np.abs(out / ref - 1)), t)
+    return sc
+
+
+def _s2_reference(times, steps):
+    def read(c):
+        probe = ResidualStressProbe(0.01, 1.0, steps[0], 1e4)
+        return probe.reading_stress(
+            S2_MODEL, times, steps=steps, cells_per_l0=c, cells_per_ly=5 * c, rtol=1e-10
+        )
+
+    ref = read(96)
+    return ref, np.max(np.abs(read(48) - ref))
+
+
+def scene_s2(quick):
+    sc = Scene("S2", "young-foam probe, 4 steps, reading to 1e4", "max |sigma - sigma_ref| / sigma_y")
+    sy = float(ep.analytic.yield_stress(0.8))
+    steps = [0.001, 0.01, 0.1, 0.3]
+    times = np.logspace(-2, 4, 13 if quick else 25)
+    (ref, conv), t_ref = once(lambda: _s2_reference(times, steps))
+    sc.notes.append(
+        "Reference: the epply engine at 96 cells per l0 and 480 per l_y, rtol 1e-10; it "
+        f"differs from the run at half that resolution by {conv / sy:.1e} sigma_y "
+        f"({t_ref:.1f} s for both). Errors are over the whole reading window, all four steps."
+    )
+    probe = ResidualStressProbe(0.01, 1.0, 0.01, 1e4)
+    for name in ("fast", "default", "accurate"):
+        out, t = best_time(lambda name=name: probe.reading_stress(S2_MODEL, times, steps=steps, preset=name))
+        sc.add("epply, presets", name, np.max(np.abs(out - ref)) / sy, t / len(steps), preset=name)
+    settings = [(6, 1e-3), (8, 1e-3), (16, 1e-5), (32, 1e-6)] if not quick else [(8, 1e-3)]
+    for c, tol in settings:
+        out, t = best_time(
+            lambda c=c, tol=tol: probe.reading_stress(
+                S2_MODEL, times, steps=steps, cells_per_l0=c, cells_per_ly=5 * c, rtol=tol
+            )
+        )
+        sc.add("epply, grid/tolerance", f"{c}/l0 {5 * c}/l_y rtol {tol:g}", np.max(np.abs(out - ref)) / sy, t / len(steps))
+    # the full Result path (time-stepped reading, all columns) for comparison
+    out, t = best_time(
+        lambda: np.array(
+            [np.interp(times, *ResidualStressProbe(0.01, 1.0, s, 1e4).run(S2_MODEL).reading()) for s in steps]
+        ),
+        repeat=1,
+    )
+    sc.add("epply, full Result (default)", "time-stepped reading", np.max(np.abs(out - ref)) / sy, t / len(steps))
+    # py-pde's own solvers on the package's PDE (Koren finite volumes)
+    for solver, cells in [("euler", 300), ("scipy", 300)] if not quick else []:
+        out, t = once(lambda solver=solver, cells=cells: baseline.probe_fv(S2_MODEL, 0.01, 1.0, steps, 1e4, times, cells=cells, solver=solver))
+        sc.add(f"EPPLYPDE + py-pde '{solver}'", f"{cells} cells, Koren FV", np.max(np.abs(out - ref)) / sy, t / len(steps))
+    for cells in (300, 600, 1200) if not quick else (150,):
+        out, t = once(lambda cells=cells: baseline.probe(S2_MODEL, 0.01, 1.0, steps, 1e4, times, cells=cells))
+        sc.add("naive py-pde (upwind, Euler)", f"{cells} cells, tol 1e-4", np.max(np.abs(out - ref)) / sy, t / len(steps), baseline=True)
+    sc.notes.append("Times are per curve (the four curves share conditioning and training where the method allows).")
+    return sc
+
+
+def scene_s3(quick):
+    sc = Scene("S3", "old-foam directionality, (+,+) and (-,+), 3 steps, reading to 1e5", "max |sigma - sigma_ref| / sigma_y")
+    sy = float(ep.analytic.yield_stress(0.35))
+    steps = [0.003, 0.03, 0.24]
+    results = {}
+    for t_end in (1e4, 1e5):
+        times = np.logspace(-2, np.log10(t_end), 13 if quick else int(20 * (np.log10(t_end) + 2)) + 1)
+
+        def ours(preset, rate, times=times, t_end=t_end, **kw):
+            p = ResidualStressProbe(rate, 1.0, steps[0], t_end)
+            return p.reading_stress(S3_MODEL, times, steps=steps, preset=preset, **kw)
+
+        ref = np.concatenate([ours("accurate", r, cells_per_l0=96, cells_per_ly=480, rtol=1e-10) for r in (0.01, -0.01)])
+        for name in ("default", "accurate"):
+            out, t = best_time(lambda name=name: np.concatenate([ours(name, r) for r in (0.01, -0.01)]))
+            sc.add("epply", f"{name}, reading to {t_end:g}", np.max(np.abs(out - ref)) / sy, t / 6, preset=name, t_end=t_end)
+            results[(name, t_end)] = t
+        # a stepped Result, which time-steps the reading (cost ~ log t)
+        out, t = best_time(
+            lambda t_end=t_end, times=times: np.array([
+                np.interp(times, *ResidualStressProbe(r, 1.0, s, t_end).run(S3_MODEL).reading())
+                for r in (0.01, -0.01) for s in steps
+            ]),
+            repeat=1,
+        )
+        sc.add("epply, full Result (default)", f"reading to {t_end:g}", np.max(np.abs(out - ref)) / sy, t / 6, t_end=t_end)
+        results[("full", t_end)] = t
+        if t_end == 1e5 or quick:
+            cells = 150 if quick else 600
+            out, t = once(lambda times=times, t_end=t_end: np.concatenate([
+                baseline.probe(S3_MODEL, r, 1.0, steps, t_end, times, cells=cells) for r in (0.01, -0.01)
+            ]))
+            sc.add("naive py-pde (upwind, Euler)", f"{cells} cells, reading to {t_end:g}", np.max(np.abs(out - ref)) / sy, t / 6, baseline=True, t_end=t_end)
+            results[("baseline", t_end)] = t
+    for k in ("default", "full"):
+        if (k, 1e4) in results:
+            sc.notes.append(
+                f"Reading 1e4 -> 1e5 with `{k}`: wall time x{results[(k, 1e5)] / results[(k, 1e4)]:.2f}."
+            )
+    sc.results = results
+    return sc
+
+
+def scene_s4(quick):
+    sc = Scene("S4", "start-up from rest to strain 10 at rates 0.01, 0.1, 1", "max |sigma - sigma_ref| / sigma_y")
+    model = S1_MODEL
+    sy = float(ep.analytic.yield_stress(0.65))
+    rates = (0.01, 0.1, 1.0)
+    pts = 100
+
+    def ours(**kw):
+        rows = []
+        for g in rates:
+            res = StartUp(g, 10.0, points=pts).run(model, **kw)
+            rows.append(res.step_table("shear")["stress"])
+        return np.array(rows)
+
+    ref = ours(preset="accurate", cells_per_l0=48, cells_per_ly=240, rtol=1e-10)
+    ref2 = ours(preset="accurate", cells_per_l0=24, cells_per_ly=120, rtol=1e-9)
+    sc.notes.append(
+        "Reference: the epply engine at 48 cells per l0 / 240 per l_y and rtol 1e-10; the "
+        f"run at half the resolution differs by {np.max(np.abs(ref2 - ref)) / sy:.1e} sigma_y."
+    )
+    for name in ("fast", "default", "accurate"):
+        out, t = best_time(lambda name=name: ours(preset=name), repeat=1)
+        sc.add("epply", name, np.max(np.abs(out - ref)) / sy, t / 3)
+    for cells in (300, 600) if not quick else (150,):
+        out, t = once(lambda cells=cells: np.array([baseline.startup(model, g, 10.0, pts, cells=cells) for g in rates]))
+        sc.add("naive py-pde (upwind, Euler)", f"{cells} cells on [-6, 14]", np.max(np.abs(out - ref)) / sy, t / 3, baseline=True)
+    return sc
+
+
+def scene_s5(quick):
+    """Timings of the extreme corners (their correctness is tests/test_extremes.py)."""
+    sc = Scene("S5", "the extremes (timings; correctness in tests/test_extremes.py)", "|mass - 1|")
+    cases = [
+        ("power_law", {"nu": 5.0}, 0.03, 0.0, 1e-5),
+        ("power_law", {"nu": 0.5}, 2.0, 0.1, 1e3),
+        ("top_hat", {}, 2.0, 0.0, 1e3),
+        ("smoothed", {"width": 1e-3}, 0.03, 0.1, 1e-5),
+    ]
+    for well, params, l0, eps, rate in cases[: 2 if quick else None]:
+        m = ep.EPPLY.from_params(well, l0=l0, eps=eps, **params)
+        res, t = once(lambda m=m, rate=rate: ResidualStressProbe(rate, 1.0, 0.1, 1e5).run(m, preset="fast"))
+        sc.add("epply probe (fast)", f"{well} {params} l0={l0} eps={eps} rate={rate:g}", np.max(np.abs(res["mass"] - 1)), t, cells=res.info["cells"])
+    return sc
+
+
+# --------------------------------------------------------------- fresh process
+
+
+FIRST = """
+import time, sys
+t0 = time.perf_counter()
+import epply_pde as ep
+from epply_pde.cli import main
+t1 = time.perf_counter()
+code = main(sys.argv[1:])
+t2 = time.perf_counter()
+print("BREAKDOWN", t1 - t0, t2 - t1)
+"""
+
+
+def first_result(quick):
+    """Time to the first result of `epply rsp` in a fresh process, cold numba cache."""
+    with tempfile.TemporaryDirectory() as tmp:
+        args = [
+            "rsp", "--well", "power_law", "--nu", "2", "--eps", "0.007", "--l0", "0.8",
+            "--rate", "0.01", "--t-train", "1", "--step", "0.01", "--t-read", "1e4",
+            "--csv", str(Path(tmp) / "rsp.csv"), "--force",
+        ]  # fmt: skip
+        out = {}
+        for label, cache in (("cold cache", str(Path(tmp) / "cache")), ("warm cache", str(Path(tmp) / "cache"))):
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            t0 = time.perf_counter()
+            proc = subprocess.run([sys.executable, "-c", FIRST, *args], env=env, capture_output=True, text=True, check=True)
+            total = time.perf_counter() - t0
+            imp, run = (float(v) for v in proc.stdout.split("BREAKDOWN")[1].split())
+            out[label] = {"total": total, "import": imp, "run": run, "interpreter": total - imp - run}
+        return out
+
+
+def memory_kymograph(quick):
+    """Peak RSS growth of a 1e4-frame kymograph in memory against streamed to HDF5."""
+    frames = 1000 if quick else 10_000
+    script = f"""
+import resource, sys, numpy as np, epply_pde as ep
+from epply_pde import trackers as T
+m = ep.EPPLY.from_params('power_law', nu=2, eps=0.007, l0=0.8)
+grid = ep.make_grid((-8, 8), 2000)
+state = ep.steady_state(m, 0.01, grid).field
+eq = ep.EPPLYPDE(m, 0.0)
+eq.solve(state, t_range=1.0, solver='epply', tracker=None)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+times = T.log_interrupts(1e-3, 1e4, per_decade={frames // 7})
+kt = T.kymograph_tracker(times, None if sys.argv[1] == 'memory' else sys.argv[1])
+eq.solve(state, t_range=1e4, solver='epply', tracker=[kt])
+after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print('RSS', (after - before) / 1024, len(kt.storage))
+"""
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for where in ("memory", str(Path(tmp) / "k.h5")):
+            proc = subprocess.run([sys.executable, "-c", script, where], capture_output=True, text=True, check=True)
+            mb, n = proc.stdout.split("RSS")[1].split()
+            out["memory" if where == "memory" else "HDF5 file"] = {"rss_growth_mb": float(mb), "frames": int(n)}
+    return out
+
+
+# -------------------------------------------------------------------- report
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default=str(ROOT / "docs" / "performance.md"))
+    parser.add_argument("--quick", action="store_true", help="tiny versions (smoke test)")
+    parser.add_argument("--only", nargs="*", help="scenes to run, e.g. S2 S3")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    figdir = out.parent / "performance"
+    figdir.mkdir(parents=True, exist_ok=True)
+    wanted = set(args.only or ["S1", "S2", "S3", "S4", "S5", "first", "memory"])
+    t_start = time.perf_counter()
+    parts, summary = [], {}
+    scenes = {"S1": scene_s1, "S2": scene_s2, "S3": scene_s3, "S4": scene_s4, "S5": scene_s5}
+    for key, fn in scenes.items():
+        if key not in wanted:
+            continue
+        print(f"{key} ...", flush=True)
+        sc = fn(args.quick)
+        plot = f"{key}.png"
+        sc.plot(figdir / plot, pareto=key == "S2")
+        parts.append(sc.markdown(plot))
+        summary[key] = sc
+    extra = {}
+    if "first" in wanted:
+        print("first result ...", flush=True)
+        extra["first"] = first_result(args.quick)
+    if "memory" in wanted:
+        print("memory ...", flush=True)
+        extra["memory"] = memory_kymograph(args.quick)
+    text = render(summary, extra, parts, args.quick, time.perf_counter() - t_start)
+    from epply_pde.io import write_text
+
+    write_text(out, text)
+    (figdir / "results.json").write_text(
+        json.dumps({k: v.rows for k, v in summary.items()} | extra, indent=1, default=float)
+    )
+    print(f"wrote {out} in {time.perf_counter() - t_start:.0f} s")
+
+
+def _row(sc, **match):
+    for r in sc.rows:
+        if all(r.get(k) == v for k, v in match.items()):
+            return r
+    return None
+
+
+def render(summary, extra, parts, quick, seconds):
+    import platform
+
+    lines = [
+        "# Performance: speed against accuracy",
+        "",
+        "Generated by `python benchmarks/run.py`" + (" --quick (smoke test: numbers mean nothing)" if quick else "")
+        + f" on {platform.machine()} with {os.cpu_count()} cores, Python {platform.python_version()}, "
+        f"in {seconds:.0f} s. Every time is the best of several runs; every scene times a "
+        "baseline in the same run, so read the ratios rather than the absolute times.",
+        "",
+        "## Targets",
+        "",
+        "| target | measured | verdict |",
+        "| --- | --- | --- |",
+    ]
+    lines += targets(summary, extra)
+    lines.append("")
+    lines += parts
+    if "first" in extra:
+        lines += ["## Time to the first result", "", "`epply rsp` for the young foam in a fresh process (reading to 1e4):", "",
+                  "| numba cache | total [s] | interpreter start [s] | imports [s] | run incl. compilation [s] |", "| --- | ---: | ---: | ---: | ---: |"]
+        for label, d in extra["first"].items():
+            lines.append(f"| {label} | {d['total']:.2f} | {d['interpreter']:.2f} | {d['import']:.2f} | {d['run']:.2f} |")
+        lines.append("")
+    if "memory" in extra:
+        lines += ["## Memory of a long kymograph", "",
+                  "Peak resident memory growth while recording P(l, t) on 2000 cells:", "",
+                  "| storage | frames | peak RSS growth [MB] |", "| --- | ---: | ---: |"]
+        for k, d in extra["memory"].items():
+            lines.append(f"| {k} | {d['frames']} | {d['rss_growth_mb']:.1f} |")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def targets(summary, extra):
+    out = []
+    if "S1" in summary:
+        r = _row(summary["S1"], setting="rtol 1e-10")
+        out.append(f"| S1: relative error <= 1e-6 at every rate, whole curve <= 0.1 s | {r['error']:.1e}, {r['seconds']:.3f} s | {'met' if r['error'] <= 1e-6 and r['seconds'] <= 0.1 else 'NOT met'} |")
+    if "S2" in summary:
+        sc = summary["S2"]
+        d = _row(sc, preset="default")
+        a = _row(sc, preset="accurate")
+        base = [r for r in sc.rows if r["baseline"]]
+        best = min(base, key=lambda r: r["error"])
+        ratio = best["seconds"] / d["seconds"]
+        out.append(f"| S2 default: <= 1e-4 sigma_y and >= 20x faster than the baseline at its best accuracy | {d['error']:.1e} sigma_y; baseline best {best['error']:.1e} in {best['seconds']:.2f} s/curve: x{ratio:.0f} | {'met' if d['error'] <= 1e-4 and ratio >= 20 else 'NOT met'} |")
+        out.append(f"| S2 accurate: <= 1e-6 sigma_y | {a['error']:.1e} sigma_y in {a['seconds'] * 1e3:.0f} ms/curve | {'met' if a['error'] <= 1e-6 else 'NOT met'} |")
+    if "S3" in summary:
+        res = summary["S3"].results
+        if ("baseline", 1e5) in res:
+            ratio = res[("baseline", 1e5)] / res[("default", 1e5)]
+            grow = res[("default", 1e5)] / res[("default", 1e4)]
+            out.append(f"| S3: >= 100x faster than the baseline; reading 1e4 -> 1e5 adds <= 30 % | x{ratio:.0f}; x{grow:.2f} (full Result x{res[('full', 1e5)] / res[('full', 1e4)]:.2f}) | {'met' if ratio >= 100 and grow <= 1.3 else 'NOT met'} |")
+    if "first" in extra:
+        d = extra["first"]["cold cache"]
+        out.append(f"| first result in a fresh process, compilation included: <= 5 s | {d['total']:.2f} s (cold numba cache), {extra['first']['warm cache']['total']:.2f} s (warm) | {'met' if d['total'] <= 5 else 'NOT met'} |")
+    if "memory" in extra:
+        m, f = extra["memory"]["memory"], extra["memory"]["HDF5 file"]
+        out.append(f"| a 1e4-frame kymograph streams to HDF5 without holding the frames | {f['rss_growth_mb']:.0f} MB (file) vs {m['rss_growth_mb']:.0f} MB (memory), {f['frames']} frames | {'met' if f['rss_growth_mb'] < 0.25 * m['rss_growth_mb'] else 'NOT met'} |")
+    return out
+
+
+if __name__ == "__main__":
+    main()
