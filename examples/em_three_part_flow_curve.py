@@ -147,7 +147,8 @@ def main(out, fast=False):
         f"HB fit n = {hb.n:.3f}, within {100 * np.max(np.abs(dev_hb)):.1f} %; the "
         f"printed eq. (3curve) is off by up to {100 * np.max(np.abs(dev_printed)):.0f} "
         f"%; numerical steady state at l0 = 0.02 agrees to "
-        f"{np.max(np.abs(dev_num)):.0e}; nu = 1: eq. (nu1) holds."
+        f"{np.max(np.abs(dev_num)):.0e}; nu = 1: eq. (nu1) holds. nu chosen (the paper "
+        f"does not say): 2 and 1."
     )
     return {"files": [png, csv], "caption": caption}
 

@@ -191,7 +191,8 @@ def main(out, fast=False):
         f"P(l) in each step of the probe ({mat.label}, 1 % step): conditioning "
         f"time-stepped from rest at 0.01 (ends within {rel_diff:.1e} of max P of the "
         f"exact steady state), training frames, the shift by the step, reading "
-        f"frames at 1 s to 1e5 s; bottom row log P shows the tails."
+        f"frames at 1 s to 1e5 s; bottom row log P shows the tails. Conditioning "
+        f"0.01 (SI table), strain one to one."
     )
     return {"files": [png, csv], "caption": caption, "rel_diff": rel_diff}
 

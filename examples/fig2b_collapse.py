@@ -143,7 +143,8 @@ def main(out, fast=False):
         f"nu = 2 model flow curve (HB fit sigma_y = {f.sigma_y:.3f}, n = {f.n:.3f}, "
         f"gdot* = {f.rate_scale:.3f} in model units) collapsed with three measured "
         f"Carbopol-in-glycerin curves (not the paper's samples; n = 0.52, nearer "
-        f"the nu = 1 model, dashed); (b) the fit against its window."
+        f"the nu = 1 model, dashed); chosen fit window 1e-4..1e3, (b) shows how the "
+        f"fit moves with it."
     )
     return {"files": [png, csv_path], "caption": caption}
 

@@ -230,7 +230,8 @@ def main(out, fast=False):
         f"kymograph of P with its maximum moving from l = {track[0]:.2f} to "
         f"{track[-1]:.2f}; P(l) coloured by r P (per-panel scale) with its mirror "
         f"image; dP/dln t: strongest early decrease at l = {marks['_', 0.0]:.2f}, "
-        f"late at l = {marks['_', 100.0]:.2f} (the caption's l < -l_y, 0 < l < l_y)."
+        f"late at l = {marks['_', 100.0]:.2f} (the caption's l < -l_y, 0 < l < l_y). "
+        f"Conditioning 0.01, strain one to one (alternatives: Fig. 1d)."
     )
     return {"files": [png, csv, kp, kd], "caption": caption}
 

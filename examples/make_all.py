@@ -97,15 +97,15 @@ def gallery(out, done, *, fast, total):
         "",
     ]
     for name, mod, res, took in done:
-        title = (mod.__doc__ or name).strip().splitlines()[0]
-        lines += [f"## {mod.FIGURE}: `examples/{name}.py`", ""]
+        summary = " ".join((mod.__doc__ or name).strip().split("\n\n")[0].split())
+        lines += [f"## {mod.FIGURE}: `examples/{name}.py`", "", f"*{summary}*", ""]
         if isinstance(res, Exception):
             lines += [f"**Failed**: `{type(res).__name__}: {res}`", ""]
             continue
         files = [Path(p) for p in res["files"]]
         png = [p for p in files if p.suffix == ".png"]
         csvs = [p for p in files if p.suffix == ".csv"]
-        lines += [f"![{title}]({p.name})" for p in png]
+        lines += [f"![{mod.FIGURE}, {name}]({p.name})" for p in png]
         lines += ["", res["caption"], ""]
         links = ", ".join(f"[{p.name}]({p.name})" for p in csvs)
         lines += [f"Data: {links}. ({took:.1f} s)", ""]

@@ -143,8 +143,8 @@ def main(out, fast=False):
         f"{summary['(+,+)', 0.024][2]:.3f} sigma_y, (-,+) falls to "
         f"{summary['(-,+)', 0.024][1]:.3f}; (0,+) from rest "
         f"{'decays monotonically' if mono0 else 'is NOT monotonic'}; dashed: "
-        f"conditioning 0.1 (the caption's rate) instead of 0.01; (c) P(l) coloured "
-        f"by r P."
+        f"conditioning 0.1 (the caption's rate) instead of 0.01 (the SI's); (c) "
+        f"P(l) coloured by r P."
     )
     return {"files": [png, csv], "caption": caption}
 

@@ -205,7 +205,8 @@ def main(out, fast=False):
         f"{ov[1.0, 'rest']:.1f} %, {ov[2.0, 'rest']:.1f} %, {ov[3.0, 'rest']:.1f} % "
         f"(from P0: {ov[2.0, 'post_hop']:.1f} % at nu = 2; after conditioning and "
         f"training: {ov[2.0, 'conditioned']:.1f} %); paper: up to 11 % at nu = 2. "
-        f"(c) the overshoot depends on rate and initial state."
+        f"Rate 0.01 and rest state chosen (unstated); (c) the overshoot depends on "
+        f"both."
     )
     return {"files": [png, csv], "caption": caption}
 

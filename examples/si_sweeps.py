@@ -220,7 +220,8 @@ def main(out, fast=False):
         f"training lowers the rise; (c) eps sets the terminal relaxation; (d) flow "
         f"curves reach 90 % of the eps = 0 curve at gdot ~ "
         f"{np.mean([v / e for e, v in onsets.items()]):.1f} eps (not 30/eps); "
-        f"(e, f) step 0.3-3 % and conditioning 0.1 alternatives."
+        f"step 1 % and tau0 = 44 s chosen (unstated); (e, f) steps 0.3-3 % and "
+        f"conditioning 0.1."
     )
     return {"files": [png, csv], "caption": caption}
 
