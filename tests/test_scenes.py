@@ -446,3 +446,92 @@ def test_scene_replace_checks_names_and_values(tmp_path):
     assert set(not_a_probe.probe_parameters()) == {"step", "t_read"}
     with pytest.raises(SceneError, match="need a residual stress probe"):
         not_a_probe.replace(rate=1.0)
+
+
+# ----------------------------------------------------------------- the user guide
+
+GUIDE = Path(__file__).parent.parent / "docs" / "guide"
+
+
+def code_blocks(page, language):
+    """The fenced code blocks of one language on a guide page."""
+    import re
+
+    text = (GUIDE / page).read_text()
+    return re.findall(rf"```{language}\n(.*?)```", text, re.S)
+
+
+def run_python(tmp_path, code, env_path=None):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, MPLBACKEND="Agg")
+    if env_path:
+        env["PYTHONPATH"] = os.pathsep.join([str(env_path), env.get("PYTHONPATH", "")])
+    return subprocess.run(
+        [sys.executable, "-c", code],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+@pytest.mark.parametrize(
+    "page",
+    ["quickstart.md", "model_and_units.md", "protocols.md", "trackers.md", "sweeps.md"],
+)
+def test_guide_code_runs(page, tmp_path):
+    """The Python blocks of a page run in order as one script; its scenes load."""
+    blocks = [b for b in code_blocks(page, "python") if not b.startswith("# (not run")]
+    assert blocks, page
+    proc = run_python(tmp_path, "\n".join(blocks))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    for toml in code_blocks(page, "toml"):
+        if "[material]" in toml and "[protocol]" in toml:
+            load_scene(toml)
+
+
+def test_guide_plugin_package_works(tmp_path):
+    """The plugin of docs/guide/plugins.md, installed as a distribution with its
+    entry point, is found by name and runs a scene."""
+    import tomllib
+
+    module = next(b for b in code_blocks("plugins.md", "python") if "class " in b)
+    project = next(b for b in code_blocks("plugins.md", "toml") if "[project]" in b)
+    meta = tomllib.loads(project)
+    ((name, target),) = meta["project"]["entry-points"]["epply_pde.wells"].items()
+    package = target.split(":")[0]
+    site = tmp_path / "site"
+    (site / package).mkdir(parents=True)
+    (site / package / "__init__.py").write_text(module)
+    info = site / f"{package}-0.1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text(
+        f"Metadata-Version: 2.1\nName: {meta['project']['name']}\nVersion: 0.1.0\n"
+    )
+    (info / "entry_points.txt").write_text(f"[epply_pde.wells]\n{name} = {target}\n")
+    material = next(b for b in code_blocks("plugins.md", "toml") if "[material]" in b)
+    (tmp_path / "scene.toml").write_text(
+        material + '[protocol]\nsteps = ["step 2 %", "relax for 4.4e4 s"]\n'
+        '[run]\npreset = "fast"\n'
+    )
+    code = (
+        "import sys; from epply_pde.cli import main; "
+        "sys.exit(main(['run', 'scene.toml', '--out', 'o']))"
+    )
+    proc = run_python(tmp_path, code, env_path=site)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    # the (0,+) probe from the rest state: the reading starts at G * step exactly
+    # (the rest state carries no stress) and relaxes
+    data = np.loadtxt(tmp_path / "o" / "reading.csv", delimiter=",", skiprows=1)
+    assert data[0, 1] == pytest.approx(25 * 0.02, rel=2e-3)
+    assert data[-1, 1] < 0.1 * data[0, 1]
+    bad = run_python(
+        tmp_path,
+        "import epply_pde as ep; ep.EPPLY.from_params('exponential', nu=2, l0=1)",
+        env_path=site,
+    )
+    assert "does not take nu; its parameters are: width, tau, eps" in bad.stderr
