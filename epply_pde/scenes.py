@@ -1082,6 +1082,8 @@ class _InterruptFlag:
             self.raised = True
             raise KeyboardInterrupt
 
+        if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+            return self  # Ctrl-C is ignored here (e.g. a background job): keep it so
         with contextlib.suppress(ValueError):  # not the main thread: no handler
             self._old = signal.signal(signal.SIGINT, handler)
         return self
@@ -1261,6 +1263,8 @@ def run_scene(
     solver_steps = 0
     lat = None
     wall0 = _time.perf_counter()
+    if done and log is not None:
+        log(f"  resumed after {done} completed steps (checkpoints in {staging})")
     for i in range(done):  # the completed steps, exactly as they ended
         lat, cols, snaps, meta = _load_checkpoint(staging / f"step{i}.npz")
         columns.append(cols)
@@ -1654,8 +1658,6 @@ def cmd_run(args, cli) -> int:
         )
         return 130
     info = res.result.info
-    if res.resumed_from:
-        print(f"  resumed after {res.resumed_from} completed steps")
     if any(r.kind == "relax" for r in res.result.steps):
         t, s = res.reading()
         k = int(np.argmax(s))

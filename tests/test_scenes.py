@@ -438,6 +438,7 @@ def test_scene_replace_checks_names_and_values(tmp_path):
     steps = s2.protocol().steps
     assert s2.model.l0 == 0.5 and steps[1].duration == 4.0 and steps[2].strain == 0.03
     assert s2.sigma_y == pytest.approx(12.0)  # the measured yield stress stays
+    assert load_scene(s2.to_toml()).fingerprint() == s2.fingerprint()  # written back
     with pytest.raises(SceneError, match="no parameter 'tau'; the parameters are"):
         scene.replace(tau=1)
     with pytest.raises(SceneError, match="l0 -1 must be positive"):
