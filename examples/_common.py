@@ -25,11 +25,10 @@ Conventions (the paper's axes [Owens 2025, Figs. 1-4, SI]):
 * conditioning at :math:`\\dot\\gamma = 0.01` until steady, training for
   :math:`t_{train} = 1` at zero stress [Owens 2025, SI parameter table].
 
-Gaps in the core API worked around here: no helper returns the reading stress of
-several step strains at once (:func:`readings` loops over
-:meth:`ResidualStressProbe.reading_stress`), and a run that starts from a
+Gaps in the core API worked around here: a run that starts from a
 :class:`~epply_pde.protocols.Result` needs that result's own grid
-(:func:`continue_grid`).
+(:func:`continue_grid`), and the strain column of such a run mixes relative and
+absolute strains (:mod:`si_startup` takes the strain as rate * time).
 """
 
 from __future__ import annotations
@@ -156,18 +155,19 @@ def readings(
 ):
     """Reading stress / sigma_y at times `t_s` [s] after each step strain.
 
-    Uses the exact survivor sum of :meth:`ResidualStressProbe.reading_stress`.
+    Uses the exact survivor sum of :meth:`ResidualStressProbe.reading_stress`,
+    with one conditioning and training shared by all the steps.
 
     Returns:
         array (len(steps), len(t_s))
     """
     t_model = material.scaling.time_model(t_s)
-    out = []
-    for step in steps:
-        probe = ResidualStressProbe(rate, t_train, float(step), float(t_model[-1]))
-        s = probe.reading_stress(material.model, t_model, preset=preset(fast))
-        out.append(s / material.sigma_y)
-    return np.array(out)
+    steps = [float(s) for s in steps]
+    probe = ResidualStressProbe(rate, t_train, steps[0], float(t_model[-1]))
+    s = probe.reading_stress(
+        material.model, t_model, steps=steps, preset=preset(fast)
+    )  # conditioning and training once for all the steps
+    return np.atleast_2d(s) / material.sigma_y
 
 
 def continue_grid(result):

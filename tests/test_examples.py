@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from epply_pde import analytic
+from epply_pde import EPPLY, analytic, flow_curve
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 sys.path.insert(0, str(EXAMPLES))
@@ -237,7 +237,10 @@ def test_startup_is_elastic_then_plastic(gallery):
         g, s = tab["a", f"nu={nu:g} rest"]
         s_y = analytic.yield_stress(0.65)
         assert s[0] == pytest.approx(g[0] / s_y, rel=0.02)  # sigma = G gamma
-        assert 1.0 < s[-1] < 1.3  # near the steady stress at 0.01
+        # the time-stepped start-up ends near the exact steady state at 0.01
+        model = EPPLY.from_params("power_law", nu=nu, eps=0.0, l0=0.65)
+        steady = flow_curve(model, [0.01])[0] / s_y
+        assert s[-1] == pytest.approx(steady, rel=0.01)
     _, ov = tab["c", "nu=2 rest"]
     assert np.all((ov > 0) & (ov < 0.3))
 
