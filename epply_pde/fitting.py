@@ -1222,12 +1222,12 @@ def _derived(problem: _Problem, x, cov, at) -> dict[str, FitParameter]:
         if np.any(g[~use] != 0) and np.any(np.abs(g[~use]) > 1e-12 * abs(v)):
             err = None  # depends on a parameter at a bound
         else:
-            sub = cov[np.ix_(use, use)]
-            gv = g[use]
-            var = float(gv @ sub @ gv) if gv.size else 0.0
-            err = math.sqrt(var) if np.isfinite(var) and var >= 0 else None
-            if not gv.size or not np.any(gv):
-                err = None
+            dep = use & (g != 0)  # the free parameters it depends on
+            sub = cov[np.ix_(dep, dep)]
+            err = None
+            if dep.any() and np.all(np.isfinite(sub)):
+                var = float(g[dep] @ sub @ g[dep])
+                err = math.sqrt(var) if var >= 0 else None
         out[k] = FitParameter(k, v, err, info[k][0], False, False, info[k][1])
     return out
 

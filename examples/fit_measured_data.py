@@ -1,0 +1,215 @@
+"""Fit EP-PLY to the shipped measured data; write the figures and tables of
+docs/fitting.md.
+
+* Carbopol in glycerin at 20, 30 and 40 C (flow curves): the free EP-PLY fit with a
+  solvent term eta_s*rate, the same without the solvent term, the paper's Carbopol
+  well and rebirth width (nu = 2, l0 = 0.65 [Owens 2025, SI table]) with only
+  eps and the scales free, and Herschel-Bulkley;
+* shaving foam (relaxation modulus G(t), step not reported): linear response of
+  the rest state (no conditioning), and of a state conditioned at 10 1/s and
+  trained 100 s, the paper's typical protocol [Owens 2025, SI "Experiment
+  parameters"] (an assumption: the data's protocol is not reported).
+
+Run ``python examples/fit_measured_data.py [out_folder]`` (default docs/fitting);
+about five minutes on two cores. Importing this module does nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+DATA = HERE / "data"
+CARBOPOL = DATA / "carbopol_glycerin_flow_curves.csv"
+FOAM = DATA / "shaving_foam_relaxation.tsv"
+SAMPLES = ("T_20", "T_30", "T_40")
+PAPER_CARBOPOL = {"nu": 2.0, "l0": 0.65}
+ASSUMED_PROBE = {"rate": 10.0, "t_train": 100.0}
+
+
+def fit_carbopol(progress=print):
+    """{sample: {variant: FitResult}} for the three temperatures."""
+    from epply_pde.datafiles import read_flow_curve
+    from epply_pde.fitting import fit_flow_curve
+
+    out = {}
+    for sid in SAMPLES:
+        d = read_flow_curve(CARBOPOL, sample=sid)
+        src = {"path": "examples/data/" + CARBOPOL.name, "sample": sid}
+        variants = {
+            "eta_s": {"fit_eta_s": True},
+            "no_eta_s": {},
+            "paper_nu_l0": {"fit_eta_s": True, "fixed": PAPER_CARBOPOL},
+        }
+        out[sid] = {}
+        for name, kw in variants.items():
+            progress(f"Carbopol {sid}, {name}")
+            out[sid][name] = fit_flow_curve(
+                d.rates, d.stress, progress=progress, source=src, **kw
+            )
+    return out
+
+
+def fit_foam(progress=print):
+    """{variant: FitResult} for the foam relaxation modulus."""
+    from epply_pde.datafiles import read_relaxation
+    from epply_pde.fitting import RelaxationProtocol, fit_relaxation
+
+    d = read_relaxation(FOAM)
+    src = {"path": "examples/data/" + FOAM.name}
+    out = {}
+    progress("foam, linear response of the rest state")
+    out["rest"] = fit_relaxation(d.times, d.values, progress=progress, source=src)
+    progress("foam, linear response after conditioning 10 1/s, training 100 s")
+    out["conditioned"] = fit_relaxation(
+        d.times,
+        d.values,
+        protocol=RelaxationProtocol(**ASSUMED_PROBE),
+        progress=progress,
+        source=src,
+    )
+    return out
+
+
+def _rows(label, variant, fit):
+    rows = []
+    for group in (fit.parameters, fit.derived):
+        for p in group.values():
+            rows.append([
+                label, variant, p.name, p.value,
+                "" if p.error is None else p.error, p.unit,
+                "fixed" if p.fixed else ("at bound" if p.at_bound else ""),
+            ])  # fmt: skip
+    rows.append([label, variant, "rms_log_residual", fit.rms_log_residual, "", "", ""])
+    hb = fit.herschel_bulkley
+    if hb is not None:
+        for name, v, e, u in zip(
+            ("hb_sigma_y", "hb_k", "hb_n"),
+            (hb.sigma_y, hb.k, hb.n),
+            hb.errors,
+            ("Pa", "Pa s^n", ""),
+        ):
+            rows.append([label, variant, name, v, e, u, ""])
+        rows.append(
+            [label, variant, "hb_rms_log_residual", hb.rms_log_residual, "", "", ""]
+        )
+    return rows
+
+
+def plot_carbopol(fits):
+    """Data, the three EP-PLY variants and HB, with residuals below."""
+    import numpy as np
+
+    from epply_pde.plotting import _pyplot
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(
+        2, 3, figsize=(12, 5.6), sharex=True, sharey="row",
+        gridspec_kw={"height_ratios": [3, 1.3]}, layout="constrained",
+    )  # fmt: skip
+    styles = {
+        "eta_s": ("-", "C0", "EP-PLY + $\\eta_s\\dot\\gamma$"),
+        "no_eta_s": ("-.", "C2", "EP-PLY, no solvent term"),
+        "paper_nu_l0": (":", "C3", "EP-PLY, $\\nu=2$, $\\ell_0=0.65$ fixed"),
+    }
+    for j, sid in enumerate(SAMPLES):
+        ax, axr = axes[0, j], axes[1, j]
+        main = fits[sid]["eta_s"]
+        g, s = main.data["rates"], main.data["stress"]
+        fine = np.geomspace(g.min(), g.max(), 90)
+        ax.loglog(g, s, "o", ms=3.5, mfc="none", c="k", label="data")
+        for name, (ls, c, label) in styles.items():
+            f = fits[sid][name]
+            ax.loglog(fine, f.flow_stress(fine), ls, c=c, lw=1.4, label=label)
+            axr.semilogx(
+                g, np.log(f.flow_stress(g) / s), ls, c=c, lw=1.0, marker=".", ms=3
+            )
+        hb = main.herschel_bulkley
+        ax.loglog(fine, hb(fine), "--", c="C1", lw=1.2, label="Herschel-Bulkley")
+        axr.semilogx(g, np.log(hb(g) / s), "--", c="C1", lw=1.0, marker=".", ms=3)
+        axr.axhline(0, c="k", lw=0.6)
+        ax.set_title(f"Carbopol in glycerin, {sid[2:]} °C", fontsize=9)
+        text = (
+            "\n".join(
+                f"rms ln {k}: {fits[sid][k].rms_log_residual:.4f}" for k in styles
+            )
+            + f"\nrms ln HB: {hb.rms_log_residual:.4f}"
+        )
+        ax.text(0.97, 0.03, text, transform=ax.transAxes, ha="right", fontsize=7)
+        axr.set_xlabel("shear rate [1/s]")
+    axes[0, 0].set_ylabel("stress [Pa]")
+    axes[1, 0].set_ylabel("ln(model/data)")
+    axes[0, 0].legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def plot_foam(fits):
+    from epply_pde.plotting import _pyplot
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(
+        2, 2, figsize=(9.5, 5.2), sharex=True, sharey="row",
+        gridspec_kw={"height_ratios": [3, 1.3]}, layout="constrained",
+    )  # fmt: skip
+    titles = {
+        "rest": "linear response of the rest state",
+        "conditioned": "after 10 1/s and 100 s training (assumed)",
+    }
+    for j, (name, fit) in enumerate(fits.items()):
+        fit.plot(axes=[(axes[0, j], axes[1, j])])
+        axes[0, j].set_title(f"shaving foam G(t): {titles[name]}", fontsize=9)
+        if j:
+            axes[0, j].set_ylabel("")
+            axes[1, j].set_ylabel("")
+    return fig
+
+
+def main(out=None, progress=print):
+    """Fit everything and write PNG, CSV and JSON files into `out`."""
+    from epply_pde import io
+    from epply_pde.plotting import _pyplot
+
+    out = Path(out) if out is not None else HERE.parent / "docs" / "fitting"
+    t0 = time.perf_counter()
+    carbopol = fit_carbopol(progress)
+    t1 = time.perf_counter()
+    foam = fit_foam(progress)
+    t2 = time.perf_counter()
+    rows = []
+    for sid, variants in carbopol.items():
+        for name, fit in variants.items():
+            rows += _rows(sid, name, fit)
+    for name, fit in foam.items():
+        rows += _rows("foam", name, fit)
+    header = ["data", "variant", "parameter", "value", "uncertainty", "unit", "note"]
+    files = [io.write_csv(out / "fits.csv", header, rows)]
+    summary = {
+        "carbopol": {
+            s: {k: f.to_dict() for k, f in v.items()} for s, v in carbopol.items()
+        },
+        "foam": {k: f.to_dict() for k, f in foam.items()},
+        "runtime_s": {"carbopol": round(t1 - t0, 1), "foam": round(t2 - t1, 1)},
+    }
+    files.append(
+        io.write_text(
+            out / "fits.json", json.dumps(summary, indent=1, allow_nan=False) + "\n"
+        )
+    )
+    plt = _pyplot()
+    for name, fig in (
+        ("carbopol_flow_curves.png", plot_carbopol(carbopol)),
+        ("foam_relaxation.png", plot_foam(foam)),
+    ):
+        files.append(io.save_figure(fig, out / name, dpi=110))
+        plt.close(fig)
+    progress(
+        f"wrote {', '.join(str(f) for f in files)} in {time.perf_counter() - t0:.0f} s"
+    )
+    return {"files": files, "carbopol": carbopol, "foam": foam}
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else None)
