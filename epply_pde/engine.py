@@ -38,6 +38,7 @@ from .wells.builtin import kernel_integral, kernel_rate
 EDGE_MASS = 1e-11  # mass allowed in the outer cells before the domain counts as short
 EDGE_CELLS = 16  # the outer cells watched for that mass
 ACTIVE = 1e-30  # cells below this fraction of the largest P (and P0) are inactive
+NEGATIVE = 1e-13  # a step is rejected if P < -NEGATIVE * max|P| (beyond round-off)
 ORDER = {"relax": 4, "shear": 4, "hold": 3, "oscillation": 3}
 """Measured global orders in the step size (``tests/test_pde.py::test_engine_order``):
 exponential collocation is fourth order when the node paths are known exactly
@@ -82,6 +83,14 @@ def _moments(a):  # pragma: no cover - compiled
         m2 += 2.0 * term / ((j + 1) * (j + 2) * (j + 3))
         term *= -a / (j + 1)
     return m0, m1, m2, e
+
+
+@nb.njit(cache=True)
+def _max_abs(x):  # pragma: no cover - compiled
+    m = 0.0
+    for v in x:
+        m = max(m, abs(v))
+    return m
 
 
 @nb.njit(cache=True)
@@ -187,8 +196,9 @@ def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl):  # pragma: no cover
         _, _, err = collocation_step(P, r, r, r, q, q, q, lamh, lam1, Y, hh, dl, out)
         ok = err <= tol
         neg = False
+        floor = -NEGATIVE * _max_abs(out)
         for i in range(n):
-            if out[i] < 0.0:
+            if out[i] < floor:
                 neg = True
                 break
         if ok and not neg:
@@ -380,8 +390,9 @@ def moving_loop(
             err = max(err, abs(new_d1 - d1) / l0)
             dh, d1 = new_dh, new_d1
         neg = False
+        floor = -NEGATIVE * _max_abs(out)
         for i in range(n):
-            if out[i] < 0.0:
+            if out[i] < floor:
                 neg = True
                 break
         if err > tol or neg:
@@ -700,7 +711,7 @@ class Engine:
                 new_d1 = h * (rate0 + 4 * gh + g1) / 6
                 err = max(err, abs(new_d1 - d1) / max(model.l0, 1e-300))
                 dh, d1 = new_dh, new_d1
-            neg = np.any(out < 0.0)
+            neg = np.any(out < -NEGATIVE * np.abs(out).max())
             if err > ctl.rtol or neg:
                 self.rejected += 1
                 self.h = h * (

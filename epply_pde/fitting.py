@@ -1457,6 +1457,12 @@ def fit_relaxation(
         )
         raise ValueError(msg)
     joint = flow_curve is not None
+    if fit_eta_s and not joint:
+        msg = (
+            "fit_eta_s needs a flow curve (flow_curve=(rates, stress)): a solvent "
+            "term adds no stress at the zero rate of a relaxation"
+        )
+        raise ValueError(msg)
     fixed = dict(fixed or {})
     shape = well_parameters(well)
     if nu is not None and "nu" in shape:

@@ -68,10 +68,11 @@ def lattice_from_field(field, *, strain: float = 0.0, t: float = 0.0) -> Lattice
     if not np.all(np.isfinite(data)):
         msg = "the state holds NaN or infinite values; start from a finite state"
         raise ValueError(msg)
-    if np.any(data < 0):
+    if np.any(data < -1e-13 * np.abs(data).max()):
         msg = f"the state has negative values (min {data.min():.3g}); P must be >= 0"
         raise ValueError(msg)
-    return Lattice(data.copy(), float(x[0]), dl, float(x[0]), strain=strain, t=t)
+    data = np.maximum(data, 0.0)  # round-off negatives only
+    return Lattice(data, float(x[0]), dl, float(x[0]), strain=strain, t=t)
 
 
 class EPPLYSolver(SolverBase):
@@ -115,6 +116,8 @@ class EPPLYSolver(SolverBase):
         self.engine = engine
         self.info["steps"] = 0
         self.info["post_step_data"] = np.array([lat.strain, lat.t, 0.0])
+        # the state at the start (trackers read it at t_start, before any step)
+        self.info["observables"] = engine.observables(lat)
         reported = {"data": None, "first": True}
 
         def stepper(field, t_start, t_end):

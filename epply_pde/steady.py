@@ -450,7 +450,9 @@ def steady_state(
     x = grid.cell_coords[:, 0]
     dl = grid.discretization[0]
     q = sol.q(sign * x) if sign > 0 else sol.q(sign * x[::-1])[::-1]
-    p = Y * q
+    # the exact P is positive; interpolation on slow-manifold panels can leave
+    # round-off negatives (~1e-28) in the far tails
+    p = np.maximum(Y * q, 0.0)
     mass = p.sum() * dl
     if not mass > 0:
         msg = f"the grid {grid} does not cover the steady state at shear rate {g:g}"

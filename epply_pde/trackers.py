@@ -15,7 +15,7 @@ import numpy as np
 from pde.storage import FileStorage, MemoryStorage
 from pde.storage.base import StorageTracker
 from pde.trackers.base import TrackerBase
-from pde.trackers.interrupts import FixedInterrupts
+from pde.trackers.interrupts import FixedInterrupts, RealtimeInterrupts
 
 from . import observables as obs
 
@@ -158,11 +158,28 @@ class LivePlotTracker(TrackerBase):
         self.t_origin = float(t_origin)
         self.frames_written = 0
         self._last = -math.inf
+        self._pending = None
 
     def handle(self, field, t: float) -> None:
+        now = _time.monotonic()
+        if isinstance(self.interrupt, RealtimeInterrupts) and (
+            now - self._last < self.interrupt.duration
+        ):
+            # py-pde's real-time interrupts adapt in simulation time, which the epply
+            # solver advances geometrically: keep to the wall-time spacing here
+            self._pending = (field.copy(), t)
+            return
+        self._draw(field, t)
+
+    def finalize(self, info=None) -> None:
+        if self._pending is not None:
+            self._draw(*self._pending)
+
+    def _draw(self, field, t: float) -> None:
         from .io import save_figure
         from .plotting import _pyplot
 
+        self._pending = None
         plt = _pyplot()
         fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(8, 3.2), layout="constrained")
         rows = self.source.rows

@@ -279,3 +279,37 @@ def test_domain_widens_automatically(carbopol):
     assert res.info["widened"], res.info
     assert res.info["cells"] > 450
     assert abs(res["mass"][-1] - 1) < 1e-12
+
+
+def test_continue_from_a_result(carbopol):
+    """A Result is a valid start; the strain column continues from its strain."""
+    prep = Protocol(["shear at 0.01 until steady", "hold stress 0 for 1"]).run(carbopol)
+    more = Protocol(["shear at 0.01 for 50"], initial=prep).run(carbopol)
+    tab = more.step_table(0)
+    assert tab["strain"][0] == pytest.approx(prep["strain"][-1], abs=1e-14)
+    assert np.allclose(tab["strain"] - tab["strain"][0], 0.01 * tab["step_time"], atol=1e-12)
+    assert tab["stress"][0] == pytest.approx(0.0, abs=1e-12)
+    assert tab["time"][0] == pytest.approx(prep["time"][-1])
+
+
+def test_ctrl_c_stops_the_protocol(young_foam, monkeypatch):
+    """py-pde's controller catches KeyboardInterrupt; the protocol must not go on."""
+    from epply_pde import trackers
+
+    handle = trackers.StressTracker.handle
+
+    def interrupt(self, field, t):
+        handle(self, field, t)
+        if t > 10:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(trackers.StressTracker, "handle", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        Protocol(["relax for 1e3", "step 0.1", "relax for 10"]).run(young_foam)
+
+
+def test_negative_round_off_does_not_stall(carbopol):
+    """Round-off negatives (~1e-28) in a sampled state must not stall the stepper."""
+    m = carbopol.replace(nu=1.0)
+    res = Protocol(["shear at 0.01 until steady", "hold stress 0 for 1"]).run(m, preset="fast")
+    assert res.final.P.min() >= 0 and abs(res["stress"][-1]) < 1e-10

@@ -97,3 +97,13 @@ def test_protocol_kymograph_file(tmp_path, young_foam):
     t, x, P = res.kymograph_data("relax")
     assert P.shape == (len(t), len(x))
     assert np.allclose(P.sum(axis=1) * (x[1] - x[0]), 1.0, atol=1e-12)
+
+
+def test_live_plot_keeps_wall_time_spacing(tmp_path, young_foam):
+    """Real-time interrupts: the epply solver advances geometrically, so the tracker
+    itself keeps the wall-time spacing (and still draws the final state)."""
+    eq, state = _setup(young_foam, 0.0)
+    st = T.StressTracker(eq, T.log_interrupts(1e-2, 1e4, per_decade=20))
+    live = T.LivePlotTracker(st, tmp_path / "live.png", interrupts="0:10:00")
+    eq.solve(state, t_range=1e4, solver="epply", tracker=[st, live])
+    assert live.frames_written == 2  # the first frame and the final one

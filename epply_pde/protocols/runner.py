@@ -249,6 +249,10 @@ class Run:
             trackers.append("progress")
         controller = Controller(solver, t_range=(t0, t0 + duration), tracker=trackers)
         controller.run(field)
+        if controller.info.get("stop_reason") == "User interrupted simulation":
+            # py-pde's controller catches Ctrl-C (after finalising the trackers, so
+            # HDF5 kymographs are complete): stop the protocol too
+            raise KeyboardInterrupt
         if self.kymograph is not None:
             self.kymographs[self._index] = kt.storage
         self.lat = solver.lattice()
@@ -258,7 +262,8 @@ class Run:
         return stress_tracker.rows
 
     def _widen(self, err: DomainError, start: Lattice) -> None:
-        self._pad(start, err.side, max(self.n // 2, 8), reason=str(err))
+        # double the grid: a flow far above yield may need several widenings
+        self._pad(start, err.side, max(self.n, 16), reason=str(err))
         self.lat = start
 
     def _pad(self, lat: Lattice, side: str, pad: int, reason: str = "") -> None:
@@ -368,6 +373,8 @@ class Protocol:
             msg = f"model must be an EPPLY instance, not {type(model).__name__}"
             raise TypeError(msg)
         settings = _settings(preset, rtol)
+        if grid is None and isinstance(self.initial, Result):
+            grid = self.initial.final_state.grid  # continue on the lattice's own grid
         if grid is None:
             grid = self.grid_for(
                 model, preset, cells_per_l0=cells_per_l0, cells_per_ly=cells_per_ly

@@ -2,7 +2,7 @@
 
 Look a well up by name with :func:`get_well`, list them with
 :func:`available_wells`, and add your own with the :func:`register_well` decorator or
-through the ``epply_pde.wells`` entry-point group (see ``docs/plugins.md``).
+through the ``epply_pde.wells`` entry-point group (see ``docs/guide/plugins.md``).
 
 .. autosummary::
    Well
