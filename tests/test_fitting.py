@@ -377,6 +377,7 @@ BAD = [
     ),
     (["relaxation", FOAM, "--flow-curve", CARBOPOL], "holds 3 curves"),
     (["relaxation", FOAM, "--kynd", "stress"], "unrecognized arguments: --kynd"),
+    (["relaxation", FOAM, "--eta-s"], "fit_eta_s needs a flow curve"),
 ]
 
 
@@ -450,6 +451,7 @@ T5 = np.geomspace(1, 100, 10)
         (T5, np.ones(10), {"preset": "turbo"}, "unknown preset 'turbo'"),
         (T5, np.ones(10), {"protocol": (1, 2, 3)}, "give a RelaxationProtocol"),
         (T5, np.ones(10), {"flow_curve": 5}, "flow_curve must be a pair"),
+        (T5, np.ones(10), {"fit_eta_s": True}, "fit_eta_s needs a flow curve"),
     ],
 )
 def test_fit_relaxation_rejects(times, values, kwargs, message):
@@ -466,3 +468,21 @@ def test_protocol_rejects():
         RelaxationProtocol(rate=1, t_train=-1)
     with pytest.raises(ValueError, match="not finite"):
         RelaxationProtocol(rate=math.inf)
+
+
+def test_protocol_from_probe_and_example_import(tmp_path):
+    probe = ResidualStressProbe(10.0, 100.0, 0.01, 1e4)
+    assert RelaxationProtocol.from_probe(probe) == RelaxationProtocol(10.0, 100.0, 0.01)
+    # the docs script imports without writing anything or loading pyplot
+    import subprocess
+    import sys
+
+    examples = Path(__file__).resolve().parent.parent / "examples"
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1]); import fit_measured_data; "
+        "assert 'matplotlib.pyplot' not in sys.modules"
+    )
+    subprocess.run(
+        [sys.executable, "-c", code, str(examples)], cwd=tmp_path, check=True
+    )
+    assert list(tmp_path.iterdir()) == []
