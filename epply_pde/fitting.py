@@ -1046,9 +1046,11 @@ def _errors(problem: _Problem, x, r, J):
     """Covariance of the free parameters not at a bound (see the module)."""
     names = problem.names
     lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
-    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
-    at = (np.abs(x - lo) < 1e-6 * span + 1e-9) | (np.abs(hi - x) < 1e-6 * span + 1e-9)
-    # a linear parameter at its zero bound (eta_s = 0) counts as at the bound
+    # trf stays strictly inside the bounds: "at" a bound is within 0.1 % of the span
+    # (0.1 % of the log-range for log parameters; eta_s = 0 within 1e-6 Pa s)
+    span = np.where(np.isfinite(hi - lo), hi - lo, 1e-3)
+    tol = 1e-3 * span + 1e-9
+    at = (np.abs(x - lo) < tol) | (np.abs(hi - x) < tol)
     keep = np.nonzero(~at)[0]
     n, p = len(r), len(keep)
     dof = max(1, n - p)
@@ -1058,10 +1060,15 @@ def _errors(problem: _Problem, x, r, J):
         Jk = J[:, keep]
         _, sv, vt = np.linalg.svd(Jk, full_matrices=False)
         tiny = sv.max() * 1e-10 if sv.size else 0.0
-        inv = np.where(sv > tiny, 1.0 / np.maximum(sv, tiny) ** 2, np.inf)
+        inv = np.where(sv > tiny, 1.0 / np.maximum(sv, tiny) ** 2, 0.0)
         ck = (vt.T * inv) @ vt
-        bad = ~np.isfinite(ck)
-        ck = np.where(bad, np.inf, ck) if bad.any() else ck
+        # a direction the data do not see makes the parameters along it undetermined
+        # (infinite variance); the others keep their finite errors
+        null = vt[sv <= tiny]
+        if null.size:
+            hit = np.any(np.abs(null) > 1e-6, axis=0)
+            ck[hit, :] = np.inf
+            ck[:, hit] = np.inf
         ck = ck * s2
         for a, i in enumerate(keep):
             for b, j in enumerate(keep):
