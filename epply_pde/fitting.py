@@ -32,14 +32,18 @@ from a seeded screen of random candidates (the scales profiled out); the best
 decade of the data's rate range and interpolated by a cubic spline in log-log
 (error < 1e-3 in ln sigma), and the reported residuals are exact. Relaxation from
 the rest state is an exact quadrature (:func:`rest_reading`); after conditioning it
-is the fast probe path (:meth:`ResidualStressProbe.reading_stress`) at
-``preset="fast"``, checked at the end at ``check_preset="default"``.
+is the fast probe path (:meth:`ResidualStressProbe.reading_stress`, or
+:func:`~epply_pde.protocols.relaxation_modulus` of the trained state for an unknown
+step) at ``preset="fast"``, and the best start is refined with a few evaluations at
+``check_preset="default"``, where the errors and the rms are computed.
 
 Uncertainties. At the optimum :math:`\hat x`, with the Jacobian :math:`J` of the
 residuals in the transformed coordinates, :math:`\mathrm{cov}(x) = s^2 (J^TJ)^{-1}`
 with :math:`s^2 = \sum r_i^2/(N - p)`: the linearised 1-sigma errors for
 independent errors of equal variance in :math:`\ln d`. A log-transformed parameter
-:math:`q` gets :math:`\delta q = q\,\delta\ln q`. Parameters at a bound are
+the variance is infinite along directions the data do not see (their parameters
+get no error); a log-transformed parameter :math:`q` gets :math:`\delta q =
+q\,\delta\ln q`. Parameters at a bound (within 0.1 % of the search range) are
 excluded (their error is None) and flagged. A parameter is *poorly determined* when
 its relative error exceeds 50 %, when it sits at a bound, or when it is correlated
 with another at :math:`|\rho| > 0.99`; :attr:`FitResult.poorly_determined` names
@@ -69,6 +73,7 @@ __all__ = [
     "add_commands",
     "fit_flow_curve",
     "fit_relaxation",
+    "relaxation_prediction",
     "rest_reading",
 ]
 
@@ -274,10 +279,6 @@ class _Problem:
     def model(self, vals) -> EPPLY:
         shape = {k: vals[k] for k in well_parameters(self.well)}
         return EPPLY.from_params(self.well, l0=vals["l0"], **shape)
-
-    @property
-    def shape_names(self) -> tuple[str, ...]:
-        return tuple(n for n in self.names if n in MODEL_ORDER)
 
     # -- model curves --------------------------------------------------------------
     def flow_log_model(self, vals, exact=False):
@@ -1524,8 +1525,8 @@ def fit_relaxation(
 
         hb = fit_herschel_bulkley(*flow)
         guess["nu"] = float(np.clip(1.0 / hb.n - 1.0, 0.15, 5.0))
-    # the terminal time ~ tau0/eps lies near the end of the data
-    guess["tau0"] = 0.3 * eps_tau(t) * guess["eps"]
+    # the terminal time tau0/eps: about a tenth of the last time measured
+    guess["tau0"] = 0.3 * float(t[-1]) / math.sqrt(10.0) * guess["eps"]
     guess["sigma_scale"] = float(v[0])
     guess.update(fixedd)
     candidates = [problem.transformed(guess)]
@@ -1613,11 +1614,6 @@ def fit_relaxation(
             f"{result.rms_log_residual:.4g}"
         )
     return result
-
-
-def eps_tau(t) -> float:
-    """The geometric middle of the last decade of `t` (a start for tau0/eps)."""
-    return float(t[-1]) / math.sqrt(10.0)
 
 
 # ------------------------------------------------------------------ the CLI
