@@ -140,17 +140,17 @@ def _eta0_linear_response(model: EPPLY) -> float:
 
 
 def _eta0_flow_curve(model: EPPLY, rel_rate: float = 1e-5) -> float:
-    """eta0 from the exact flow curve at gdot = c, 2c, 4c (c = rel_rate * eps).
+    """eta0 from the exact flow curve at gdot = c and 2c (c = rel_rate * eps).
 
-    sigma/gdot = eta0 + a gdot + b gdot^2 + ...: the linear term is there (the
-    boundary layers at the well edges depend on the direction of shear, so sigma is
-    odd but not analytic at 0); two Richardson steps remove a and b. The edge
-    layers add slower, non-integer powers (visible for nu <= 1), hence the tiny
-    c = 1e-5 eps: the steady state is exact there too."""
+    sigma/gdot = eta0 + a gdot + ...: the linear term is there (the boundary layers
+    at the well edges depend on the direction of shear, so sigma is odd but not
+    analytic at 0); one Richardson step removes it. The edge layers add slower,
+    non-integer powers (visible for nu <= 1), hence the tiny c: the steady state is
+    exact there too."""
     c = rel_rate * model.eps
-    f = [steady_state(model, k * c).stress / (k * c) for k in (1, 2, 4)]
-    r1, r2 = 2 * f[0] - f[1], 2 * f[1] - f[2]
-    return (4 * r1 - r2) / 3.0
+    f1 = steady_state(model, c).stress / c
+    f2 = steady_state(model, 2 * c).stress / (2 * c)
+    return 2 * f1 - f2
 
 
 def zero_shear_viscosity(
@@ -164,9 +164,9 @@ def zero_shear_viscosity(
         method: ``"linear_response"`` (default): :math:`\eta_0 = \int_0^\infty G(t)dt`
             of the rest state in closed form, by adaptive quadrature (see the module
             docstring for the derivation); ``"flow_curve"``: the exact steady stress
-            at :math:`\dot\gamma/\varepsilon = 10^{-5}, 2\cdot10^{-5}, 4\cdot10^{-5}`,
-            Richardson-extrapolated twice (:math:`\sigma/\dot\gamma = \eta_0 +
-            a\dot\gamma + b\dot\gamma^2 + \ldots`). They agree to ~1e-6 (tested).
+            at :math:`\dot\gamma/\varepsilon = 10^{-5}` and :math:`2\cdot10^{-5}`,
+            Richardson-extrapolated (:math:`\sigma/\dot\gamma = \eta_0 +
+            a\dot\gamma + \ldots`). They agree to ~1e-6 (tested).
         scaling: convert to Pa s (:meth:`Scaling.viscosity_pa_s`)
 
     Returns:
