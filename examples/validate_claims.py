@@ -589,7 +589,7 @@ def _candidates(target, tol=0.15):
                     hits.append(
                         (
                             abs(v / target - 1),
-                            f"2*{sn.split()[0]}/{en} {tn} = {kpa_s(v)}",
+                            f"2 x {sn.split()[0]} Pa / {en} {tn} = {kpa_s(v)}",
                         )
                     )
     return [h for _, h in sorted(hits)]
@@ -655,7 +655,7 @@ def claims_eta0(L: Ledger, fast: bool):
         "foam: 'eta0 = 2 sigma_y/eps = 3 kPa.s'",
         "3 kPa s",
         f"young foam (12 Pa, tau0 = 22 s, eps = 0.007): 2 sigma_y tau0/eps = "
-        f"{kpa_s(form_pa)}, exact {kpa_s(exact_pa)}; 2*12 Pa/0.007 without tau0 = "
+        f"{kpa_s(form_pa)}, exact {kpa_s(exact_pa)}; 2 x 12 Pa / 0.007 without tau0 = "
         f"{kpa_s(no_tau)}",
         FAILS,
         "3 kPa s is reproduced only if eps is read as 1/s (tau0 left out); in "
@@ -721,7 +721,7 @@ def claims_eta0(L: Ledger, fast: bool):
             else "no combination of the paper's sigma_y, tau0 and eps gives it within "
             "15 %"
         )
-        + "; 2*1 Pa/0.0034 = 588 Pa s is near it, in Pa s",
+        + "; 2 x 1 Pa / 0.0034 = 588 Pa s is near it, in Pa s",
     )
     hits3 = _candidates(3e3)
     every = hits3 + hits2 + hits40 + hits600
