@@ -164,85 +164,8 @@ class RelaxationProtocol:
 
 # ------------------------------------------------------ exact rest-state reading
 
-_GL_U, _GL_W = np.polynomial.legendre.leggauss(12)
-_GL_U = 0.5 * (_GL_U + 1.0)
-_GL_W = 0.5 * _GL_W
-
-
-def _graded_nodes(breaks, grade=1e-10, ratio=2.0):
-    """Gauss-Legendre nodes/weights on the intervals between sorted `breaks`,
-    with panels graded geometrically toward every breakpoint (kinks of r and P)."""
-    xs, ws = [], []
-    for a, b in zip(breaks[:-1], breaks[1:]):
-        h = b - a
-        if not h > 0:
-            continue
-        k = int(math.ceil(math.log(0.5 / grade) / math.log(ratio)))
-        left = a + 0.5 * h * ratio ** -np.arange(k, -1, -1.0)
-        edges = np.unique(np.concatenate([[a], left, b - (left - a)[::-1], [b]]))
-        lo, hi = edges[:-1], edges[1:]
-        xs.append((lo[:, None] + (hi - lo)[:, None] * _GL_U).ravel())
-        ws.append(((hi - lo)[:, None] * _GL_W).ravel())
-    return np.concatenate(xs), np.concatenate(ws)
-
-
-def rest_reading(model: EPPLY, times, step: float | None = None) -> np.ndarray:
-    r"""The reading after a step from the rest state, by exact quadrature (model
-    units).
-
-    The rest state is :math:`P \propto P_0/r` (:math:`P_0` truncated to the well
-    for eps = 0; :func:`epply_pde.rest_state`). After a step :math:`\gamma` at zero
-    rate every element decays at its own rate and reborn elements carry no
-    stress, so [Owens 2025, eq. 1]
-
-    .. math::
-        \sigma(t) = G\int (x+\gamma) P(x) e^{-r(x+\gamma)t}dx, \qquad
-        G(t) = \frac{d\sigma}{d\gamma}\Big|_0 = G\int P e^{-rt}(1 - x r' t)\,dx.
-
-    The integrals use Gauss-Legendre panels graded toward the kinks at
-    :math:`\pm\ell_y` and :math:`\pm\ell_y - \gamma`, on nodes that move smoothly
-    with the parameters (a fit differentiates it). Unlike the grid-based
-    :func:`~epply_pde.protocols.relaxation_modulus` it resolves the thin layer of
-    the rest state beyond the well edge for :math:`\nu < 1`.
-
-    Args:
-        model: a symmetric well
-        times: times since the step (model units)
-        step: the step strain (model units); None for the linear modulus G(t)
-
-    Returns:
-        sigma(t) for a step, or G(t) (in units of the modulus) for None
-    """
-    if not model.well.symmetric:
-        msg = f"rest_reading needs a symmetric well; {model.well.name!r} is not"
-        raise ValueError(msg)
-    ly = model.l_y
-    g = 0.0 if step is None else float(step)
-    t = np.asarray(times, float)
-    if model.eps > 0:
-        span = max(1.5 * ly, 9.0 * model.l0) + 2.0 * abs(g)
-        br = {-span, span, -ly, ly, -ly - g, ly - g}
-        br.update(b * ly for b in model.well.breakpoints)
-        br.update(b * ly - g for b in model.well.breakpoints)
-        breaks = np.array(sorted(b for b in br if -span <= b <= span))
-    else:  # P0 truncated to the well
-        br = {-ly, ly, -ly - g, ly - g}
-        breaks = np.array(sorted(b for b in br if -ly <= b <= ly))
-    x, w = _graded_nodes(breaks)
-    r = model.rate(x)
-    p = model.post_hop(x)
-    if model.eps > 0:
-        p = p / r
-    else:
-        p = np.where(r == 0, p, 0.0)
-    p = p / (p @ w)
-    if step is None:
-        dr = model.rate_derivative(x)
-        kern = np.exp(-np.outer(t, r)) * (1.0 - np.outer(t, x * dr))
-        return model.modulus * kern @ (p * w)
-    y = x + g
-    return model.modulus * np.exp(-np.outer(t, model.rate(y))) @ (y * p * w)
-
+# the exact rest-state reading lives with the other linear-response tools
+from .protocols.composed import rest_response as rest_reading  # noqa: E402
 
 # ------------------------------------------------------------- the problem
 

@@ -211,7 +211,7 @@ class _Problem:
             sc = np.minimum(
                 np.minimum(self.scale(a, ra), self.scale(b, rb)), self.scale(mid, rm)
             )
-            with np.errstate(invalid="ignore"):
+            with np.errstate(invalid="ignore", over="ignore"):
                 stiff = (rmin / self.g * sc >= STIFF) & (dk >= SLOW_DECAY)
             smooth = ratio <= RATIO
             slow = stiff & smooth & (width <= 2.0 * sc)

@@ -313,3 +313,39 @@ def test_negative_round_off_does_not_stall(carbopol):
     m = carbopol.replace(nu=1.0)
     res = Protocol(["shear at 0.01 until steady", "hold stress 0 for 1"]).run(m, preset="fast")
     assert res.final.P.min() >= 0 and abs(res["stress"][-1]) < 1e-10
+
+
+@pytest.mark.parametrize("eps", [0.0, 0.05])
+def test_rest_relaxation_modulus_of_a_top_hat(eps):
+    """r jumps at the top hat's edges: the linear G(t) needs the jump terms
+    b P(b-) (e^{-r(b+) t} - e^{-r(b-) t}); it must equal the derivative of the exact
+    finite-step response (which the quadrature resolves across the jump)."""
+    from epply_pde.protocols.composed import rest_response
+
+    m = ep.EPPLY.from_params("top_hat", tau=0.7, eps=eps, l0=0.6)
+    t = np.array([0.01, 0.3, 1.0, 5.0, 30.0])
+    g = 1e-6
+    fd = (rest_response(m, t, g) - rest_response(m, t, -g)) / (2 * g)
+    assert np.allclose(rest_response(m, t), fd, atol=1e-6)
+    assert np.allclose(relaxation_modulus(m, "rest", t)[1], fd, atol=1e-6)
+
+
+def test_rest_saos_closed_form_matches_the_lattice():
+    """The rest state's closed-form G* against the survivor sums of a fine lattice."""
+    m = ep.EPPLY.from_params("power_law", nu=2, eps=0.05, l0=0.65)
+    w = np.array([1e-3, 0.05, 0.5, 50.0])
+    _, a1, a2 = saos(m, w)
+    fine = Protocol([Relax(1e-9, record=Record(times=()))]).run(
+        m, preset="accurate", cells_per_l0=48, cells_per_ly=240
+    )
+    _, b1, b2 = saos(m, w, state=fine)
+    assert np.allclose(a1, b1, rtol=1e-4) and np.allclose(a2, b2, rtol=1e-4)
+
+
+def test_rest_response_memory_is_bounded():
+    from epply_pde.protocols.composed import rest_response
+
+    m = ep.EPPLY.from_params("power_law", nu=2, eps=0.05, l0=0.65)
+    t = np.linspace(0, 100, 200_001)  # 200k times x ~1600 nodes would be 2.6 GB
+    G = rest_response(m, t)
+    assert G.shape == t.shape and G[0] == pytest.approx(1.0, abs=1e-12)

@@ -265,6 +265,134 @@ class Creep:
 
 # ------------------------------------------------------------ linear response
 
+_GL_U, _GL_W = np.polynomial.legendre.leggauss(12)
+_GL_U, _GL_W = 0.5 * (_GL_U + 1.0), 0.5 * _GL_W
+
+
+def graded_nodes(breaks, grade=1e-10, ratio=2.0):
+    """Gauss-Legendre nodes and weights on the intervals between sorted `breaks`,
+    with panels graded geometrically toward every breakpoint (kinks of r and P)."""
+    xs, ws = [], []
+    for a, b in zip(breaks[:-1], breaks[1:]):
+        h = b - a
+        if not h > 0:
+            continue
+        k = int(math.ceil(math.log(0.5 / grade) / math.log(ratio)))
+        left = a + 0.5 * h * ratio ** -np.arange(k, -1, -1.0)
+        edges = np.unique(np.concatenate([[a], left, b - (left - a)[::-1], [b]]))
+        lo, hi = edges[:-1], edges[1:]
+        xs.append((lo[:, None] + (hi - lo)[:, None] * _GL_U).ravel())
+        ws.append(((hi - lo)[:, None] * _GL_W).ravel())
+    return np.concatenate(xs), np.concatenate(ws)
+
+
+def _rest_density(model, x):
+    """The unnormalised rest state P0/r (P0 truncated to the well for eps = 0)."""
+    p0 = model.post_hop(x)
+    if model.eps > 0:
+        return p0 / model.rate(x)
+    return np.where(model.rate(x) == 0, p0, 0.0)
+
+
+def _rest_nodes(model, step=0.0):
+    ly, g = model.l_y, float(step)
+    kinks = [b * ly for b in model.well.breakpoints]
+    if model.eps > 0:
+        span = max(1.5 * ly, 9.0 * model.l0) + 2.0 * abs(g)
+        br = {-span, span, -ly, ly, -ly - g, ly - g, *kinks, *(k - g for k in kinks)}
+        breaks = np.array(sorted(b for b in br if -span <= b <= span))
+    else:  # P0 truncated to the well
+        br = {-ly, ly, -ly - g, ly - g}
+        breaks = np.array(sorted(b for b in br if -ly <= b <= ly))
+    x, w = graded_nodes(breaks)
+    p = _rest_density(model, x)
+    return x, w, p / (p @ w)
+
+
+def _rest_jumps(model):
+    """(position b, P(b-), r(b-), r(b+)) at every jump of r, for the rest state.
+
+    Shifting by gamma moves the elements within gamma below b across it; they then
+    decay at r(b+) instead of r(b-), which adds b P(b-) (e^{-r(b+) t} - e^{-r(b-) t})
+    to d sigma / d gamma. Continuous wells (power law with nu > 0, smoothed) have
+    none; the top hat has two.
+    """
+    x, w, _ = _rest_nodes(model)
+    norm = _rest_density(model, x) @ w
+    out = []
+    for b in (bp * model.l_y for bp in model.well.breakpoints):
+        d = 1e-12 * model.l_y
+        rm, rp = float(model.rate(b - d)), float(model.rate(b + d))
+        if abs(rp - rm) > 1e-9 * (abs(rp) + abs(rm)):
+            out.append((b, float(_rest_density(model, np.array(b - d))) / norm, rm, rp))
+    return out
+
+
+def rest_response(model: EPPLY, times, step=None) -> np.ndarray:
+    r"""The reading after a step from the rest state, by exact quadrature.
+
+    After a step :math:`\gamma` at zero rate every element decays at its own rate and
+    reborn elements carry no stress [Owens 2025, eq. 1], so
+
+    .. math::
+        \sigma(t) = G\int (x+\gamma) P(x) e^{-r(x+\gamma)t}dx, \qquad
+        G(t) = G\int P e^{-rt}(1 - x r' t)\,dx
+        + G\sum_b b\,P(b^-)\left(e^{-r(b^+)t} - e^{-r(b^-)t}\right),
+
+    the sum running over jumps of r (the top hat's edges). The integrals use
+    Gauss-Legendre panels graded toward the kinks of r and P, on nodes that move
+    smoothly with the parameters (unlike a grid, so a fit can differentiate it), and
+    they resolve the thin layer beyond the well edge for nu < 1.
+
+    Args:
+        model: a material with a symmetric well
+        times: times since the step (model units)
+        step: the step strain; None for the linear relaxation modulus G(t)
+
+    Returns:
+        sigma(t) for a step, or G(t) (in units of the modulus) for None
+    """
+    if not model.well.symmetric:
+        msg = f"rest_response needs a symmetric well; {model.well.name!r} is not"
+        raise ValueError(msg)
+    t = np.asarray(times, float)
+    if step is not None:
+        x, w, p = _rest_nodes(model, step)
+        y = x + float(step)
+        ry, weight = model.rate(y), y * p * w
+        return model.modulus * _chunked(
+            t, lambda tc: np.exp(-np.outer(tc, ry)) @ weight
+        )
+    x, w, p = _rest_nodes(model)
+    r, xdr = model.rate(x), x * model.rate_derivative(x)
+
+    def part(tc):
+        return np.exp(-np.outer(tc, r)) * (1.0 - np.outer(tc, xdr)) @ (p * w)
+
+    out = _chunked(t, part)
+    for b, pb, rm, rp in _rest_jumps(model):
+        out = out + b * pb * (np.exp(-rp * t) - np.exp(-rm * t))
+    return model.modulus * out
+
+
+def _chunked(t, fn, size=2048):
+    """Evaluate fn over blocks of the 1D array t (bounds the (times x nodes) memory)."""
+    flat = np.atleast_1d(t).ravel()
+    out = np.concatenate(
+        [fn(flat[i : i + size]) for i in range(0, max(flat.size, 1), size)]
+    )
+    return out[: flat.size].reshape(np.shape(t))
+
+
+def _rest_saos(model, w):
+    x, wq, p = _rest_nodes(model)
+    r, dr = model.rate(x), model.rate_derivative(x)
+    iw = 1j * w[:, None]
+    smooth = (iw / (r + iw) - x * dr * iw / (r + iw) ** 2) @ (p * wq)
+    for b, pb, rm, rp in _rest_jumps(model):
+        smooth = smooth + b * pb * (1j * w / (rp + 1j * w) - 1j * w / (rm + 1j * w))
+    return model.modulus * smooth
+
 
 def _survivor_sum(model, lat, shift, kernel):
     x = lat.x + shift
@@ -276,17 +404,21 @@ def relaxation_modulus(
 ):
     r"""The linear relaxation modulus :math:`G(t) = d\sigma(t)/d\gamma` of a state.
 
-    The response to a step :math:`\gamma` at zero rate is the exact survivor sum
-    :math:`\sigma_\gamma(t) = G\sum_i (x_i+\gamma)P_i e^{-r(x_i+\gamma)t}\Delta\ell`
-    (symmetric wells); G(t) is its central difference in :math:`\gamma`, minus
-    nothing else: reborn elements carry no stress. For a stationary state (the rest
-    state) this is the modulus of linear viscoelasticity.
+    For the rest state (the stationary state of linear viscoelasticity) it is the
+    exact quadrature :func:`rest_response`. For any other state (a Result, a field)
+    the response to a step :math:`\gamma` at zero rate is the survivor sum over its
+    lattice, :math:`\sigma_\gamma(t) = G\sum_i (x_i+\gamma)P_i
+    e^{-r(x_i+\gamma)t}\Delta\ell`, and G(t) its central difference in
+    :math:`\gamma` (reborn elements carry no stress). That "instantaneous" modulus of
+    a non-stationary state depends on its age (aging).
 
     Returns:
         (times, G(t))
     """
-    lat = _state_lattice(model, state, **state_kw)
     times = np.logspace(-3, 5, 161) if times is None else np.asarray(times, float)
+    if isinstance(state, str) and state == "rest":
+        return times, rest_response(model, times)
+    lat = _state_lattice(model, state, **state_kw)
 
     def kernel(x, r):
         return x[None, :] * np.exp(-np.outer(times, r))
@@ -300,16 +432,21 @@ def saos(model: EPPLY, omegas, state="rest", *, strain=1e-6, **state_kw):
     r"""Storage and loss moduli :math:`G'(\omega), G''(\omega)` of a state.
 
     From the exact relaxation modulus, :math:`G^*(\omega) = i\omega\int_0^\infty
-    G(t)e^{-i\omega t}dt`, evaluated in closed form: each survivor term
-    :math:`e^{-rt}` transforms to :math:`i\omega/(r + i\omega)`.
+    G(t)e^{-i\omega t}dt`, in closed form: each survivor term :math:`e^{-rt}`
+    transforms to :math:`i\omega/(r + i\omega)` (and :math:`t e^{-rt}` to
+    :math:`i\omega/(r+i\omega)^2`). The rest state uses the exact quadrature of
+    :func:`rest_response`; other states their lattice.
 
     Returns:
         (omegas, G', G'')
     """
-    lat = _state_lattice(model, state, **state_kw)
     w = np.asarray(omegas, float)
     if np.any(w <= 0) or not np.all(np.isfinite(w)):
         raise ValueError("omegas must be positive and finite")
+    if isinstance(state, str) and state == "rest":
+        gstar = _rest_saos(model, w)
+        return w, gstar.real, gstar.imag
+    lat = _state_lattice(model, state, **state_kw)
 
     def kernel(x, r):
         iw = 1j * w[:, None]

@@ -334,12 +334,19 @@ class Protocol:
     def __repr__(self):
         return f"Protocol([{', '.join(repr(s.label) for s in self.steps)}])"
 
-    def grid_for(self, model: EPPLY, preset_name="default", **res) -> CartesianGrid:
+    def grid_for(
+        self, model: EPPLY, preset_name="default", *, max_cells=MAX_CELLS, **res
+    ) -> CartesianGrid:
         """The grid this protocol needs for `model` (see :func:`scene_grid`)."""
         rates = [r for s in self.steps for r in s.rates()]
         lo, hi = _estimate_strain_range(model, self.steps)
         return scene_grid(
-            model, rates=rates, strain_range=(lo, hi), preset_name=preset_name, **res
+            model,
+            rates=rates,
+            strain_range=(lo, hi),
+            preset_name=preset_name,
+            max_cells=max_cells,
+            **res,
         )
 
     def run(
@@ -377,7 +384,11 @@ class Protocol:
             grid = self.initial.final_state.grid  # continue on the lattice's own grid
         if grid is None:
             grid = self.grid_for(
-                model, preset, cells_per_l0=cells_per_l0, cells_per_ly=cells_per_ly
+                model,
+                preset,
+                cells_per_l0=cells_per_l0,
+                cells_per_ly=cells_per_ly,
+                max_cells=max_cells,
             )
         lattice = initial_lattice(model, self.initial, grid)
         run = Run(
