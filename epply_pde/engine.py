@@ -270,6 +270,20 @@ def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q):  # pragma: no cover - compile
 
 
 @nb.njit(cache=True)
+def next_crossing(x0, dl, jumps, direction):  # pragma: no cover - compiled
+    """The strain (> 0, in `direction`) until a lattice node x0 + i dl next lands on a
+    jump of r. Every node crosses a jump at the same phase, one cell apart, so ending
+    the steps there keeps each step free of discontinuities."""
+    best = np.inf
+    for J in jumps:
+        d = (J - x0) % dl if direction > 0 else (x0 - J) % dl
+        if d < 1e-9 * dl:
+            d = dl
+        best = min(best, d)
+    return best
+
+
+@nb.njit(cache=True)
 def _first_moment(P, x0, dl):  # pragma: no cover - compiled
     m = 0.0
     s = 0.0
@@ -315,6 +329,7 @@ def moving_loop(
     G,
     rate_prev,
     h_prev,
+    jumps,
 ):  # pragma: no cover - compiled
     """Advance a moving lattice (shear, oscillation or stress hold) to t_end.
 
@@ -336,8 +351,13 @@ def moving_loop(
     steps = 0
     rejected = 0
     width = min(EDGE_CELLS, max(1, n // 4))
+    # with jumps, steps end where nodes sit on a jump: take the rates there as the
+    # limits on the side the nodes move into (start) or come from (end)
+    side = 0.0
+    if dkind == KIND_RATE and jumps.shape[0] > 0 and dp[0] != 0.0:
+        side = 1e-10 * dl * (1.0 if dp[0] > 0 else -1.0)
     while t < t_end:
-        _nodes(wkind, wp, ly, l0, x0, 0.0, dl, r0, q0)
+        _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0)
         Y0 = 0.0
         for i in range(n):
             Y0 += r0[i] * P[i]
@@ -349,6 +369,11 @@ def moving_loop(
         last = t + hh >= t_end
         if last:
             hh = t_end - t
+        if dkind == KIND_RATE and jumps.shape[0] > 0 and dp[0] != 0.0:
+            cross = next_crossing(x0, dl, jumps, dp[0]) / abs(dp[0])
+            if hh > cross * (1.0 + 1e-12):
+                hh = cross
+                last = False
         linear = dkind == KIND_RATE
         if dkind == KIND_RATE:
             dh = dp[0] * hh * 0.5
@@ -367,7 +392,7 @@ def moving_loop(
         err = 0.0
         for _ in range(passes):
             _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh)
-            _nodes(wkind, wp, ly, l0, x0, d1, dl, r1, q1)
+            _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1)
             for i in range(n):
                 x = x0 + i * dl
                 if linear and d1 != 0.0:
@@ -576,6 +601,10 @@ class Engine:
         self._h_prev = 0.0
         self.compiled = True  # False runs the numpy reference loop
 
+    def _jumps(self) -> np.ndarray:
+        """Positions (in l) where the rate jumps."""
+        return np.array([j * self.model.l_y for j in self.model.well.jumps], float)
+
     # the rate observables at the current state
     def observables(self, lat: Lattice) -> dict[str, float]:
         x = lat.x
@@ -617,7 +646,7 @@ class Engine:
         out = moving_loop(
             lat.P, lat.x0, lat.anchor, lat.dl, lat.strain, lat.t, t_end, self.h,
             ctl.rtol, ctl.h_max, d.kind, d.params, m.well.kernel_id, m.well.params,
-            m.l_y, m.l0, m.modulus, rate_prev, h_prev,
+            m.l_y, m.l0, m.modulus, rate_prev, h_prev, self._jumps(),
         )  # fmt: skip
         x0, strain, t, h, steps, rej, status, rate_prev, h_prev = out
         lat.x0, lat.strain, lat.t = x0, strain, t
@@ -673,9 +702,13 @@ class Engine:
         h_prev = 0.0
         rate_prev = self._rate_prev
         target = d.params[0] / model.modulus if d.kind == KIND_STRESS else 0.0
+        jumps = self._jumps()
+        side = 0.0
+        if d.kind == KIND_RATE and jumps.size and d.rate != 0.0:
+            side = 1e-10 * dl * math.copysign(1.0, d.rate)  # one-sided rates, see loop
         while lat.t < t_end:
             x = lat.x
-            r0, q0 = node_arrays(model, x, dl)
+            r0, q0 = node_arrays(model, x + side, dl)
             Y0 = float((r0 * lat.P).sum() * dl)
             mass = lat.P.sum() * dl
             rate0 = ((x * r0 * lat.P).sum() - Y0 * (x * q0).sum()) * dl / mass
@@ -685,11 +718,15 @@ class Engine:
             last = lat.t + h >= t_end
             if last:
                 h = t_end - lat.t
+            if d.kind == KIND_RATE and jumps.size and d.rate != 0.0:
+                cross = next_crossing.py_func(lat.x0, dl, jumps, d.rate) / abs(d.rate)
+                if h > cross * (1.0 + 1e-12):
+                    h, last = cross, False
             dh, d1, linear = self._strain_increments(lat, h, rate0, rate_prev, h_prev)
             for _ in range(2 if d.kind == KIND_STRESS else 1):
                 xh, x1 = x + dh, x + d1
                 rh, qh = node_arrays(model, xh, dl)
-                r1, q1 = node_arrays(model, x1, dl)
+                r1, q1 = node_arrays(model, x1 - side, dl)
                 if linear and d1 != 0.0:
                     lamh = (
                         h * model.rate_integral(x, xh) / (2 * dh) if dh else h * r0 / 2

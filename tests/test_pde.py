@@ -366,3 +366,24 @@ def test_compiled_loop_equals_numpy_loop(young_foam, drive, T):
     assert a.x0 == pytest.approx(b.x0, abs=1e-11) and a.strain == pytest.approx(
         b.strain, abs=1e-11
     )
+
+
+def test_top_hat_shear_steps_align_with_the_jumps():
+    """Under shear, nodes cross the top hat's jumps one cell apart; ending the steps
+    at those crossings (with one-sided rates) keeps each step smooth. Start-up to a
+    strain of 6 at rate 0.01 then takes ~3700 steps (11100 without) and still ends
+    at the exact steady stress."""
+    from epply_pde.protocols import StartUp
+
+    m = ep.EPPLY.from_params("power_law", nu=0, eps=0.0, l0=0.65)
+    res = StartUp(0.01, 6.0, points=20).run(m)
+    o = StartUp.overshoot(res)
+    assert abs(o["stress_end"] / o["stress_steady"] - 1) < 2e-4
+    assert res.steps[0].solver_steps < 5000
+
+
+def test_next_crossing():
+    jumps = np.array([-1.0, 1.0])
+    assert E.next_crossing(0.013, 0.1, jumps, 1.0) == pytest.approx(0.087)
+    assert E.next_crossing(0.013, 0.1, jumps, -1.0) == pytest.approx(0.013)
+    assert E.next_crossing(0.0, 0.1, jumps, 1.0) == pytest.approx(0.1)  # on a jump

@@ -64,6 +64,12 @@ class Well(ABC):
     symmetric: ClassVar[bool] = True
     """bool: whether r(-x) = r(x); the exact reading formula relies on it"""
 
+    @property
+    def jumps(self) -> tuple[float, ...]:
+        """Reduced strains where r itself is discontinuous (the engine ends steps
+        where lattice nodes cross them). Default: none."""
+        return ()
+
     kernel_id: ClassVar[int | None] = None
     """int: the built-in compiled kernel of the engine (None: plugin wells run the
     engine's numpy path)"""

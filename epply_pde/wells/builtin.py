@@ -110,6 +110,10 @@ class PowerLaw(Well):
         total = total + _same_side_power_integral(u, v, m)
         return sign * total
 
+    @property
+    def jumps(self):
+        return (-1.0, 1.0) if self.nu == 0 else ()
+
     def derivative(self, x):
         x = np.asarray(x, float)
         ax = np.abs(x)
@@ -149,6 +153,10 @@ class TopHat(Well):
     def rate(self, x):
         ax = np.abs(np.asarray(x, float))
         return self.eps + (ax > 1.0) / self.tau
+
+    @property
+    def jumps(self):
+        return (-1.0, 1.0)
 
     def integral(self, a, b):
         lo, hi, sign = _ordered(a, b)
