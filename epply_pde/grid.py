@@ -84,6 +84,8 @@ def scene_grid(
     lo_s, hi_s = min(lo_s, hi_s, 0.0), max(lo_s, hi_s, 0.0)
     # resolution: l0, the well, and the boundary layer at the slowest rate
     dl = min(l0 / settings["cells_per_l0"], ly / settings["cells_per_ly"])
+    if model.well.length_scale is not None:  # e.g. the smoothed well's edge width
+        dl = min(dl, 30.0 * ly * model.well.length_scale / settings["cells_per_ly"])
     if rates:
         slow = min(abs(r) for r in rates)
         layer = _decay_length(model, slow, 1.0)

@@ -65,6 +65,12 @@ class Well(ABC):
     """bool: whether r(-x) = r(x); the exact reading formula relies on it"""
 
     @property
+    def length_scale(self) -> float | None:
+        """The shortest length (reduced strain) on which r varies, which a grid must
+        resolve; None if the well has none below l_y."""
+        return None
+
+    @property
     def jumps(self) -> tuple[float, ...]:
         """Reduced strains where r itself is discontinuous (the engine ends steps
         where lattice nodes cross them). Default: none."""

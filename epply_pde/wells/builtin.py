@@ -202,6 +202,10 @@ class Smoothed(Well):
         object.__setattr__(self, "tau", check_parameter("tau", self.tau, strict=True))
         object.__setattr__(self, "eps", check_parameter("eps", self.eps))
 
+    @property
+    def length_scale(self):
+        return self.width
+
     def rate(self, x):
         z = (np.abs(np.asarray(x, float)) - 1.0) / self.width
         return self.eps + 0.5 * (1.0 + np.tanh(z)) / self.tau
