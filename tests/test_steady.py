@@ -213,3 +213,25 @@ def test_rest_state(eps):
     else:  # stationary: -r P + P0 Y = 0 on every cell
         eq = ep.EPPLYPDE(m, 0.0)
         assert np.max(np.abs(eq.evolution_rate(P).data)) < 1e-13
+
+
+@pytest.mark.parametrize("gdot", [0.3, 3.0])
+def test_smoothed_converges_to_top_hat(gdot):
+    """The smoothed well tends to the top hat as its width w -> 0, at a measured
+    second order in w (the tanh step deviates from the step function by an odd
+    function of the distance to the edge, so the first-order term cancels)."""
+    th = ep.steady_state(ep.EPPLY.from_params("top_hat", l0=0.5), gdot).stress
+    widths = np.array([0.02, 0.01, 0.005, 0.0025])
+    errs = np.array(
+        [
+            abs(
+                ep.steady_state(
+                    ep.EPPLY.from_params("smoothed", width=w, l0=0.5), gdot
+                ).stress
+                - th
+            )
+            for w in widths
+        ]
+    )
+    orders = np.log2(errs[:-1] / errs[1:])
+    assert np.all(orders > 1.9) and errs[-1] < 1e-5, (errs, orders)
