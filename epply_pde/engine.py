@@ -124,6 +124,14 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
     a12 = 0.0
     a21 = 0.0
     a22 = 0.0
+    # the end-point terms, kept for the second pass: reborn = base + yh bh + y1 b1,
+    # trapezoid = tbase + y1 t1, survivors = e1 P
+    base = np.empty(n)
+    bh = np.empty(n)
+    bend = np.empty(n)
+    tbase = np.empty(n)
+    tend = np.empty(n)
+    e1s = np.empty(n)
     for i in range(n):
         m0, m1, m2, eh = _moments(lamh[i])
         wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
@@ -143,6 +151,12 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
         b2 += wr_1 * (e1 * P[i] + h * w10 * q0[i] * Y0)
         a21 += wr_1 * h * w1h * c1h * qh[i]
         a22 += wr_1 * h * w11 * q1[i]
+        base[i] = h * w10 * q0[i] * Y0
+        bh[i] = h * w1h * c1h * qh[i]
+        bend[i] = h * w11 * q1[i]
+        tbase[i] = h * (m0 - m1) * q0[i] * Y0
+        tend[i] = h * m1 * q1[i]
+        e1s[i] = e1
     det = (1.0 - a11) * (1.0 - a22) - a12 * a21
     yh = ((1.0 - a22) * b1 + a12 * b2) / det
     y1 = (a21 * b1 + (1.0 - a11) * b2) / det
@@ -154,21 +168,15 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
     born = 0.0
     err = 0.0
     for i in range(n):
-        m0, m1, m2, e1 = _moments(lam1[i])
-        w10 = m0 - 3.0 * m1 + 2.0 * m2
-        w1h = 4.0 * m1 - 4.0 * m2
-        w11 = -m1 + 2.0 * m2
-        c1h = math.exp(_clip(lamh[i] - 0.5 * lam1[i]))
-        new = h * (w10 * q0[i] * Y0 + w1h * c1h * qh[i] * yh + w11 * q1[i] * y1)
-        trap = h * ((m0 - m1) * q0[i] * Y0 + m1 * q1[i] * y1)
+        new = base[i] + bh[i] * yh + bend[i] * y1
         out[i] = new
         mass0 += P[i]
-        survive += e1 * P[i]
+        survive += e1s[i] * P[i]
         born += new
-        err += abs(new - trap)
+        err += abs(new - (tbase[i] + tend[i] * y1))
     scale = (mass0 - survive) / born if born > 0.0 else 0.0
     for i in range(n):
-        out[i] = math.exp(-lam1[i]) * P[i] + scale * out[i]
+        out[i] = e1s[i] * P[i] + scale * out[i]
     return yh, y1, err * dl
 
 

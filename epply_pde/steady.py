@@ -130,6 +130,18 @@ def _split(edges, pieces):
     return np.append(start + offset * width, edges[-1])
 
 
+def _split_panels(a, b, pieces):
+    """Split panel k = [a_k, b_k] into pieces[k] equal parts; return the new (a, b)."""
+    pieces = np.maximum(pieces.astype(int), 1)
+    width = np.repeat((b - a) / pieces, pieces)
+    offset = np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+    start = np.repeat(a, pieces) + offset * width
+    end = start + width
+    last = np.cumsum(pieces) - 1
+    end[last] = b  # exactly, so that neighbours share their edges
+    return start, end
+
+
 def _refine_geometric(edges, points, levels=12):
     """Add edges that approach each kink in `points` geometrically."""
     extra = []
@@ -197,9 +209,11 @@ class _Problem:
         )
         edges = edges[(edges >= lo) & (edges <= hi)]
         edges = _refine_geometric(edges, kinks)
-        slow = np.zeros(len(edges) - 1, bool)
+        # refine panel by panel: a panel that needs no split is final, so each round
+        # only evaluates the panels the previous one created
+        a, b = edges[:-1], edges[1:]
+        done_a, done_b, done_slow = [], [], []
         for _ in range(80):
-            a, b = edges[:-1], edges[1:]
             width = b - a
             mid = 0.5 * (a + b)
             ra, rm, rb = self.model.rate(a), self.model.rate(mid), self.model.rate(b)
@@ -224,10 +238,16 @@ class _Problem:
             # smooth the rate first, then shrink slow panels to their scale
             pieces = np.where(bumpy | (stiff & smooth & ~slow), 2, pieces)
             pieces = np.where(width < 1e-13 * max(1.0, abs(hi)), 1, pieces)
-            if np.all(pieces == 1):
+            final = pieces == 1
+            done_a.append(a[final])
+            done_b.append(b[final])
+            done_slow.append(slow[final])
+            if np.all(final):
                 break
-            edges = _split(edges, pieces)
-        return edges, slow
+            a, b = _split_panels(a[~final], b[~final], pieces[~final])
+        a, b, slow = (np.concatenate(v) for v in (done_a, done_b, done_slow))
+        order = np.argsort(a)
+        return np.append(a[order], b[order][-1]), slow[order]
 
 
 # ---------------------------------------------------------------- panel quantities

@@ -260,11 +260,23 @@ def kernel_rate(kind, p, ly, l):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def _pow(x, m):  # pragma: no cover - compiled
+    """x**m, by multiplication for small integer m (pow() is several times slower)."""
+    k = int(m)
+    if k == m and 0 <= k <= 8:
+        out = 1.0
+        for _ in range(k):
+            out *= x
+        return out
+    return x**m
+
+
+@nb.njit(cache=True)
 def _power_piece(u, v, m):  # pragma: no cover - compiled
     """(v^m - u^m)/m for 0 <= u, v, without cancellation."""
     if u > 0.0 and abs(v - u) < 0.5 * u:
-        return u**m * math.expm1(m * math.log1p((v - u) / u)) / m
-    return (v**m - u**m) / m
+        return _pow(u, m) * math.expm1(m * math.log1p((v - u) / u)) / m
+    return (_pow(v, m) - _pow(u, m)) / m
 
 
 @nb.njit(cache=True)
