@@ -36,7 +36,13 @@ class NaivePDE(PDEBase):
         if self._arrays is None or self._arrays[0] is not grid:
             x = grid.cell_coords[:, 0]
             dl = grid.discretization[0]
-            self._arrays = (grid, x, dl, self.model.rate(x), self.model.post_hop_on(x, dl))
+            self._arrays = (
+                grid,
+                x,
+                dl,
+                self.model.rate(x),
+                self.model.post_hop_on(x, dl),
+            )
         return self._arrays[1:]
 
     def evolution_rate(self, state, t=0):
@@ -68,7 +74,9 @@ def _shift(field, delta):
     return ScalarField(field.grid, np.interp(x - delta, x, field.data, left=0, right=0))
 
 
-def probe(model, rate, t_train, steps, t_read, times, *, cells=300, bounds=(-6, 6), tol=1e-4):
+def probe(
+    model, rate, t_train, steps, t_read, times, *, cells=300, bounds=(-6, 6), tol=1e-4
+):
     """Reading stresses (one row per step) of the residual stress probe."""
     grid = ep.make_grid(bounds, cells)
     state = ep.steady_state(model, rate, grid).field
@@ -104,17 +112,41 @@ def startup(model, rate, strain, points, *, cells=300, bounds=(-6, 14), tol=1e-4
     return np.interp(times, t, s)
 
 
-def probe_fv(model, rate, t_train, steps, t_read, times, *, cells=300, bounds=(-6, 6), solver="euler"):
+def probe_fv(
+    model,
+    rate,
+    t_train,
+    steps,
+    t_read,
+    times,
+    *,
+    cells=300,
+    bounds=(-6, 6),
+    solver="euler",
+):
     """The probe with py-pde's own solvers on the package's EPPLYPDE (Koren finite
     volumes, exact hold control law with drift correction), steps by interpolation."""
     grid = ep.make_grid(bounds, cells)
     state = ep.steady_state(model, rate, grid).field
     state = _shift(state, -ep.observables.stress(state, model) / model.modulus)
     if solver == "euler":
-        kw = {"solver": "euler", "adaptive": True, "tolerance": 1e-5, "backend": "numba"}
+        kw = {
+            "solver": "euler",
+            "adaptive": True,
+            "tolerance": 1e-5,
+            "backend": "numba",
+        }
     else:
-        kw = {"solver": "scipy", "method": "LSODA", "rtol": 1e-8, "atol": 1e-12, "backend": "numba"}
-    trained = ep.EPPLYPDE(model, ep.HoldStress(0.0)).solve(state, t_range=t_train, tracker=None, **kw)
+        kw = {
+            "solver": "scipy",
+            "method": "LSODA",
+            "rtol": 1e-8,
+            "atol": 1e-12,
+            "backend": "numba",
+        }
+    trained = ep.EPPLYPDE(model, ep.HoldStress(0.0)).solve(
+        state, t_range=t_train, tracker=None, **kw
+    )
     out = []
     for step in steps:
         start = _shift(trained, step)

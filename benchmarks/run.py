@@ -24,7 +24,6 @@ import argparse
 import gc
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -72,16 +71,24 @@ class Scene:
         self.notes: list[str] = []
 
     def add(self, method, setting, error, seconds, *, baseline=False, **extra):
-        row = dict(method=method, setting=setting, error=float(error), seconds=float(seconds))
+        row = dict(
+            method=method, setting=setting, error=float(error), seconds=float(seconds)
+        )
         row.update(baseline=baseline, **extra)
         self.rows.append(row)
         mark = " (baseline)" if baseline else ""
-        print(f"  {self.key} {method:34s} {setting:28s} err {error:9.2e}  {seconds:8.3f} s{mark}")
+        print(
+            f"  {self.key} {method:34s} {setting:28s} err {error:9.2e}  {seconds:8.3f} s{mark}"
+        )
 
     def markdown(self, plot=None) -> str:
         lines = [f"## {self.key}: {self.title}", ""]
         lines += [f"{n}" for n in self.notes]
-        lines += ["", f"| method | setting | {self.error_label} | wall time [s] |", "| --- | --- | ---: | ---: |"]
+        lines += [
+            "",
+            f"| method | setting | {self.error_label} | wall time [s] |",
+            "| --- | --- | ---: | ---: |",
+        ]
         for r in self.rows:
             b = " **(baseline)**" if r["baseline"] else ""
             lines.append(
@@ -96,13 +103,22 @@ class Scene:
 
         plt = _pyplot()
         fig, ax = plt.subplots(figsize=(6, 4.2), layout="constrained")
-        methods = sorted({r["method"] for r in self.rows}, key=lambda m: [r["method"] for r in self.rows].index(m))
+        methods = sorted(
+            {r["method"] for r in self.rows},
+            key=lambda m: [r["method"] for r in self.rows].index(m),
+        )
         markers = "osD^v<>ph*"
         for i, m in enumerate(methods):
             rows = [r for r in self.rows if r["method"] == m]
             t = [r["seconds"] for r in rows]
             e = [max(r["error"], 1e-17) for r in rows]
-            ax.loglog(t, e, markers[i % len(markers)] + ("--" if rows[0]["baseline"] else "-"), label=m, ms=5)
+            ax.loglog(
+                t,
+                e,
+                markers[i % len(markers)] + ("--" if rows[0]["baseline"] else "-"),
+                label=m,
+                ms=5,
+            )
         if pareto:
             pts = sorted((r["seconds"], max(r["error"], 1e-17)) for r in self.rows)
             front, best = [], np.inf
@@ -111,7 +127,9 @@ class Scene:
                     front.append((t, e))
                     best = e
             ft, fe = zip(*front)
-            ax.step(ft, fe, where="post", color="k", alpha=0.3, lw=3, label="Pareto front")
+            ax.step(
+                ft, fe, where="post", color="k", alpha=0.3, lw=3, label="Pareto front"
+            )
         ax.set_xlabel("wall time [s]")
         ax.set_ylabel(self.error_label)
         ax.set_title(f"{self.key}: {self.title}", fontsize=9)
@@ -134,7 +152,9 @@ def scene_s1(quick):
 
     sc = Scene("S1", "flow curve, 41 rates from 1e-5 to 1e3", "max relative error")
     rates = np.logspace(-5, 3, 9 if quick else 41)
-    ref, t_ref = once(lambda: np.array([reference.power_law_stress(2.0, 0.65, g)[0] for g in rates]))
+    ref, t_ref = once(
+        lambda: np.array([reference.power_law_stress(2.0, 0.65, g)[0] for g in rates])
+    )
     sc.notes.append(
         "Reference and baseline: the renewal-reward stress by nested adaptive quadrature "
         "(scipy `quad`, `tests/reference.py`), an independent method exact to ~1e-13."
@@ -142,7 +162,12 @@ def scene_s1(quick):
     sc.add("scipy quad renewal-reward", "epsrel 1e-13", 0.0, t_ref, baseline=True)
     for rtol in (1e-14, 1e-10, 1e-8):
         out, t = best_time(lambda rtol=rtol: ep.flow_curve(S1_MODEL, rates, rtol=rtol))
-        sc.add("exact steady state (panels)", f"rtol {rtol:g}", np.max(np.abs(out / ref - 1)), t)
+        sc.add(
+            "exact steady state (panels)",
+            f"rtol {rtol:g}",
+            np.max(np.abs(out / ref - 1)),
+            t,
+        )
     return sc
 
 
@@ -158,7 +183,11 @@ def _s2_reference(times, steps):
 
 
 def scene_s2(quick):
-    sc = Scene("S2", "young-foam probe, 4 steps, reading to 1e4", "max |sigma - sigma_ref| / sigma_y")
+    sc = Scene(
+        "S2",
+        "young-foam probe, 4 steps, reading to 1e4",
+        "max |sigma - sigma_ref| / sigma_y",
+    )
     sy = float(ep.analytic.yield_stress(0.8))
     steps = [0.001, 0.01, 0.1, 0.3]
     times = np.logspace(-2, 4, 13 if quick else 25)
@@ -170,68 +199,168 @@ def scene_s2(quick):
     )
     probe = ResidualStressProbe(0.01, 1.0, 0.01, 1e4)
     for name in ("fast", "default", "accurate"):
-        out, t = best_time(lambda name=name: probe.reading_stress(S2_MODEL, times, steps=steps, preset=name))
-        sc.add("epply, presets", name, np.max(np.abs(out - ref)) / sy, t / len(steps), preset=name)
-    settings = [(6, 1e-3), (8, 1e-3), (16, 1e-5), (32, 1e-6)] if not quick else [(8, 1e-3)]
+        out, t = best_time(
+            lambda name=name: probe.reading_stress(
+                S2_MODEL, times, steps=steps, preset=name
+            )
+        )
+        sc.add(
+            "epply, presets",
+            name,
+            np.max(np.abs(out - ref)) / sy,
+            t / len(steps),
+            preset=name,
+        )
+    settings = (
+        [(6, 1e-3), (8, 1e-3), (16, 1e-5), (32, 1e-6)] if not quick else [(8, 1e-3)]
+    )
     for c, tol in settings:
         out, t = best_time(
             lambda c=c, tol=tol: probe.reading_stress(
-                S2_MODEL, times, steps=steps, cells_per_l0=c, cells_per_ly=5 * c, rtol=tol
+                S2_MODEL,
+                times,
+                steps=steps,
+                cells_per_l0=c,
+                cells_per_ly=5 * c,
+                rtol=tol,
             )
         )
-        sc.add("epply, grid/tolerance", f"{c}/l0 {5 * c}/l_y rtol {tol:g}", np.max(np.abs(out - ref)) / sy, t / len(steps))
+        sc.add(
+            "epply, grid/tolerance",
+            f"{c}/l0 {5 * c}/l_y rtol {tol:g}",
+            np.max(np.abs(out - ref)) / sy,
+            t / len(steps),
+        )
     # the full Result path (time-stepped reading, all columns) for comparison
     out, t = best_time(
         lambda: np.array(
-            [np.interp(times, *ResidualStressProbe(0.01, 1.0, s, 1e4).run(S2_MODEL).reading()) for s in steps]
+            [
+                np.interp(
+                    times,
+                    *ResidualStressProbe(0.01, 1.0, s, 1e4).run(S2_MODEL).reading(),
+                )
+                for s in steps
+            ]
         ),
         repeat=1,
     )
-    sc.add("epply, full Result (default)", "time-stepped reading", np.max(np.abs(out - ref)) / sy, t / len(steps))
+    sc.add(
+        "epply, full Result (default)",
+        "time-stepped reading",
+        np.max(np.abs(out - ref)) / sy,
+        t / len(steps),
+    )
     # py-pde's own solvers on the package's PDE (Koren finite volumes)
     for solver, cells in [("euler", 300), ("scipy", 300)] if not quick else []:
-        out, t = once(lambda solver=solver, cells=cells: baseline.probe_fv(S2_MODEL, 0.01, 1.0, steps, 1e4, times, cells=cells, solver=solver))
-        sc.add(f"EPPLYPDE + py-pde '{solver}'", f"{cells} cells, Koren FV", np.max(np.abs(out - ref)) / sy, t / len(steps))
+        out, t = once(
+            lambda solver=solver, cells=cells: baseline.probe_fv(
+                S2_MODEL, 0.01, 1.0, steps, 1e4, times, cells=cells, solver=solver
+            )
+        )
+        sc.add(
+            f"EPPLYPDE + py-pde '{solver}'",
+            f"{cells} cells, Koren FV",
+            np.max(np.abs(out - ref)) / sy,
+            t / len(steps),
+        )
     for cells in (300, 600, 1200) if not quick else (150,):
-        out, t = once(lambda cells=cells: baseline.probe(S2_MODEL, 0.01, 1.0, steps, 1e4, times, cells=cells))
-        sc.add("naive py-pde (upwind, Euler)", f"{cells} cells, tol 1e-4", np.max(np.abs(out - ref)) / sy, t / len(steps), baseline=True)
-    sc.notes.append("Times are per curve (the four curves share conditioning and training where the method allows).")
+        out, t = once(
+            lambda cells=cells: baseline.probe(
+                S2_MODEL, 0.01, 1.0, steps, 1e4, times, cells=cells
+            )
+        )
+        sc.add(
+            "naive py-pde (upwind, Euler)",
+            f"{cells} cells, tol 1e-4",
+            np.max(np.abs(out - ref)) / sy,
+            t / len(steps),
+            baseline=True,
+        )
+    sc.notes.append(
+        "Times are per curve (the four curves share conditioning and training where the method allows)."
+    )
     return sc
 
 
 def scene_s3(quick):
-    sc = Scene("S3", "old-foam directionality, (+,+) and (-,+), 3 steps, reading to 1e5", "max |sigma - sigma_ref| / sigma_y")
+    sc = Scene(
+        "S3",
+        "old-foam directionality, (+,+) and (-,+), 3 steps, reading to 1e5",
+        "max |sigma - sigma_ref| / sigma_y",
+    )
     sy = float(ep.analytic.yield_stress(0.35))
     steps = [0.003, 0.03, 0.24]
     results = {}
     for t_end in (1e4, 1e5):
-        times = np.logspace(-2, np.log10(t_end), 13 if quick else int(20 * (np.log10(t_end) + 2)) + 1)
+        times = np.logspace(
+            -2, np.log10(t_end), 13 if quick else int(20 * (np.log10(t_end) + 2)) + 1
+        )
 
         def ours(preset, rate, times=times, t_end=t_end, **kw):
             p = ResidualStressProbe(rate, 1.0, steps[0], t_end)
             return p.reading_stress(S3_MODEL, times, steps=steps, preset=preset, **kw)
 
-        ref = np.concatenate([ours("accurate", r, cells_per_l0=96, cells_per_ly=480, rtol=1e-10) for r in (0.01, -0.01)])
+        ref = np.concatenate(
+            [
+                ours("accurate", r, cells_per_l0=96, cells_per_ly=480, rtol=1e-10)
+                for r in (0.01, -0.01)
+            ]
+        )
         for name in ("default", "accurate"):
-            out, t = best_time(lambda name=name: np.concatenate([ours(name, r) for r in (0.01, -0.01)]))
-            sc.add("epply", f"{name}, reading to {t_end:g}", np.max(np.abs(out - ref)) / sy, t / 6, preset=name, t_end=t_end)
+            out, t = best_time(
+                lambda name=name: np.concatenate([ours(name, r) for r in (0.01, -0.01)])
+            )
+            sc.add(
+                "epply",
+                f"{name}, reading to {t_end:g}",
+                np.max(np.abs(out - ref)) / sy,
+                t / 6,
+                preset=name,
+                t_end=t_end,
+            )
             results[(name, t_end)] = t
         # a stepped Result, which time-steps the reading (cost ~ log t)
         out, t = best_time(
-            lambda t_end=t_end, times=times: np.array([
-                np.interp(times, *ResidualStressProbe(r, 1.0, s, t_end).run(S3_MODEL).reading())
-                for r in (0.01, -0.01) for s in steps
-            ]),
+            lambda t_end=t_end, times=times: np.array(
+                [
+                    np.interp(
+                        times,
+                        *ResidualStressProbe(r, 1.0, s, t_end).run(S3_MODEL).reading(),
+                    )
+                    for r in (0.01, -0.01)
+                    for s in steps
+                ]
+            ),
             repeat=1,
         )
-        sc.add("epply, full Result (default)", f"reading to {t_end:g}", np.max(np.abs(out - ref)) / sy, t / 6, t_end=t_end)
+        sc.add(
+            "epply, full Result (default)",
+            f"reading to {t_end:g}",
+            np.max(np.abs(out - ref)) / sy,
+            t / 6,
+            t_end=t_end,
+        )
         results[("full", t_end)] = t
         if t_end == 1e5 or quick:
             cells = 150 if quick else 600
-            out, t = once(lambda times=times, t_end=t_end: np.concatenate([
-                baseline.probe(S3_MODEL, r, 1.0, steps, t_end, times, cells=cells) for r in (0.01, -0.01)
-            ]))
-            sc.add("naive py-pde (upwind, Euler)", f"{cells} cells, reading to {t_end:g}", np.max(np.abs(out - ref)) / sy, t / 6, baseline=True, t_end=t_end)
+            out, t = once(
+                lambda times=times, t_end=t_end, cells=cells: np.concatenate(
+                    [
+                        baseline.probe(
+                            S3_MODEL, r, 1.0, steps, t_end, times, cells=cells
+                        )
+                        for r in (0.01, -0.01)
+                    ]
+                )
+            )
+            sc.add(
+                "naive py-pde (upwind, Euler)",
+                f"{cells} cells, reading to {t_end:g}",
+                np.max(np.abs(out - ref)) / sy,
+                t / 6,
+                baseline=True,
+                t_end=t_end,
+            )
             results[("baseline", t_end)] = t
     for k in ("default", "full"):
         if (k, 1e4) in results:
@@ -243,7 +372,11 @@ def scene_s3(quick):
 
 
 def scene_s4(quick):
-    sc = Scene("S4", "start-up from rest to strain 10 at rates 0.01, 0.1, 1", "max |sigma - sigma_ref| / sigma_y")
+    sc = Scene(
+        "S4",
+        "start-up from rest to strain 10 at rates 0.01, 0.1, 1",
+        "max |sigma - sigma_ref| / sigma_y",
+    )
     model = S1_MODEL
     sy = float(ep.analytic.yield_stress(0.65))
     rates = (0.01, 0.1, 1.0)
@@ -266,14 +399,28 @@ def scene_s4(quick):
         out, t = best_time(lambda name=name: ours(preset=name), repeat=1)
         sc.add("epply", name, np.max(np.abs(out - ref)) / sy, t / 3)
     for cells in (300, 600) if not quick else (150,):
-        out, t = once(lambda cells=cells: np.array([baseline.startup(model, g, 10.0, pts, cells=cells) for g in rates]))
-        sc.add("naive py-pde (upwind, Euler)", f"{cells} cells on [-6, 14]", np.max(np.abs(out - ref)) / sy, t / 3, baseline=True)
+        out, t = once(
+            lambda cells=cells: np.array(
+                [baseline.startup(model, g, 10.0, pts, cells=cells) for g in rates]
+            )
+        )
+        sc.add(
+            "naive py-pde (upwind, Euler)",
+            f"{cells} cells on [-6, 14]",
+            np.max(np.abs(out - ref)) / sy,
+            t / 3,
+            baseline=True,
+        )
     return sc
 
 
 def scene_s5(quick):
     """Timings of the extreme corners (their correctness is tests/test_extremes.py)."""
-    sc = Scene("S5", "the extremes (timings; correctness in tests/test_extremes.py)", "|mass - 1|")
+    sc = Scene(
+        "S5",
+        "the extremes (timings; correctness in tests/test_extremes.py)",
+        "|mass - 1|",
+    )
     cases = [
         ("power_law", {"nu": 5.0}, 0.03, 0.0, 1e-5),
         ("power_law", {"nu": 0.5}, 2.0, 0.1, 1e3),
@@ -282,8 +429,18 @@ def scene_s5(quick):
     ]
     for well, params, l0, eps, rate in cases[: 2 if quick else None]:
         m = ep.EPPLY.from_params(well, l0=l0, eps=eps, **params)
-        res, t = once(lambda m=m, rate=rate: ResidualStressProbe(rate, 1.0, 0.1, 1e5).run(m, preset="fast"))
-        sc.add("epply probe (fast)", f"{well} {params} l0={l0} eps={eps} rate={rate:g}", np.max(np.abs(res["mass"] - 1)), t, cells=res.info["cells"])
+        res, t = once(
+            lambda m=m, rate=rate: ResidualStressProbe(rate, 1.0, 0.1, 1e5).run(
+                m, preset="fast"
+            )
+        )
+        sc.add(
+            "epply probe (fast)",
+            f"{well} {params} l0={l0} eps={eps} rate={rate:g}",
+            np.max(np.abs(res["mass"] - 1)),
+            t,
+            cells=res.info["cells"],
+        )
     return sc
 
 
@@ -311,13 +468,27 @@ def first_result(quick):
             "--csv", str(Path(tmp) / "rsp.csv"), "--force",
         ]  # fmt: skip
         out = {}
-        for label, cache in (("cold cache", str(Path(tmp) / "cache")), ("warm cache", str(Path(tmp) / "cache"))):
+        for label, cache in (
+            ("cold cache", str(Path(tmp) / "cache")),
+            ("warm cache", str(Path(tmp) / "cache")),
+        ):
             env = dict(os.environ, NUMBA_CACHE_DIR=cache)
             t0 = time.perf_counter()
-            proc = subprocess.run([sys.executable, "-c", FIRST, *args], env=env, capture_output=True, text=True, check=True)
+            proc = subprocess.run(
+                [sys.executable, "-c", FIRST, *args],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
             total = time.perf_counter() - t0
             imp, run = (float(v) for v in proc.stdout.split("BREAKDOWN")[1].split())
-            out[label] = {"total": total, "import": imp, "run": run, "interpreter": total - imp - run}
+            out[label] = {
+                "total": total,
+                "import": imp,
+                "run": run,
+                "interpreter": total - imp - run,
+            }
         return out
 
 
@@ -342,9 +513,17 @@ print('RSS', (after - before) / 1024, len(kt.storage))
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for where in ("memory", str(Path(tmp) / "k.h5")):
-            proc = subprocess.run([sys.executable, "-c", script, where], capture_output=True, text=True, check=True)
+            proc = subprocess.run(
+                [sys.executable, "-c", script, where],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
             mb, n = proc.stdout.split("RSS")[1].split()
-            out["memory" if where == "memory" else "HDF5 file"] = {"rss_growth_mb": float(mb), "frames": int(n)}
+            out["memory" if where == "memory" else "HDF5 file"] = {
+                "rss_growth_mb": float(mb),
+                "frames": int(n),
+            }
     return out
 
 
@@ -354,7 +533,9 @@ print('RSS', (after - before) / 1024, len(kt.storage))
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(ROOT / "docs" / "performance.md"))
-    parser.add_argument("--quick", action="store_true", help="tiny versions (smoke test)")
+    parser.add_argument(
+        "--quick", action="store_true", help="tiny versions (smoke test)"
+    )
     parser.add_argument("--only", nargs="*", help="scenes to run, e.g. S2 S3")
     args = parser.parse_args(argv)
     out = Path(args.out)
@@ -363,7 +544,13 @@ def main(argv=None):
     wanted = set(args.only or ["S1", "S2", "S3", "S4", "S5", "first", "memory"])
     t_start = time.perf_counter()
     parts, summary = [], {}
-    scenes = {"S1": scene_s1, "S2": scene_s2, "S3": scene_s3, "S4": scene_s4, "S5": scene_s5}
+    scenes = {
+        "S1": scene_s1,
+        "S2": scene_s2,
+        "S3": scene_s3,
+        "S4": scene_s4,
+        "S5": scene_s5,
+    }
     for key, fn in scenes.items():
         if key not in wanted:
             continue
@@ -385,7 +572,9 @@ def main(argv=None):
 
     write_text(out, text)
     (figdir / "results.json").write_text(
-        json.dumps({k: v.rows for k, v in summary.items()} | extra, indent=1, default=float)
+        json.dumps(
+            {k: v.rows for k, v in summary.items()} | extra, indent=1, default=float
+        )
     )
     print(f"wrote {out} in {time.perf_counter() - t_start:.0f} s")
 
@@ -397,13 +586,30 @@ def _row(sc, **match):
     return None
 
 
+PRESETS_NOTE = """## Choosing a preset
+
+`--preset fast|default|accurate` (CLI) or `preset=` (API) sets the grid resolution
+(cells per l0 and per l_y) and the step tolerance; `--rtol` / `rtol=` overrides the
+tolerance alone, `cells_per_l0=` and `cells_per_ly=` the resolution. The errors the
+tables below report are **absolute, in units of the yield stress**: a preset keeps
+|sigma - sigma_exact| below about 5e-5 (fast), 5e-6 (default) or 1e-6 (accurate)
+sigma_y on these scenes. A quantity formed by dividing by a small number, such as a
+"modulus" sigma/gamma after a tiny step on a trained state (where the residual stress
+dominates), inherits that absolute error divided by gamma: ask for `accurate` or a
+finer grid there. The time error is far below the grid error at every preset (the
+time-stepping order is measured in `tests/test_pde.py::test_engine_order`), so the
+grid is what sets the accuracy; rtol mostly sets the cost.
+"""
+
+
 def render(summary, extra, parts, quick, seconds):
     import platform
 
     lines = [
         "# Performance: speed against accuracy",
         "",
-        "Generated by `python benchmarks/run.py`" + (" --quick (smoke test: numbers mean nothing)" if quick else "")
+        "Generated by `python benchmarks/run.py`"
+        + (" --quick (smoke test: numbers mean nothing)" if quick else "")
         + f" on {platform.machine()} with {os.cpu_count()} cores, Python {platform.python_version()}, "
         f"in {seconds:.0f} s. Every time is the best of several runs; every scene times a "
         "baseline in the same run, so read the ratios rather than the absolute times.",
@@ -415,17 +621,32 @@ def render(summary, extra, parts, quick, seconds):
     ]
     lines += targets(summary, extra)
     lines.append("")
+    lines += PRESETS_NOTE.splitlines()
+    lines.append("")
     lines += parts
     if "first" in extra:
-        lines += ["## Time to the first result", "", "`epply rsp` for the young foam in a fresh process (reading to 1e4):", "",
-                  "| numba cache | total [s] | interpreter start [s] | imports [s] | run incl. compilation [s] |", "| --- | ---: | ---: | ---: | ---: |"]
+        lines += [
+            "## Time to the first result",
+            "",
+            "`epply rsp` for the young foam in a fresh process (reading to 1e4):",
+            "",
+            "| numba cache | total [s] | interpreter start [s] | imports [s] | run incl. compilation [s] |",
+            "| --- | ---: | ---: | ---: | ---: |",
+        ]
         for label, d in extra["first"].items():
-            lines.append(f"| {label} | {d['total']:.2f} | {d['interpreter']:.2f} | {d['import']:.2f} | {d['run']:.2f} |")
+            lines.append(
+                f"| {label} | {d['total']:.2f} | {d['interpreter']:.2f} | {d['import']:.2f} | {d['run']:.2f} |"
+            )
         lines.append("")
     if "memory" in extra:
-        lines += ["## Memory of a long kymograph", "",
-                  "Peak resident memory growth while recording P(l, t) on 2000 cells:", "",
-                  "| storage | frames | peak RSS growth [MB] |", "| --- | ---: | ---: |"]
+        lines += [
+            "## Memory of a long kymograph",
+            "",
+            "Peak resident memory growth while recording P(l, t) on 2000 cells:",
+            "",
+            "| storage | frames | peak RSS growth [MB] |",
+            "| --- | ---: | ---: |",
+        ]
         for k, d in extra["memory"].items():
             lines.append(f"| {k} | {d['frames']} | {d['rss_growth_mb']:.1f} |")
         lines.append("")
@@ -436,7 +657,9 @@ def targets(summary, extra):
     out = []
     if "S1" in summary:
         r = _row(summary["S1"], setting="rtol 1e-10")
-        out.append(f"| S1: relative error <= 1e-6 at every rate, whole curve <= 0.1 s | {r['error']:.1e}, {r['seconds']:.3f} s | {'met' if r['error'] <= 1e-6 and r['seconds'] <= 0.1 else 'NOT met'} |")
+        out.append(
+            f"| S1: relative error <= 1e-6 at every rate, whole curve <= 0.1 s | {r['error']:.1e}, {r['seconds']:.3f} s | {'met' if r['error'] <= 1e-6 and r['seconds'] <= 0.1 else 'NOT met'} |"
+        )
     if "S2" in summary:
         sc = summary["S2"]
         d = _row(sc, preset="default")
@@ -444,20 +667,30 @@ def targets(summary, extra):
         base = [r for r in sc.rows if r["baseline"]]
         best = min(base, key=lambda r: r["error"])
         ratio = best["seconds"] / d["seconds"]
-        out.append(f"| S2 default: <= 1e-4 sigma_y and >= 20x faster than the baseline at its best accuracy | {d['error']:.1e} sigma_y; baseline best {best['error']:.1e} in {best['seconds']:.2f} s/curve: x{ratio:.0f} | {'met' if d['error'] <= 1e-4 and ratio >= 20 else 'NOT met'} |")
-        out.append(f"| S2 accurate: <= 1e-6 sigma_y | {a['error']:.1e} sigma_y in {a['seconds'] * 1e3:.0f} ms/curve | {'met' if a['error'] <= 1e-6 else 'NOT met'} |")
+        out.append(
+            f"| S2 default: <= 1e-4 sigma_y and >= 20x faster than the baseline at its best accuracy | {d['error']:.1e} sigma_y; baseline best {best['error']:.1e} in {best['seconds']:.2f} s/curve: x{ratio:.0f} | {'met' if d['error'] <= 1e-4 and ratio >= 20 else 'NOT met'} |"
+        )
+        out.append(
+            f"| S2 accurate: <= 1e-6 sigma_y | {a['error']:.1e} sigma_y in {a['seconds'] * 1e3:.0f} ms/curve | {'met' if a['error'] <= 1e-6 else 'NOT met'} |"
+        )
     if "S3" in summary:
         res = summary["S3"].results
         if ("baseline", 1e5) in res:
             ratio = res[("baseline", 1e5)] / res[("default", 1e5)]
             grow = res[("default", 1e5)] / res[("default", 1e4)]
-            out.append(f"| S3: >= 100x faster than the baseline; reading 1e4 -> 1e5 adds <= 30 % | x{ratio:.0f}; x{grow:.2f} (full Result x{res[('full', 1e5)] / res[('full', 1e4)]:.2f}) | {'met' if ratio >= 100 and grow <= 1.3 else 'NOT met'} |")
+            out.append(
+                f"| S3: >= 100x faster than the baseline; reading 1e4 -> 1e5 adds <= 30 % | x{ratio:.0f}; x{grow:.2f} (full Result x{res[('full', 1e5)] / res[('full', 1e4)]:.2f}) | {'met' if ratio >= 100 and grow <= 1.3 else 'NOT met'} |"
+            )
     if "first" in extra:
         d = extra["first"]["cold cache"]
-        out.append(f"| first result in a fresh process, compilation included: <= 5 s | {d['total']:.2f} s (cold numba cache), {extra['first']['warm cache']['total']:.2f} s (warm) | {'met' if d['total'] <= 5 else 'NOT met'} |")
+        out.append(
+            f"| first result in a fresh process, compilation included: <= 5 s | {d['total']:.2f} s (cold numba cache), {extra['first']['warm cache']['total']:.2f} s (warm) | {'met' if d['total'] <= 5 else 'NOT met'} |"
+        )
     if "memory" in extra:
         m, f = extra["memory"]["memory"], extra["memory"]["HDF5 file"]
-        out.append(f"| a 1e4-frame kymograph streams to HDF5 without holding the frames | {f['rss_growth_mb']:.0f} MB (file) vs {m['rss_growth_mb']:.0f} MB (memory), {f['frames']} frames | {'met' if f['rss_growth_mb'] < 0.25 * m['rss_growth_mb'] else 'NOT met'} |")
+        out.append(
+            f"| a 1e4-frame kymograph streams to HDF5 without holding the frames | {f['rss_growth_mb']:.0f} MB (file) vs {m['rss_growth_mb']:.0f} MB (memory), {f['frames']} frames | {'met' if f['rss_growth_mb'] < 0.25 * m['rss_growth_mb'] else 'NOT met'} |"
+        )
     return out
 
 

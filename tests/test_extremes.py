@@ -20,12 +20,11 @@ import itertools
 
 import numpy as np
 import pytest
+import reference as ref
 
 import epply_pde as ep
 from epply_pde import analytic
 from epply_pde.protocols import Record, ResidualStressProbe
-
-import reference as ref
 
 MAX_CELLS = 100_000
 WELLS = [

@@ -287,7 +287,9 @@ def test_continue_from_a_result(carbopol):
     more = Protocol(["shear at 0.01 for 50"], initial=prep).run(carbopol)
     tab = more.step_table(0)
     assert tab["strain"][0] == pytest.approx(prep["strain"][-1], abs=1e-14)
-    assert np.allclose(tab["strain"] - tab["strain"][0], 0.01 * tab["step_time"], atol=1e-12)
+    assert np.allclose(
+        tab["strain"] - tab["strain"][0], 0.01 * tab["step_time"], atol=1e-12
+    )
     assert tab["stress"][0] == pytest.approx(0.0, abs=1e-12)
     assert tab["time"][0] == pytest.approx(prep["time"][-1])
 
@@ -311,7 +313,9 @@ def test_ctrl_c_stops_the_protocol(young_foam, monkeypatch):
 def test_negative_round_off_does_not_stall(carbopol):
     """Round-off negatives (~1e-28) in a sampled state must not stall the stepper."""
     m = carbopol.replace(nu=1.0)
-    res = Protocol(["shear at 0.01 until steady", "hold stress 0 for 1"]).run(m, preset="fast")
+    res = Protocol(["shear at 0.01 until steady", "hold stress 0 for 1"]).run(
+        m, preset="fast"
+    )
     assert res.final.P.min() >= 0 and abs(res["stress"][-1]) < 1e-10
 
 
