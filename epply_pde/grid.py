@@ -110,9 +110,14 @@ def scene_grid(
         if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
             msg = f"bounds {bounds!r} must be finite and increasing"
             raise ValueError(msg)
-    if bounds is None:  # room beyond the watched edge cells (engine.EDGE_CELLS)
-        lo, hi = lo - 32 * dl, hi + 32 * dl
-    n = int(cells) if cells is not None else int(math.ceil((hi - lo) / dl))
+    if bounds is None:
+        # room beyond the watched edge cells (engine.EDGE_CELLS), and cell faces on
+        # 0 and +-l_y: a rest state truncated at the well edge (eps = 0) is then
+        # represented exactly, and it stays on faces when P is shifted by whole cells
+        dl = ly / math.ceil(ly / dl)
+        lo = dl * math.floor(lo / dl - 32)
+        hi = dl * math.ceil(hi / dl + 32)
+    n = int(cells) if cells is not None else int(round((hi - lo) / dl))
     if n < 8:
         msg = f"cells={n} is too few; use at least 8"
         raise ValueError(msg)

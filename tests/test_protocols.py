@@ -121,7 +121,8 @@ def test_reading_fast_path_equals_full_run(young_foam):
     probe = ResidualStressProbe(0.01, 1.0, 0.01, 1e4)
     res = probe.run(young_foam)
     t, s = res.reading()
-    assert np.allclose(probe.reading_stress(young_foam, t), s, rtol=1e-13, atol=1e-16)
+    # the same grid and state; only the summation order differs
+    assert np.allclose(probe.reading_stress(young_foam, t), s, rtol=1e-12, atol=1e-16)
 
 
 def test_reading_cost_is_logarithmic(old_foam):

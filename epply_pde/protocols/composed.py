@@ -108,26 +108,27 @@ class ResidualStressProbe:
                 t, s = res.reading()
                 rows.append(np.interp(times, t, s))
             return np.array(rows) if many else rows[0]
-        # conditioning and training once, on a grid wide enough for every step
+        # conditioning and training once; several steps share a grid wide enough
+        # for all of them, a single step uses the very grid of the full run
         before = self.protocol.steps[:-2]
-        lo = min(0.0, float(step_list.min()))
-        hi = max(0.0, float(step_list.max()))
-        proto = Protocol([*before, StepStrain(lo), StepStrain(hi - lo)], initial="rest")
+        if many:
+            lo = min(0.0, float(step_list.min()))
+            hi = max(0.0, float(step_list.max()))
+            proto = Protocol([*before, StepStrain(lo), StepStrain(hi - lo)])
+        else:
+            proto = self.protocol
         if "grid" not in kwargs:
             preset = kwargs.get("preset", "default")
             res_kw = {
                 k: kwargs[k] for k in ("cells_per_l0", "cells_per_ly") if k in kwargs
             }
             kwargs["grid"] = proto.grid_for(model, preset, **res_kw)
-        kwargs.pop("cells_per_l0", None), kwargs.pop("cells_per_ly", None)
-        lat = (
-            Protocol(before, initial="rest").run(model, **kwargs).final
-            if before
-            else None
-        )
-        if lat is None:
-            grid = kwargs["grid"]
-            lat = initial_lattice(model, "rest", grid)
+        kwargs.pop("cells_per_l0", None)
+        kwargs.pop("cells_per_ly", None)
+        if before:
+            lat = Protocol(before, initial="rest").run(model, **kwargs).final
+        else:  # (0,+): the fully relaxed state
+            lat = initial_lattice(model, "rest", kwargs["grid"])
         rows = []
         for st in step_list:
             x = lat.x + st
