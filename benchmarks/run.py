@@ -160,7 +160,7 @@ def scene_s1(quick):
         "(scipy `quad`, `tests/reference.py`), an independent method exact to ~1e-13."
     )
     sc.add("scipy quad renewal-reward", "epsrel 1e-13", 0.0, t_ref, baseline=True)
-    for rtol in (1e-14, 1e-10, 1e-8):
+    for rtol in (1e-7, 1e-10, 1e-14):
         out, t = best_time(lambda rtol=rtol: ep.flow_curve(S1_MODEL, rates, rtol=rtol))
         sc.add(
             "exact steady state (panels)",
@@ -424,23 +424,30 @@ def scene_s5(quick):
     cases = [
         ("power_law", {"nu": 5.0}, 0.03, 0.0, 1e-5),
         ("power_law", {"nu": 0.5}, 2.0, 0.1, 1e3),
-        ("top_hat", {}, 2.0, 0.0, 1e3),
+        ("power_law", {"nu": 1.0}, 0.03, 0.1, 1e3),
         ("smoothed", {"width": 1e-3}, 0.03, 0.1, 1e-5),
+        ("top_hat", {}, 2.0, 0.0, 1e3),
     ]
+    cap = 100_000
     for well, params, l0, eps, rate in cases[: 2 if quick else None]:
         m = ep.EPPLY.from_params(well, l0=l0, eps=eps, **params)
-        res, t = once(
-            lambda m=m, rate=rate: ResidualStressProbe(rate, 1.0, 0.1, 1e5).run(
-                m, preset="fast"
-            )
-        )
+        label = f"{well} {params} l0={l0} eps={eps} rate={rate:g}"
+        probe = ResidualStressProbe(rate, 1.0, 0.1, 1e5)
+        try:
+            res, t = once(lambda m=m, p=probe: p.run(m, preset="fast", max_cells=cap))
+        except ValueError as err:
+            sc.notes.append(f"Refused in the same way as the test: {label}: {err}")
+            continue
         sc.add(
             "epply probe (fast)",
-            f"{well} {params} l0={l0} eps={eps} rate={rate:g}",
+            label,
             np.max(np.abs(res["mass"] - 1)),
             t,
             cells=res.info["cells"],
         )
+    sc.notes.append(
+        f"All with preset fast, steps of 0.1, reading to 1e5, max_cells={cap}."
+    )
     return sc
 
 
@@ -656,7 +663,7 @@ def render(summary, extra, parts, quick, seconds):
 def targets(summary, extra):
     out = []
     if "S1" in summary:
-        r = _row(summary["S1"], setting="rtol 1e-10")
+        r = _row(summary["S1"], setting="rtol 1e-07")  # flow_curve's default
         out.append(
             f"| S1: relative error <= 1e-6 at every rate, whole curve <= 0.1 s | {r['error']:.1e}, {r['seconds']:.3f} s | {'met' if r['error'] <= 1e-6 and r['seconds'] <= 0.1 else 'NOT met'} |"
         )

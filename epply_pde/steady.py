@@ -37,16 +37,18 @@ from pde import CartesianGrid, ScalarField
 
 from .model import EPPLY
 
-KAPPA = 2.0  # largest decay (e-folds) across a resolved panel
 STIFF = 100.0  # k * L above which the slow-manifold series is used
-SLOW_DECAY = 200.0  # least decay across a slow-manifold panel (keeps the series stable)
+SLOW_DECAY = 100.0  # least decay across a slow-manifold panel (series stays stable)
 RATIO = 1.5  # largest rate ratio across a panel (unless it barely decays)
 SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond this * l0
 TAIL_DECAY = 50.0  # e-folds of decay beyond the source that the march covers
-# Gauss-Legendre orders of the resolved panels and the errors they gave against the
-# independent references (tests/reference.py): 8 points 2e-15, 6 points 1.5e-12,
-# 5 points 8e-10 (relative, worst case over power-law and top-hat wells)
-GL_ORDERS = {8: 1e-14, 6: 1e-11, 5: 1e-8}
+# Gauss-Legendre orders of the resolved panels, with the decay allowed across one,
+# and the worst relative errors they gave against the independent references
+# (tests/reference.py, power-law and top-hat wells): 8 points 3e-15, 6 points 8e-12,
+# 5 points 2.3e-8
+GL_ORDERS = {8: 1e-14, 6: 1e-11, 5: 3e-8}
+# the largest decay (e-folds) across a resolved panel, for each order
+KAPPA = {8: 2.0, 6: 4.0, 5: 6.0}
 N_CHEB = 16
 MAX_SERIES = 14
 
@@ -158,8 +160,9 @@ def _refine_geometric(edges, points, levels=12):
 class _Problem:
     """The ODE Q' = -k Q + f of one rate, with the helpers the panels need."""
 
-    def __init__(self, model: EPPLY, shear_rate: float):
+    def __init__(self, model: EPPLY, shear_rate: float, kappa: float = 2.0):
         self.model = model
+        self.kappa = kappa
         self.g = float(shear_rate)
         self.l0 = model.l0
         self.src = SOURCE_TAIL * model.l0
@@ -232,7 +235,7 @@ class _Problem:
             bumpy = ~smooth & (dk > 1e-3)
             in_src = (b > -self.src) & (a < self.src)
             with np.errstate(invalid="ignore"):
-                need = np.ceil(np.minimum(dk / KAPPA, 1e6))
+                need = np.ceil(np.minimum(dk / self.kappa, 1e6))
             need = np.where(in_src, np.maximum(need, np.ceil(width / h_src)), need)
             pieces = np.where(slow, 1, need)
             # smooth the rate first, then shrink slow panels to their scale
@@ -347,8 +350,9 @@ class _Solution:
     """The marched solution of one rate, able to evaluate Q anywhere."""
 
     def __init__(self, model: EPPLY, shear_rate: float, rtol: float = 1e-14):
-        self.gl = _GL[_gl_order(rtol)]
-        prob = _Problem(model, shear_rate)
+        order = _gl_order(rtol)
+        self.gl = _GL[order]
+        prob = _Problem(model, shear_rate, KAPPA[order])
         edges, slow = prob.panels()
         a, b = edges[:-1], edges[1:]
         E = np.empty(len(a))
@@ -481,8 +485,10 @@ def steady_state(
     return SteadyState(g, sigma, Y, field, mass_defect=abs(1.0 - mass))
 
 
-def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-10) -> np.ndarray:
-    """Return the steady stress at each rate (exact to `rtol`; a few ms per rate)."""
+def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7) -> np.ndarray:
+    """Return the steady stress at each rate, exact to `rtol` (about 2 ms per rate;
+    pass a smaller `rtol`, down to round-off, for more digits at up to twice the
+    cost)."""
     rates = np.atleast_1d(np.asarray(shear_rates, float))
     return np.array([steady_state(model, g, rtol=rtol).stress for g in rates])
 
