@@ -10,7 +10,8 @@ Main entry points: :class:`EPPLY` (the material), :func:`steady_state` and
 ``"epply"`` and the protocols in :mod:`epply_pde.protocols`.
 """
 
-from . import analytic, observables, wells
+# the user-facing subpackages and modules, importable as ep.protocols etc.
+from . import analytic, observables, protocols, rheology, trackers, units, wells
 from .drives import HoldStress, Oscillation, ShearRate
 from .engine import DomainError
 from .grid import scene_grid
@@ -34,9 +35,13 @@ __all__ = [
     "make_grid",
     "observables",
     "preset",
+    "protocols",
     "rest_state",
+    "rheology",
     "scene_grid",
     "steady_state",
+    "trackers",
+    "units",
     "wells",
 ]
 __version__ = "0.1.0"

@@ -119,12 +119,16 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--csv", required=True, help="output CSV")
     g.add_argument("--plot", help="optional PNG")
     g.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    g.add_argument("--progress", action="store_true", help="show a progress bar")
 
 
 def _run_kwargs(args) -> dict:
     if args.rtol is not None and not (np.isfinite(args.rtol) and args.rtol > 0):
         raise CLIError(f"--rtol {args.rtol!r} must be a positive number")
-    return {"preset": args.preset, "rtol": args.rtol}
+    out = {"preset": args.preset, "rtol": args.rtol}
+    if getattr(args, "progress", False):
+        out["progress"] = True
+    return out
 
 
 def _times(values, name="--times") -> np.ndarray:
