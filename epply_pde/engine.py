@@ -45,6 +45,13 @@ exponential collocation is fourth order when the node paths are known exactly
 (relaxation, constant shear); the predicted path of a stress hold and the
 quadrature of the decay along an oscillating path make those third order."""
 SERIES_SWITCH = 0.5  # below this decay the moments are summed as a Taylor series
+INTERPRETED_STEPS = 1000
+"""A moving step runs its first steps in the numpy loop, the rest compiled. The two
+loops take the same steps to round-off (``tests/test_pde.py``). Compiling the moving
+loop costs ~1.5-2.5 s once per fresh install (then the disk cache loads it in
+milliseconds); per step it saves only ~0.1 ms on ~900 cells (0.25 against 0.33 ms,
+measured on start-up runs here), since both call the same compiled collocation step.
+Short steps, like the paper's training, thus never wait for the compiler."""
 
 
 class DomainError(RuntimeError):
@@ -85,17 +92,9 @@ def _moments(a):  # pragma: no cover - compiled
     return m0, m1, m2, e
 
 
-@nb.njit(cache=True)
-def _max_abs(x):  # pragma: no cover - compiled
-    m = 0.0
-    for v in x:
-        m = max(m, abs(v))
-    return m
-
-
-@nb.njit(cache=True)
-def _clip(z):  # pragma: no cover - compiled
-    return max(-30.0, min(30.0, z))
+# Small helpers are written out in the loops below rather than as functions of their
+# own: each compiled function costs ~0.05-0.1 s of numba compilation on a cold cache,
+# which the first run of a fresh install pays.
 
 
 @nb.njit(cache=True)
@@ -137,12 +136,14 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
         wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
         whh = 0.5 * (2.0 * m1 - m2)
         wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2)
-        ch1 = math.exp(_clip(lam1[i] - 2.0 * lamh[i]))
+        z = lam1[i] - 2.0 * lamh[i]
+        ch1 = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
         m0, m1, m2, e1 = _moments(lam1[i])
         w10 = m0 - 3.0 * m1 + 2.0 * m2
         w1h = 4.0 * m1 - 4.0 * m2
         w11 = -m1 + 2.0 * m2
-        c1h = math.exp(_clip(lamh[i] - 0.5 * lam1[i]))
+        z = lamh[i] - 0.5 * lam1[i]
+        c1h = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
         wr_h = rh[i] * dl
         wr_1 = r1[i] * dl
         b1 += wr_h * (eh * P[i] + h * wh0 * q0[i] * Y0)
@@ -203,12 +204,16 @@ def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl):  # pragma: no cover
             lamh[i] = 0.5 * lam1[i]
         _, _, err = collocation_step(P, r, r, r, q, q, q, lamh, lam1, Y, hh, dl, out)
         ok = err <= tol
-        neg = False
-        floor = -NEGATIVE * _max_abs(out)
+        # negative beyond round-off (relative to max |P|) rejects the step
+        top = 0.0
+        low = 0.0
         for i in range(n):
-            if out[i] < floor:
-                neg = True
-                break
+            v = out[i]
+            if v > top:
+                top = v
+            elif v < low:
+                low = v
+        neg = low < -NEGATIVE * max(top, -low)
         if ok and not neg:
             for i in range(n):
                 P[i] = out[i]
@@ -289,16 +294,6 @@ def next_crossing(x0, dl, jumps, direction):  # pragma: no cover - compiled
             d = dl
         best = min(best, d)
     return best
-
-
-@nb.njit(cache=True)
-def _first_moment(P, x0, dl):  # pragma: no cover - compiled
-    m = 0.0
-    s = 0.0
-    for i in range(P.shape[0]):
-        m += P[i]
-        s += (x0 + i * dl) * P[i]
-    return s / m
 
 
 @nb.njit(cache=True)
@@ -422,12 +417,16 @@ def moving_loop(
             new_d1 = hh * (rate0 + 4.0 * gh + g1) / 6.0
             err = max(err, abs(new_d1 - d1) / l0)
             dh, d1 = new_dh, new_d1
-        neg = False
-        floor = -NEGATIVE * _max_abs(out)
+        # negative beyond round-off (relative to max |P|) rejects the step
+        top = 0.0
+        low = 0.0
         for i in range(n):
-            if out[i] < floor:
-                neg = True
-                break
+            v = out[i]
+            if v > top:
+                top = v
+            elif v < low:
+                low = v
+        neg = low < -NEGATIVE * max(top, -low)
         if err > tol or neg:
             rejected += 1
             if neg:
@@ -444,7 +443,12 @@ def moving_loop(
         strain += d1
         x0 = _relabel(P, x0, anchor, dl)
         if dkind == KIND_STRESS:
-            delta = target - _first_moment(P, x0, dl)
+            mass = 0.0
+            first = 0.0
+            for i in range(n):
+                mass += P[i]
+                first += (x0 + i * dl) * P[i]
+            delta = target - first / mass
             x0 += delta
             strain += delta
             x0 = _relabel(P, x0, anchor, dl)
@@ -607,7 +611,10 @@ class Engine:
         self.rejected = 0
         self._rate_prev = None
         self._h_prev = 0.0
-        self.compiled = True  # False runs the numpy reference loop
+        # True: the compiled loop once `interpreted_steps` steps are done;
+        # False: the numpy reference loop throughout (plugin wells always run it)
+        self.compiled = True
+        self.interpreted_steps = INTERPRETED_STEPS
 
     def _jumps(self) -> np.ndarray:
         """Positions (in l) where the rate jumps."""
@@ -642,7 +649,10 @@ class Engine:
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
         elif self.model.well.kernel_id is not None and self.compiled:
-            self._moving_compiled(lat, t_end)
+            if self.steps < self.interpreted_steps:
+                self._moving(lat, t_end, max_steps=self.interpreted_steps)
+            if lat.t < t_end:
+                self._moving_compiled(lat, t_end)
         else:
             self._moving(lat, t_end)
         lat.check_edges()
@@ -702,19 +712,20 @@ class Engine:
         d1 = h * (rate0 + 0.5 * slope * h)
         return dh, d1, False
 
-    def _moving(self, lat: Lattice, t_end: float) -> None:
+    def _moving(self, lat: Lattice, t_end: float, max_steps=math.inf) -> None:
+        """The numpy loop: to `t_end`, or until this engine has taken `max_steps`."""
         model, d, ctl = self.model, self.drive, self.controls
         dl = lat.dl
         n = len(lat.P)
         out = np.empty(n)
-        h_prev = 0.0
+        h_prev = self._h_prev
         rate_prev = self._rate_prev
         target = d.params[0] / model.modulus if d.kind == KIND_STRESS else 0.0
         jumps = self._jumps()
         side = 0.0
         if d.kind == KIND_RATE and jumps.size and d.rate != 0.0:
             side = 1e-10 * dl * math.copysign(1.0, d.rate)  # one-sided rates, see loop
-        while lat.t < t_end:
+        while lat.t < t_end and self.steps < max_steps:
             x = lat.x
             r0, q0 = node_arrays(model, x + side, dl)
             Y0 = float((r0 * lat.P).sum() * dl)
@@ -782,4 +793,4 @@ class Engine:
             )
             self.h = h * fac
             lat.check_edges()
-        self._rate_prev = rate_prev
+        self._rate_prev, self._h_prev = rate_prev, h_prev

@@ -358,6 +358,7 @@ def test_compiled_loop_equals_numpy_loop(young_foam, drive, T):
         lat = _lattice(ep.steady_state(young_foam, 0.01, grid).field)
         eng = E.Engine(young_foam, drive, E.Controls(rtol=1e-6))
         eng.compiled = compiled
+        eng.interpreted_steps = 0  # compiled from the first step
         eng.advance(lat, T)
         out.append((lat, eng.steps))
     (a, na), (b, nb) = out
@@ -366,6 +367,31 @@ def test_compiled_loop_equals_numpy_loop(young_foam, drive, T):
     assert a.x0 == pytest.approx(b.x0, abs=1e-11) and a.strain == pytest.approx(
         b.strain, abs=1e-11
     )
+
+
+@pytest.mark.parametrize(
+    "drive, T", [(ep.ShearRate(0.1), 20.0), (ep.HoldStress(0.45), 10.0)], ids=str
+)
+def test_handover_from_numpy_to_compiled_loop(young_foam, drive, T):
+    """An engine runs its first steps in the numpy loop and the rest compiled; the
+    handover (step size, previous rate and step for the stress predictor) must not
+    change the run: the same steps and state as the numpy loop throughout."""
+    grid = ep.make_grid((-6, 8), 350)
+    out = []
+    for handover in (7, None):
+        lat = _lattice(ep.steady_state(young_foam, 0.01, grid).field)
+        eng = E.Engine(young_foam, drive, E.Controls(rtol=1e-6))
+        if handover is None:
+            eng.compiled = False
+        else:
+            eng.interpreted_steps = handover
+        eng.advance(lat, 0.3 * T)  # several calls, as the recorder makes them
+        eng.advance(lat, T)
+        out.append((lat, eng.steps))
+    (a, na), (b, nb) = out
+    assert na == nb > 7
+    assert np.max(np.abs(a.P - b.P)) < 1e-11
+    assert a.strain == pytest.approx(b.strain, abs=1e-11)
 
 
 def test_top_hat_shear_steps_align_with_the_jumps():
