@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 import numpy as np
 
@@ -169,10 +170,22 @@ def cmd_rsp(args) -> int:
         args.rate, args.t_train, args.step, args.t_read, reading=reading
     )
     kw = _run_kwargs(args)
-    if args.kymograph:
-        kw["kymograph"] = "memory"
-    result = probe.run(model, **kw)
-    t, s = result.reading()
+    start = time.perf_counter()
+    if args.kymograph or not model.well.symmetric:
+        result = probe.run(model, kymograph="memory" if args.kymograph else None, **kw)
+        t, s = result.reading()
+        cells = result.info["cells"]
+    else:
+        # The reading needs no time-stepping: at rest the survivors decay exactly
+        # and the reborn part, symmetric, carries no stress. The exact survivor sum
+        # on the run's own grid equals the time-stepped reading to round-off (tests/
+        # test_protocols.py) and spares the relaxation kernel's compilation.
+        result = None
+        grid = probe.protocol.grid_for(model, args.preset)
+        t = reading.offsets(args.t_read)
+        s = probe.reading_stress(model, t, grid=grid, **kw)
+        cells = grid.num_cells
+    wall = time.perf_counter() - start
     if times is not None:
         keep = np.isin(t, times)
         t, s = t[keep], s[keep]
@@ -184,13 +197,11 @@ def cmd_rsp(args) -> int:
 
         fig = plot_reading(t, s, title=f"{probe.notation} {model.describe()}")
         io.save_figure(fig, args.plot, force=args.force)
-    if args.kymograph:
+    if result is not None and args.kymograph:
         result.kymograph(args.kymograph)
-    info = result.info
     print(
         f"{probe.notation} probe: {len(t)} points, stress {s[0]:.6g} -> {s[-1]:.6g}, "
-        f"max {s.max():.6g} at t={t[np.argmax(s)]:.4g}; "
-        f"{info['cells']} cells, {info['wall_time']:.3f} s"
+        f"max {s.max():.6g} at t={t[np.argmax(s)]:.4g}; {cells} cells, {wall:.3f} s"
     )
     return 0
 

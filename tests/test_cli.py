@@ -41,8 +41,12 @@ def test_rsp_requested_times(tmp_path, capsys):
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
     assert np.allclose(data[:, 0], [1, 10, 100, 1000])
     model = ep.EPPLY.from_params("power_law", nu=2, eps=0.007, l0=0.8)
-    probe = ep.protocols.ResidualStressProbe(0.01, 1, 0.01, 1e4)
-    assert np.allclose(data[:, 1], probe.reading_stress(model, data[:, 0]), rtol=1e-10)
+    # the CLI sums the survivors exactly; the protocol time-steps the reading
+    read = ep.protocols.steps.Record(times=(1, 10, 100, 1000))
+    probe = ep.protocols.ResidualStressProbe(0.01, 1, 0.01, 1e4, reading=read)
+    t, s = probe.run(model).reading()
+    keep = np.isin(t, data[:, 0])
+    assert np.allclose(data[:, 1], s[keep], rtol=1e-10, atol=0)
 
 
 def test_rsp_rest_start_and_well_without_nu(tmp_path, capsys):
