@@ -53,6 +53,14 @@ from epply_pde.units import (
 )
 
 HERE = Path(__file__).resolve().parent
+
+
+def flow_curve(model, rates):
+    """The exact flow curve at round-off accuracy (the package default, rtol 1e-7,
+    is for plotting and fitting; exactness claims need the last digits)."""
+    return ep.flow_curve(model, rates, rtol=1e-14)
+
+
 DATA = HERE / "data"
 HOLDS, FAILS, AMBIGUOUS = "holds", "does not hold", "ambiguous"
 VERDICTS = (HOLDS, FAILS, AMBIGUOUS)
@@ -250,7 +258,7 @@ def low_rate_limit(model, n):
     """sigma(gdot -> 0) from the exact flow curve: fit sigma_y + a g^n + b g^2n +
     c g^3n at g = 1e-6 ... 1e-4 (n = 1/(1+nu), the approach of the power-law well)."""
     rates = np.geomspace(1e-6, 1e-4, 6)
-    s = ep.flow_curve(model, rates)
+    s = flow_curve(model, rates)
     A = np.column_stack([rates ** (k * n) for k in range(4)])
     return float(np.linalg.lstsq(A, s, rcond=None)[0][0])
 
@@ -259,7 +267,7 @@ def high_rate_exponent(model, lo=1e3, hi=1e5):
     """n of sigma = A g^n + B + C g^-n fitted on [lo, hi] (the asymptotic form
     of the power-law well: sigma = kappa beta + O(1) + O(1/beta))."""
     rates = np.geomspace(lo, hi, 9)
-    s = ep.flow_curve(model, rates)
+    s = flow_curve(model, rates)
 
     def resid(n):
         A = np.column_stack([rates**n, np.ones_like(rates), rates**-n])
@@ -278,7 +286,7 @@ def high_rate_exponent(model, lo=1e3, hi=1e5):
 
 
 def local_slope(model, rate, h=1e-3):
-    s1, s2 = ep.flow_curve(model, [rate * (1 - h), rate * (1 + h)])
+    s1, s2 = flow_curve(model, [rate * (1 - h), rate * (1 + h)])
     return float(math.log(s2 / s1) / math.log((1 + h) / (1 - h)))
 
 
@@ -334,7 +342,7 @@ def claims_three_part(L: Ledger):
     paper_dev = {}
     for nu in (1.5, 2, 3):
         m = ep.EPPLY.from_params("power_law", nu=nu, eps=0.0, l0=0.02)
-        s = ep.flow_curve(m, g)
+        s = flow_curve(m, g)
         worst_exact = max(
             worst_exact,
             float(np.max(np.abs(analytic.flow_curve_l0_zero(g, nu, l0=0.02) / s - 1))),
@@ -377,7 +385,7 @@ def claims_three_part(L: Ledger):
             f"({worst2[nu]:+.1%}), curve at 1e12 {model_large:.4f}"
         )
     m2 = ep.EPPLY.from_params("power_law", nu=2, eps=0.0, l0=0.02)
-    pref_model = float(ep.flow_curve(m2, [1e4])[0]) / 1e4 ** (1 / 3)
+    pref_model = float(flow_curve(m2, [1e4])[0]) / 1e4 ** (1 / 3)
     L.add(
         "EM-3curve-high",
         where,
@@ -391,7 +399,7 @@ def claims_three_part(L: Ledger):
         f"would give {(3.0 ** (-2 / 3)) / 9:.4f} at nu = 2",
     )
     m1 = ep.EPPLY.from_params("power_law", nu=1, l0=0.02)
-    s1 = ep.flow_curve(m1, g)
+    s1 = flow_curve(m1, g)
     dev_exact = float(
         np.max(np.abs(analytic.paper_nu1(g) / analytic.flow_curve_l0_zero(g, 1) - 1))
     )
@@ -399,7 +407,7 @@ def claims_three_part(L: Ledger):
         np.max(np.abs(analytic.flow_curve_l0_zero(g, 1, l0=0.02) / s1 - 1))
     )
     m1b = ep.EPPLY.from_params("power_law", nu=1, l0=0.002)
-    dev_small = float(np.max(np.abs(analytic.paper_nu1(g) / ep.flow_curve(m1b, g) - 1)))
+    dev_small = float(np.max(np.abs(analytic.paper_nu1(g) / flow_curve(m1b, g) - 1)))
     L.add(
         "EM-nu1",
         where + ", eq. (nu1)",
@@ -1390,20 +1398,20 @@ def claims_flow_data(L: Ledger):
     lo, hi = g.min() / hd.rate_scale, g.max() / hd.rate_scale
     # the model's own HB scale, fitted on the same collapsed range (iterate once)
     gm = np.geomspace(1e-3, 1e3, 49)
-    hm = fit_herschel_bulkley(gm, ep.flow_curve(m, gm))
+    hm = fit_herschel_bulkley(gm, flow_curve(m, gm))
     gm = np.geomspace(lo, hi, 49) * hm.rate_scale
-    hm = fit_herschel_bulkley(gm, ep.flow_curve(m, gm))
-    model_at = ep.flow_curve(m, g / hd.rate_scale * hm.rate_scale) / hm.sigma_y
+    hm = fit_herschel_bulkley(gm, flow_curve(m, gm))
+    model_at = flow_curve(m, g / hd.rate_scale * hm.rate_scale) / hm.sigma_y
     dev = np.log(s / hd.sigma_y) - np.log(model_at)
     rms = float(np.sqrt(np.mean(dev**2)))
     # the paper's recipe nu = 1/n - 1 with the data's n
     nu_d = 1 / hd.n - 1
     m2 = CARBOPOL.model(nu=nu_d)
     gm2 = np.geomspace(lo, hi, 49) * hm.rate_scale
-    hm2 = fit_herschel_bulkley(gm2, ep.flow_curve(m2, gm2))
+    hm2 = fit_herschel_bulkley(gm2, flow_curve(m2, gm2))
     gm2 = np.geomspace(lo, hi, 49) * hm2.rate_scale
-    hm2 = fit_herschel_bulkley(gm2, ep.flow_curve(m2, gm2))
-    at2 = ep.flow_curve(m2, g / hd.rate_scale * hm2.rate_scale) / hm2.sigma_y
+    hm2 = fit_herschel_bulkley(gm2, flow_curve(m2, gm2))
+    at2 = flow_curve(m2, g / hd.rate_scale * hm2.rate_scale) / hm2.sigma_y
     rms2 = float(np.sqrt(np.mean((np.log(s / hd.sigma_y) - np.log(at2)) ** 2)))
     L.add(
         "F2b-collapse",
