@@ -475,10 +475,12 @@ def first_result(quick):
             "--csv", str(Path(tmp) / "rsp.csv"), "--force",
         ]  # fmt: skip
         out = {}
-        for label, cache in (
-            ("cold cache", str(Path(tmp) / "cache")),
-            ("warm cache", str(Path(tmp) / "cache")),
-        ):
+        # three cold starts (fresh caches: this machine is noisy) and one warm
+        runs = [
+            (f"cold cache, run {k}", str(Path(tmp) / f"cache{k}")) for k in (1, 2, 3)
+        ]
+        runs.append(("warm cache", str(Path(tmp) / "cache3")))
+        for label, cache in runs:
             env = dict(os.environ, NUMBA_CACHE_DIR=cache)
             t0 = time.perf_counter()
             proc = subprocess.run(
@@ -496,6 +498,11 @@ def first_result(quick):
                 "run": run,
                 "interpreter": total - imp - run,
             }
+        cold = sorted(
+            (d for k, d in out.items() if k.startswith("cold")),
+            key=lambda d: d["total"],
+        )
+        out["cold cache, median"] = cold[1]
         return out
 
 
@@ -503,19 +510,29 @@ def memory_kymograph(quick):
     """Peak RSS growth of a 1e4-frame kymograph in memory against streamed to HDF5."""
     frames = 1000 if quick else 10_000
     script = f"""
-import resource, sys, numpy as np, epply_pde as ep
+import sys, numpy as np, epply_pde as ep
+
+
+def rss(key):
+    # current (VmRSS) or peak (VmHWM) resident set in MB; ru_maxrss cannot be reset
+    for line in open('/proc/self/status'):
+        if line.startswith(key + ':'):
+            return int(line.split()[1]) / 1024
+    raise RuntimeError('no ' + key + ' in /proc/self/status')
+
+
 from epply_pde import trackers as T
 m = ep.EPPLY.from_params('power_law', nu=2, eps=0.007, l0=0.8)
 grid = ep.make_grid((-8, 8), 2000)
 state = ep.steady_state(m, 0.01, grid).field
 eq = ep.EPPLYPDE(m, 0.0)
 eq.solve(state, t_range=1.0, solver='epply', tracker=None)
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+open('/proc/self/clear_refs', 'w').write('5')  # reset the peak
+before = rss('VmRSS')
 times = T.log_interrupts(1e-3, 1e4, per_decade={frames // 7})
 kt = T.kymograph_tracker(times, None if sys.argv[1] == 'memory' else sys.argv[1])
 eq.solve(state, t_range=1e4, solver='epply', tracker=[kt])
-after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print('RSS', (after - before) / 1024, len(kt.storage))
+print('RSS', rss('VmHWM') - before, rss('VmRSS') - before, len(kt.storage))
 """
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -526,9 +543,10 @@ print('RSS', (after - before) / 1024, len(kt.storage))
                 text=True,
                 check=True,
             )
-            mb, n = proc.stdout.split("RSS")[1].split()
+            peak, held, n = proc.stdout.split("RSS")[1].split()
             out["memory" if where == "memory" else "HDF5 file"] = {
-                "rss_growth_mb": float(mb),
+                "rss_growth_mb": float(peak),
+                "held_mb": float(held),
                 "frames": int(n),
             }
     return out
@@ -651,11 +669,13 @@ def render(summary, extra, parts, quick, seconds):
             "",
             "Peak resident memory growth while recording P(l, t) on 2000 cells:",
             "",
-            "| storage | frames | peak RSS growth [MB] |",
-            "| --- | ---: | ---: |",
+            "| storage | frames | peak RSS growth [MB] | held after the run [MB] |",
+            "| --- | ---: | ---: | ---: |",
         ]
         for k, d in extra["memory"].items():
-            lines.append(f"| {k} | {d['frames']} | {d['rss_growth_mb']:.1f} |")
+            lines.append(
+                f"| {k} | {d['frames']} | {d['rss_growth_mb']:.1f} | {d['held_mb']:.1f} |"
+            )
         lines.append("")
     return "\n".join(lines) + "\n"
 
@@ -689,9 +709,9 @@ def targets(summary, extra):
                 f"| S3: >= 100x faster than the baseline; reading 1e4 -> 1e5 adds <= 30 % | x{ratio:.0f}; x{grow:.2f} (full Result x{res[('full', 1e5)] / res[('full', 1e4)]:.2f}) | {'met' if ratio >= 100 and grow <= 1.3 else 'NOT met'} |"
             )
     if "first" in extra:
-        d = extra["first"]["cold cache"]
+        d = extra["first"]["cold cache, median"]
         out.append(
-            f"| first result in a fresh process, compilation included: <= 5 s | {d['total']:.2f} s (cold numba cache), {extra['first']['warm cache']['total']:.2f} s (warm) | {'met' if d['total'] <= 5 else 'NOT met'} |"
+            f"| first result in a fresh process, compilation included: <= 5 s | {d['total']:.2f} s (median of three cold numba caches), {extra['first']['warm cache']['total']:.2f} s (warm) | {'met' if d['total'] <= 5 else 'NOT met'} |"
         )
     if "memory" in extra:
         m, f = extra["memory"]["memory"], extra["memory"]["HDF5 file"]
