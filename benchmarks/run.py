@@ -662,7 +662,16 @@ def render(summary, extra, parts, quick, seconds):
             lines.append(
                 f"| {label} | {d['total']:.2f} | {d['interpreter']:.2f} | {d['import']:.2f} | {d['run']:.2f} |"
             )
-        lines.append("")
+        lines += [
+            "",
+            "A cold run compiles the kernels it needs (well rate and integral, the",
+            "steady-state march, the relaxation step) and caches them on disk",
+            "(numba `cache=True`); a moving (rate- or stress-controlled) step runs its",
+            "first 1000 steps in the numpy loop and only then the compiled one, so",
+            "short steps such as the paper's training never wait for that compiler.",
+            "Both loops take identical steps (`tests/test_pde.py`).",
+            "",
+        ]
     if "memory" in extra:
         lines += [
             "## Memory of a long kymograph",
