@@ -42,13 +42,17 @@ SLOW_DECAY = 100.0  # least decay across a slow-manifold panel (series stays sta
 RATIO = 1.5  # largest rate ratio across a panel (unless it barely decays)
 SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond this * l0
 TAIL_DECAY = 50.0  # e-folds of decay beyond the source that the march covers
-# Gauss-Legendre orders of the resolved panels, with the decay allowed across one,
-# and the worst relative errors they gave against the independent references
-# (tests/reference.py, power-law and top-hat wells): 8 points 3e-15, 6 points 8e-12,
-# 5 points 2.3e-8
+# Gauss-Legendre orders of the resolved panels, and the relative error each is
+# trusted to: the worst stress errors measured over power-law, top-hat and smoothed
+# wells, gdot 1e-5..1e3, were 3e-15 (8 points), 8e-12 (6) and 2.8e-8 (5), except the
+# smoothed well of width 0.05 at gdot = 1e-3, 4.9e-10 with 6 points
 GL_ORDERS = {8: 1e-14, 6: 1e-11, 5: 3e-8}
-# the largest decay (e-folds) across a resolved panel, for each order
-KAPPA = {8: 2.0, 6: 4.0, 5: 6.0}
+# the largest decay (e-folds) across a resolved panel, for each order. Where r is
+# constant (the top hat beyond its edge) only this limits a panel, and the
+# high-rate stress sits in that exponential tail: n-point Gauss-Legendre integrates
+# exp(-x) over kappa e-folds to a relative ~kappa^(2n+1) (n!)^4 / ((2n+1) (2n)!^3),
+# so 6 and 5 points need kappa <= 2 and 2.5 (4 and 6 once gave 2e-8 and 6e-5)
+KAPPA = {8: 2.0, 6: 2.0, 5: 2.5}
 N_CHEB = 16
 MAX_SERIES = 14
 

@@ -70,6 +70,24 @@ def test_top_hat_gaussian_rebirth_inside_well(s, gdot, tau):
     assert err <= 1e-14 * abs(expected) + 2 * leak
 
 
+@pytest.mark.parametrize("rtol", [None, 1e-7, 1e-10])
+@pytest.mark.parametrize("tau", [1.0, 2.0])
+def test_flow_curve_meets_its_rtol(rtol, tau):
+    """flow_curve(rtol=...) is as accurate as it says, against the closed form.
+
+    The top hat is the hard case for the quadrature: r is constant beyond the edge,
+    so only the decay per panel limits the panels, and the whole high-rate stress
+    sits in that exponential tail (the default once gave 6e-5 at rtol 1e-7).
+    """
+    s = 0.1
+    m = ep.EPPLY.from_params("top_hat", tau=tau, l0=s)
+    rates = np.logspace(-3, 3, 25)
+    kw = {} if rtol is None else {"rtol": rtol}
+    got = ep.flow_curve(m, rates, **kw)
+    expected = analytic.top_hat_flow_curve(rates, tau=tau, s=s)
+    assert np.max(np.abs(got / expected - 1)) <= (rtol or 1e-7)
+
+
 def test_gaussian_rebirth_condition_fails_when_p0_leaks():
     """With P0 reaching beyond the well the formula is off by ~erfc(1/l0 sqrt 2)."""
     from scipy.special import erfc
