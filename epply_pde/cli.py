@@ -7,6 +7,7 @@ non-zero exit status, without a traceback. Outputs are written atomically.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 
@@ -27,7 +28,20 @@ class CLIError(Exception):
     """An input error reported as one line."""
 
 
+# a negative number in any notation a person types: -0.01, -1e-2, -1E+3, -inf, -nan
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|inf|infinity|nan)$", re.IGNORECASE
+)
+
+
 class _Parser(argparse.ArgumentParser):
+    """One-line errors, and negative numbers read as values in every notation
+    (argparse itself only recognises -1 and -0.01, so '--rate -1e-2' would fail)."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
     def error(self, message):  # one line, no usage dump
         raise CLIError(message)
 

@@ -31,6 +31,27 @@ def test_flow_curve(tmp_path, capsys):
     assert (tmp_path / "fc.png").exists()
 
 
+def test_negative_numbers_in_any_notation(tmp_path, capsys):
+    """'-1e-2' and '-inf' are values, not flags (argparse alone only knows '-0.01').
+
+    The rates in scientific notation, both signs: the curve is odd in the rate."""
+    csv = tmp_path / "fc.csv"
+    code, _, err = run(
+        capsys, "flow-curve", "--well", "power_law", "--nu", "2", "--l0", "0.65",
+        "--rates", "-1e-2", "-1E+1", "1e-2", "1e1", "--csv", csv,
+    )  # fmt: skip
+    assert code == 0, err
+    data = np.loadtxt(csv, delimiter=",", skiprows=1)
+    assert np.allclose(data[:, 0], [-1e-2, -10, 1e-2, 10])
+    assert np.allclose(data[:2, 1], -data[2:, 1], rtol=1e-14, atol=0)
+    assert data[2, 1] > 0
+    code, _, err = run(
+        capsys, "creep", *FOAM, "--stress", "-inf", "--duration", "1",
+        "--csv", tmp_path / "c.csv",
+    )  # fmt: skip
+    assert code == 2 and "--stress must be a non-zero finite number" in err
+
+
 def test_rsp_requested_times(tmp_path, capsys):
     csv = tmp_path / "rsp.csv"
     code, out, _ = run(
