@@ -285,7 +285,14 @@ def cmd_creep(args) -> int:
         ax.set_xlabel("time")
         ax.set_ylabel("|J(t)|")
         io.save_figure(fig, args.plot, force=args.force)
-    print(f"creep at {args.stress:g}: J({t[-1]:.4g}) = {J[-1]:.6g}")
+    hold = res.steps[0]
+    steady = (
+        f"; steady flow at rate {res['shear_rate'][-1]:.6g} from t = "
+        f"{hold.steady_from - hold.t_start:.4g}, continued exactly"
+        if hold.steady_from is not None
+        else ""
+    )
+    print(f"creep at {args.stress:g}: J({t[-1]:.4g}) = {J[-1]:.6g}{steady}")
     return 0
 
 

@@ -195,6 +195,53 @@ def test_creep_below_and_above_yield(carbopol):
     assert np.max(np.abs(above.step_table("hold")["stress"] - 1.5 * sy)) < 1e-10
 
 
+def test_steady_flow_continuation_equals_time_stepped_creep(carbopol):
+    """Creep at 3 sigma_y: once the flow is steady the hold is continued exactly.
+
+    The continued run agrees with the fully time-stepped one at every recorded time
+    (measured: 2.4e-8 relative in strain and rate), and the final rate lies on the
+    exact flow curve at the held stress (to the grid's error).
+    """
+    target = 3.0 * ep.analytic.yield_stress(carbopol.l0)
+    fast = Protocol([Hold(target, 100.0)]).run(carbopol)
+    full = Protocol([Hold(target, 100.0, steady_tol=None)]).run(carbopol)
+    assert full.steps[0].steady_from is None
+    t_steady = fast.steps[0].steady_from
+    assert t_steady is not None and 5.0 < t_steady < 60.0, t_steady
+    assert fast.steps[0].solver_steps < full.steps[0].solver_steps / 2
+    a, b = fast.step_table("hold"), full.step_table("hold")
+    assert np.array_equal(a["time"], b["time"])
+    late = a["time"] > t_steady
+    assert late.sum() > 10  # the continued part is really tested
+    for col in ("strain", "shear_rate"):
+        assert np.allclose(a[col], b[col], rtol=1e-6, atol=0), col
+    assert np.max(np.abs(a["stress"] - target)) < 1e-10
+    assert np.max(np.abs(a["mass"] - 1)) < 1e-12
+    rate = a["shear_rate"][-1]
+    assert ep.flow_curve(carbopol, [rate], rtol=1e-12)[0] == pytest.approx(
+        target, rel=1e-6
+    )
+    # the end state is the steady flow: continuing it keeps the rate
+    more = Protocol([Hold(target, 10.0, steady_tol=None)], initial=fast).run(carbopol)
+    tab = more.step_table("hold")
+    assert tab["strain"][0] == pytest.approx(a["strain"][-1], rel=1e-14)
+    assert np.allclose(tab["shear_rate"][1:], rate, rtol=1e-6, atol=0)  # [0]: the jump
+
+
+def test_holds_that_do_not_flow_are_time_stepped(carbopol, young_foam):
+    """Creep below the yield stress and the paper's training never count as steady
+    flow; the training, one chunk long, is unchanged to the last bit."""
+    sy = ep.analytic.yield_stress(carbopol.l0)
+    below = Protocol([Hold(0.8 * sy, 100.0)]).run(carbopol)
+    assert below.steps[0].steady_from is None
+    steps = ["shear at 0.01 until steady", "hold stress 0 for 1"]
+    a = Protocol(steps).run(young_foam)
+    b = Protocol([steps[0], Hold(0.0, 1.0, steady_tol=None)]).run(young_foam)
+    assert a.steps[1].steady_from is None
+    for col in ("time", "strain", "stress", "shear_rate"):
+        assert np.array_equal(a.step_table("hold")[col], b.step_table("hold")[col])
+
+
 def test_saos_identity_with_relaxation_modulus():
     """G*(w) = i w int G(t) e^{-i w t} dt: closed form, quadrature of G(t), and a
     time-stepped small-amplitude oscillation (independent) agree."""

@@ -23,6 +23,9 @@ class StepRecord:
         rows: the slice of the table's rows it recorded
         wall_time: seconds spent on it
         solver_steps: accepted time steps of the engine
+        steady_from: for a stress hold that reached steady flow, the model time from
+            which it was continued exactly as steady flow (``None``: time-stepped
+            throughout)
     """
 
     index: int
@@ -33,6 +36,7 @@ class StepRecord:
     rows: slice
     wall_time: float = 0.0
     solver_steps: int = 0
+    steady_from: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)

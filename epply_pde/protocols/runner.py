@@ -21,7 +21,7 @@ from pde import CartesianGrid, ScalarField
 from pde.solvers import Controller
 from pde.trackers.interrupts import FixedInterrupts
 
-from ..drives import KIND_RATE, ShearRate
+from ..drives import KIND_RATE, HoldStress, ShearRate
 from ..engine import EDGE_CELLS, EDGE_MASS, DomainError, Lattice
 from ..grid import MAX_CELLS, scene_grid
 from ..model import EPPLY
@@ -91,6 +91,7 @@ class Run:
         self.snapshots: list[Snapshot] = []
         self.kymographs: dict[int, object] = {}
         self.widened: list[str] = []
+        self.steady_from: list[tuple[int, float]] = []  # (step, time) of steady flow
         self.solver_steps = 0
         self._index = -1
         self._label = ""
@@ -198,11 +199,91 @@ class Run:
                 raise RuntimeError(msg)
             prev = now
 
+    def hold_stress(self, stress, duration, record, steady_tol=None) -> None:
+        """Hold the stress for `duration`; with `steady_tol`, stop time-stepping once
+        the flow is steady and continue it exactly.
+
+        The hold is time-stepped in chunks, each at least as long as the time
+        already held and at least a unit strain at the present rate. When two
+        successive chunk ends give a shear rate and a yield rate equal to
+        `steady_tol` (relative), P is stationary to that tolerance, and the rest
+        of the hold is steady flow: the stress stays on the target, the rate and Y
+        stay where they are, and the strain grows linearly.
+        A creep far above the yield stress then costs what its transient costs, not
+        a time-stepped flow of thousands of strain units. Holds that never flow
+        steadily (below the yield stress, or the zero-stress training) never meet
+        the test and are time-stepped throughout; the chunks restart the step-size
+        control, so such a hold agrees with an unchunked one to the step tolerance
+        (exactly when it fits in one chunk, as the paper's training does). With a
+        kymograph the hold is always time-stepped in full (the frames need it).
+        """
+        drive = HoldStress(stress)
+        t0 = self.lat.t
+        t_end = t0 + duration
+        times = t0 + record.offsets(duration)
+        if not steady_tol or self.kymograph is not None:
+            self._evolve_at(drive, duration, times)
+            return
+        ly = self.model.l_y
+        prev = None
+        t = t0
+        while t < t_end:
+            gdot = self._hold_rate()
+            chunk = max(t - t0, ly / abs(gdot) if gdot != 0 else math.inf)
+            stop = t_end if chunk >= t_end - t else t + chunk
+            inside = times[(times > t) & (times < stop)]
+            wanted = times[(times >= t if t == t0 else times > t) & (times <= stop)]
+            self._evolve_at(
+                drive, stop - t, np.concatenate([[t], inside, [stop]]), keep=wanted
+            )
+            t = self.lat.t
+            obs = self.observables()
+            now = np.array([self._hold_rate(), obs["yield_rate"]])
+            if prev is not None and t < t_end:
+                if np.all(np.abs(now - prev) <= steady_tol * np.abs(now)):
+                    self._continue_steady_flow(now[0], t_end, times[times > t])
+                    return
+            prev = now
+
+    def _hold_rate(self) -> float:
+        """The shear rate the exact control law gives the present state."""
+        lat, m = self.lat, self.model
+        x, P, dl = lat.x, lat.P, lat.dl
+        r = m.rate(x)
+        q = m.post_hop(x)
+        q = q / (q.sum() * dl)
+        Y = (r * P).sum() * dl
+        return float(((x * r * P).sum() - Y * (x * q).sum()) * dl / (P.sum() * dl))
+
+    def _continue_steady_flow(self, gdot, t_end, times) -> None:
+        """Steady flow from now to `t_end`: rows at `times`, then the end state."""
+        lat = self.lat
+        t1, strain1 = lat.t, lat.strain
+        obs = self.observables()
+        rows = []
+        for t in times:
+            rows.append(
+                {**obs, "time": float(t), "strain": strain1 + gdot * (t - t1),
+                 "shear_rate": gdot}
+            )  # fmt: skip
+        self._add_rows(rows)
+        lat.t = t_end
+        lat.strain = strain1 + gdot * (t_end - t1)
+        self.steady_from.append((self._index, float(t1)))
+        _logger.info(
+            "step %d: steady flow at rate %.6g from t = %.6g; continued exactly",
+            self._index, gdot, t1,
+        )  # fmt: skip
+
     # -------------------------------------------------------------- time stepping
     def evolve(self, drive, duration: float, record) -> None:
         """Advance under `drive` for `duration`, recording at `record`'s times."""
+        self._evolve_at(drive, duration, self.lat.t + record.offsets(duration))
+
+    def _evolve_at(self, drive, duration: float, times, keep=None) -> None:
+        """Advance under `drive` for `duration`, recording at the absolute `times`
+        (of which only those in `keep` are kept, if given)."""
         t0 = self.lat.t
-        times = t0 + record.offsets(duration)
         start = self.lat.copy()
         for _ in range(6):
             try:
@@ -222,6 +303,10 @@ class Run:
                 row["stress"] = float(
                     G * (x * P * np.exp(-r * (row["time"] - t0))).sum() * dl
                 )
+        if keep is not None:
+            keep = np.asarray(keep, float)
+            scale = 1e-12 * max(1.0, abs(t0 + duration))
+            rows = [r for r in rows if np.any(np.abs(keep - r["time"]) <= scale)]
         self._add_rows(rows)
 
     def _solve(self, drive, t0, duration, times):
@@ -294,9 +379,11 @@ class Run:
         row_start = len(self.rows)
         wall = _time.perf_counter()
         n_before = self.solver_steps
+        steady_before = len(self.steady_from)
         self.snapshot(f"before {step.label}")
         step.apply(self)
         self.snapshot(f"after {step.label}")
+        steady = self.steady_from[steady_before:]
         self.steps.append(
             StepRecord(
                 index=index,
@@ -307,6 +394,7 @@ class Run:
                 rows=slice(row_start, len(self.rows)),
                 wall_time=_time.perf_counter() - wall,
                 solver_steps=self.solver_steps - n_before,
+                steady_from=steady[0][1] if steady else None,
             )
         )
 

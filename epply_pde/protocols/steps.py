@@ -24,7 +24,7 @@ import re
 
 import numpy as np
 
-from ..drives import HoldStress, Oscillation, ShearRate
+from ..drives import Oscillation, ShearRate
 from ..wells import check_parameter
 
 
@@ -184,11 +184,22 @@ class Hold(Step):
     At the start the stress jumps to the target through an elastic strain step of
     (stress - sigma_now)/G; then the rate follows the exact control law. The strain
     recorded during the hold is the creep (or recovery) strain.
+
+    Once the material flows steadily (the shear rate and the yield rate change by
+    less than `steady_tol`, relative, over a unit strain) the rest of the hold is
+    continued exactly as steady flow instead of time-stepped; ``steady_tol=None``
+    time-steps it all. The default 1e-6 sits above the noise floor of a
+    time-stepped steady flow (~1e-8 relative: the step tolerance and the lattice's
+    sub-cell offset) and at the preset's own error, so the continued strain agrees
+    with the fully time-stepped one to ~1e-6 relative. Holds that never flow
+    steadily, such as the training at zero stress or creep below the yield stress,
+    never meet the test and are time-stepped throughout.
     """
 
     stress: float
     duration: float
     record: Record = LOG
+    steady_tol: float | None = 1e-6
 
     kind = "hold"
 
@@ -196,10 +207,12 @@ class Hold(Step):
         object.__setattr__(self, "stress", _finite("stress", self.stress))
         d = check_parameter("duration", self.duration, strict=True)
         object.__setattr__(self, "duration", d)
+        if self.steady_tol is not None:
+            check_parameter("steady_tol", self.steady_tol, strict=True)
 
     def apply(self, run) -> None:
         run.elastic_jump_to(self.stress)
-        run.evolve(HoldStress(self.stress), self.duration, self.record)
+        run.hold_stress(self.stress, self.duration, self.record, self.steady_tol)
 
     @property
     def label(self):
