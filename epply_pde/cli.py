@@ -187,7 +187,8 @@ def cmd_rsp(args) -> int:
     start = time.perf_counter()
     if args.kymograph or not model.well.symmetric:
         result = probe.run(model, kymograph="memory" if args.kymograph else None, **kw)
-        t, s = result.reading()
+        tab = result.step_table("relax")  # from the step itself, t = 0
+        t, s = tab["step_time"], tab["stress"]
         cells = result.info["cells"]
     else:
         # The reading needs no time-stepping: at rest the survivors decay exactly

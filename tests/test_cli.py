@@ -70,6 +70,21 @@ def test_rsp_requested_times(tmp_path, capsys):
     assert np.allclose(data[:, 1], s[keep], rtol=1e-10, atol=0)
 
 
+def test_rsp_kymograph_run_writes_the_same_reading(tmp_path, capsys):
+    """With --kymograph the reading is time-stepped; it writes the same times (the
+    step itself, t = 0, included) and the same stresses as the exact reading."""
+    args = ["rsp", *FOAM, "--rate", -0.01, "--t-train", 1, "--step", 0.01,
+            "--t-read", 100]  # fmt: skip
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    assert run(capsys, *args, "--csv", a)[0] == 0
+    assert run(capsys, *args, "--csv", b, "--kymograph", tmp_path / "k.png")[0] == 0
+    da = np.loadtxt(a, delimiter=",", skiprows=1)
+    db = np.loadtxt(b, delimiter=",", skiprows=1)
+    assert da[0, 0] == 0.0 and da[0, 1] == pytest.approx(0.01, abs=1e-12)
+    assert len(da) == len(db) and np.allclose(da[:, 0], db[:, 0], rtol=1e-11, atol=0)
+    assert np.allclose(da[:, 1], db[:, 1], rtol=0, atol=1e-10)
+
+
 def test_rsp_rest_start_and_well_without_nu(tmp_path, capsys):
     code, out, _ = run(
         capsys, "rsp", "--well", "top_hat", "--l0", 0.3, "--rate", 0, "--t-train", 0,
