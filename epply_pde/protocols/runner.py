@@ -21,8 +21,8 @@ from pde import CartesianGrid, ScalarField
 from pde.solvers import Controller
 from pde.trackers.interrupts import FixedInterrupts
 
-from ..drives import KIND_RATE, HoldStress, ShearRate
-from ..engine import EDGE_CELLS, EDGE_MASS, DomainError, Lattice
+from ..drives import KIND_RATE, HoldStress, ShearRate, hold_rate
+from ..engine import EDGE_CELLS, EDGE_MASS, DomainError, Lattice, node_arrays
 from ..grid import MAX_CELLS, scene_grid
 from ..model import EPPLY
 from ..pde import EPPLYPDE
@@ -247,13 +247,9 @@ class Run:
 
     def _hold_rate(self) -> float:
         """The shear rate the exact control law gives the present state."""
-        lat, m = self.lat, self.model
-        x, P, dl = lat.x, lat.P, lat.dl
-        r = m.rate(x)
-        q = m.post_hop(x)
-        q = q / (q.sum() * dl)
-        Y = (r * P).sum() * dl
-        return float(((x * r * P).sum() - Y * (x * q).sum()) * dl / (P.sum() * dl))
+        lat = self.lat
+        r, p0 = node_arrays(self.model, lat.x, lat.dl)
+        return float(hold_rate(lat.x, lat.P, r, p0, lat.dl))
 
     def _continue_steady_flow(self, gdot, t_end, times) -> None:
         """Steady flow from now to `t_end`: rows at `times`, then the end state."""
