@@ -222,16 +222,14 @@ class _Problem:
         done_a, done_b, done_slow = [], [], []
         for _ in range(80):
             width = b - a
-            mid = 0.5 * (a + b)
-            ra, rm, rb = self.model.rate(a), self.model.rate(mid), self.model.rate(b)
-            rmin = np.minimum(np.minimum(ra, rm), rb)
-            rmax = np.maximum(np.maximum(ra, rm), rb)
+            # the rate and its scale at the ends and the middle, in one batch
+            pts = np.stack([a, 0.5 * (a + b), b])
+            rs = self.model.rate(pts)
+            rmin, rmax = rs.min(axis=0), rs.max(axis=0)
             dk = self.dK(a, b)
             with np.errstate(divide="ignore", invalid="ignore"):
                 ratio = np.where(rmin > 0, rmax / rmin, np.inf)
-            sc = np.minimum(
-                np.minimum(self.scale(a, ra), self.scale(b, rb)), self.scale(mid, rm)
-            )
+            sc = self.scale(pts, rs).min(axis=0)
             with np.errstate(invalid="ignore", over="ignore"):
                 stiff = (rmin / self.g * sc >= STIFF) & (dk >= SLOW_DECAY)
             smooth = ratio <= RATIO
