@@ -228,17 +228,26 @@ def test_steady_flow_continuation_equals_time_stepped_creep(carbopol):
     assert np.allclose(tab["shear_rate"][1:], rate, rtol=1e-6, atol=0)  # [0]: the jump
 
 
-def test_holds_that_do_not_flow_are_time_stepped(carbopol, young_foam):
-    """Creep below the yield stress and the paper's training never count as steady
-    flow; the training, one chunk long, is unchanged to the last bit."""
-    sy = ep.analytic.yield_stress(carbopol.l0)
-    below = Protocol([Hold(0.8 * sy, 100.0)]).run(carbopol)
-    assert below.steps[0].steady_from is None
-    steps = ["shear at 0.01 until steady", "hold stress 0 for 1"]
-    a = Protocol(steps).run(young_foam)
-    b = Protocol([steps[0], Hold(0.0, 1.0, steady_tol=None)]).run(young_foam)
-    assert a.steps[1].steady_from is None
-    for col in ("time", "strain", "stress", "shear_rate"):
+@pytest.mark.parametrize(
+    "rate, stress, duration",
+    [
+        (0.01, 0.0, 1.0),  # the paper's training
+        (1.0, 0.0, 100.0),  # a long training after fast conditioning
+        (None, 0.8, 100.0),  # creep below the yield stress (eps = 0: arrests)
+        (None, 3.0, 10.0),  # above it, but steady flow would strain only ~11
+    ],
+)
+def test_holds_that_do_not_flow_far_are_untouched(carbopol, rate, stress, duration):
+    """Holds whose steady flow would not strain the material by 50 are one
+    time-stepped run, identical to the last bit to steady_tol=None (a fit must not
+    see chunk boundaries that move with its parameters)."""
+    target = stress * ep.analytic.yield_stress(carbopol.l0)
+    first = [] if rate is None else [Shear(rate, until_steady=True)]
+    a = Protocol([*first, Hold(target, duration)]).run(carbopol)
+    b = Protocol([*first, Hold(target, duration, steady_tol=None)]).run(carbopol)
+    assert a.steps[-1].steady_from is None
+    assert a.steps[-1].solver_steps == b.steps[-1].solver_steps
+    for col in ("time", "strain", "stress", "shear_rate", "yield_rate"):
         assert np.array_equal(a.step_table("hold")[col], b.step_table("hold")[col])
 
 

@@ -62,6 +62,11 @@ def _estimate_strain_range(model: EPPLY, steps: Sequence[Step]) -> tuple[float, 
     return lo, hi
 
 
+STEADY_STRAIN = 50.0
+"""A stress hold is checked for steady flow only if steady flow at its stress would
+strain the material by more than this (in l_y) over the hold."""
+
+
 class Run:
     """The state of a protocol run, and the operations steps apply to it."""
 
@@ -210,18 +215,23 @@ class Run:
         of the hold is steady flow: the stress stays on the target, the rate and Y
         stay where they are, and the strain grows linearly.
         A creep far above the yield stress then costs what its transient costs, not
-        a time-stepped flow of thousands of strain units. Holds that never flow
-        steadily (below the yield stress, or the zero-stress training) never meet
-        the test and are time-stepped throughout; the chunks restart the step-size
-        control, so such a hold agrees with an unchunked one to the step tolerance
-        (exactly when it fits in one chunk, as the paper's training does). With a
-        kymograph the hold is always time-stepped in full (the frames need it).
+        a time-stepped flow of thousands of strain units. Only holds whose steady
+        flow would strain the material by more than STEADY_STRAIN are chunked
+        (the chunks restart the step-size control, a change at the step tolerance);
+        the others, the zero-stress training and creep below or near the yield
+        stress among them, are one time-stepped run exactly as with
+        ``steady_tol=None``. With a kymograph the hold is always time-stepped in
+        full (the frames need it).
         """
         drive = HoldStress(stress)
         t0 = self.lat.t
         t_end = t0 + duration
         times = t0 + record.offsets(duration)
-        if not steady_tol or self.kymograph is not None:
+        if (
+            not steady_tol
+            or self.kymograph is not None
+            or not self._flows_far(stress, duration)
+        ):
             self._evolve_at(drive, duration, times)
             return
         ly = self.model.l_y
@@ -244,6 +254,19 @@ class Run:
                     self._continue_steady_flow(now[0], t_end, times[times > t])
                     return
             prev = now
+
+    def _flows_far(self, stress, duration) -> bool:
+        """Whether steady flow at `stress` would strain the material by more than
+        STEADY_STRAIN in `duration`: only such holds are worth chunking. The others
+        (training at zero stress, creep below or near the yield stress) stay one
+        time-stepped run, bit for bit as without the steady-flow test, so that a
+        fit sees no chunk boundaries move with its parameters."""
+        m = self.model
+        if stress == 0 or (stress < 0 and not m.well.symmetric):
+            return False
+        rate = math.copysign(STEADY_STRAIN * m.l_y / duration, stress)
+        # the flow curve is monotonic: above sigma(rate) the steady rate is faster
+        return abs(stress) > abs(steady_state(m, rate, rtol=1e-7).stress)
 
     def _hold_rate(self) -> float:
         """The shear rate the exact control law gives the present state."""

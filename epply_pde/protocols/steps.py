@@ -191,9 +191,10 @@ class Hold(Step):
     time-steps it all. The default 1e-6 sits above the noise floor of a
     time-stepped steady flow (~1e-8 relative: the step tolerance and the lattice's
     sub-cell offset) and at the preset's own error, so the continued strain agrees
-    with the fully time-stepped one to ~1e-6 relative. Holds that never flow
-    steadily, such as the training at zero stress or creep below the yield stress,
-    never meet the test and are time-stepped throughout.
+    with the fully time-stepped one to ~1e-6 relative. The test is made only where
+    steady flow at the held stress would strain the material by more than 50 l_y
+    over the hold; other holds, such as the training at zero stress or creep below
+    the yield stress, are time-stepped exactly as with ``steady_tol=None``.
     """
 
     stress: float
