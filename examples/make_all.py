@@ -36,6 +36,7 @@ SCRIPTS = (
     "si_startup",
     "si_sweeps",
     "si_directionality",
+    "oscillatory_annealing",
 )
 
 CONVENTIONS = """\

@@ -1342,6 +1342,73 @@ def claims_kymograph(L: Ledger, fast: bool):
     )
 
 
+def claims_annealing(L: Ledger):
+    """Conclusion: oscillations instead of high-shear conditioning (the paper's
+    proposal, run on the model: see examples/oscillatory_annealing.py)."""
+    from epply_pde.protocols import Oscillate, Relax, StepStrain
+
+    yf = YOUNG_FOAM.model()
+    t_read = Record(times=tuple(np.geomspace(1e-3, 1e3, 61)))
+
+    def before_step(extra):
+        steps = [Shear(CONDITIONING, until_steady=True), *extra, Hold(0.0, T_TRAIN)]
+        steps += [StepStrain(0.01), Relax(1e3, record=t_read)]
+        res = Protocol(steps).run(yf)
+        snap = next(s for s in res.snapshots if s.label == f"before {steps[-2].label}")
+        x, P = snap.x, snap.P
+        dl = x[1] - x[0]
+        mean = (x * P).sum() * dl
+        _, sr = res.reading()
+        return (
+            P[np.abs(x) > 1].sum() * dl,
+            np.sqrt(((x - mean) ** 2 * P).sum() * dl),
+            rise(sr),
+        )
+
+    base = before_step([])
+    amps = (0.1, 0.3, 0.6, 0.9)
+    runs = [before_step([Oscillate(g, 1.0, 20)]) for g in amps]
+    grid = ep.make_grid((-6.0, 6.0), 1200)
+    x = grid.cell_coords[:, 0]
+    rest = ep.rest_state(yf, grid).data
+    sd_rest = np.sqrt((x**2 * rest).sum() * (x[1] - x[0]))
+    mass = [m / base[0] for m, _, _ in runs]
+    rises = [r for _, _, r in runs]
+    L.add(
+        "Conc-anneal-tails",
+        "Conclusion (outlook)",
+        "'oscillations of an appropriate magnitude would systematically erode long "
+        "tails of P(l)' (an alternative to high-shear conditioning)",
+        "tails erode",
+        "young foam, after conditioning 0.01: 20 cycles at omega = 1/tau0 and gamma0 = "
+        + ", ".join(f"{g:g}" for g in amps)
+        + ", then training: mass beyond the well / training alone's: "
+        + ", ".join(f"{m:.2f}" for m in mass)
+        + f"; rise of the 1 % reading {pct(base[2])} -> "
+        + ", ".join(pct(r) for r in rises),
+        HOLDS if min(mass) < 0.5 and min(rises) < 1e-3 < rises[0] else FAILS,
+        "'appropriate' matters: 0.1 barely acts, 0.3-0.6 erode the tail and remove the "
+        "anomalous rise, 0.9 grows the tail again and the reading turns negative",
+    )
+    sds = [sd for _, sd, _ in runs]
+    L.add(
+        "Conc-anneal-sharpen",
+        "Conclusion (outlook)",
+        "oscillations may sharpen P(l) 'below the width set by the material's native "
+        "l0'",
+        "std(P) < width set by l0",
+        f"std of P before the step: training alone {base[1]:.3f}; after gamma0 = "
+        + ", ".join(f"{g:g}: {sd:.3f}" for g, sd in zip(amps, sds, strict=True))
+        + f"; rest state (P0/r: nearly N(0, {yf.l0:g}^2) cut to the well) "
+        + f"{sd_rest:.3f}",
+        HOLDS if min(sds) < sd_rest else FAILS,
+        "the rest state, P0 (nearly) truncated to the well, is the width l0 sets; "
+        "elements "
+        "that the oscillation carries past the edge yield, so survivors sit within "
+        "about 1 - gamma0 of the centre",
+    )
+
+
 def claims_parameters(L: Ledger):
     L.add(
         "Main-l0-range",
@@ -1666,6 +1733,7 @@ def main(out_md="docs/validation.md", fast: bool = False) -> list[Claim]:
         ("eta0", lambda: claims_eta0(L, fast)),
         ("start-up", lambda: claims_startup(L, fast)),
         ("probe", lambda: claims_probe(L, fast)),
+        ("annealing", lambda: claims_annealing(L)),
         ("parameters", lambda: claims_parameters(L)),
         ("flow data", lambda: claims_flow_data(L)),
         ("derivations", lambda: add_derivations(L)),

@@ -259,3 +259,18 @@ def test_sweeps(gallery):
         if eps > 0:
             slope = math.log(s[1] / s[0]) / math.log(g[1] / g[0])
             assert slope == pytest.approx(1.0, abs=1e-3)  # Newtonian below eps
+
+
+def test_oscillatory_annealing(gallery):
+    """The paper's proposal: oscillations of the right size erase the tails of P
+    (and with them the anomalous rise) and sharpen P below the rest state's width."""
+    tab = read_table(gallery[0] / "oscillatory_annealing.csv")
+    _, base = tab[("a", "training only")]
+    assert base.max() / base[0] - 1 > 2.0  # the paper's probe rises
+    amp, rise = tab[("c", "rise, 20 cycles")]
+    _, mass = tab[("c", "mass, 20 cycles")]
+    _, std = tab[("c", "std, 20 cycles")]
+    assert rise[0] > 0.3  # a small oscillation leaves the rise
+    assert np.all(rise[amp > 0.5] < 1e-3)  # an appropriate one removes it
+    assert mass.min() < 0.5  # the tail beyond the well erodes
+    assert std[-1] < 0.85  # narrower than the width set by l0
