@@ -38,6 +38,7 @@ from _common import (
     preset,
     pyplot,
     reading_axes,
+    rise,
     save_png,
     step_colors,
     thin,
@@ -88,10 +89,6 @@ def shape(x, P):
     return P[np.abs(x) > 1.0].sum() * dl, np.sqrt(((x - mean) ** 2 * P).sum() * dl)
 
 
-def rise(s):
-    return s.max() / s[0] - 1.0
-
-
 def main(out, fast=False):
     """Write ``oscillatory_annealing.png`` and ``.csv``; return paths, caption."""
     out = output_folder(out)
@@ -113,7 +110,7 @@ def main(out, fast=False):
         rows = []
         for g in scan:
             s, x, P = run(mat, float(g), cycles, t_model, fast)
-            rows.append((rise(s), *shape(x, P), s.min()))
+            rows.append((rise(s)[0], *shape(x, P), s.min()))
         scans[cycles] = np.array(rows)
 
     plt = pyplot()
@@ -166,7 +163,7 @@ def main(out, fast=False):
     cx.set_ylabel("rise, ratios")
     cx.legend(loc="lower left", fontsize=5.5)
     cx.set_title(
-        f"training only: rise {rise(base):.2f}, std/rest {sd_base / sd_rest:.2f}"
+        f"training only: rise {rise(base)[0]:.2f}, std/rest {sd_base / sd_rest:.2f}"
     )
     panel_label(cx, "c")
     png = save_png(fig, out, NAME, fast)
@@ -188,7 +185,7 @@ def main(out, fast=False):
     caption = (
         f"Oscillatory annealing, {mat.label}: after conditioning, {CYCLES} cycles at "
         f"gamma0 >= {gone:.2g} remove the anomalous rise of the 1 % reading (training "
-        f"alone: +{rise(base):.2f}) and the tail beyond the well (down to "
+        f"alone: +{rise(base)[0]:.2f}) and the tail beyond the well (down to "
         f"{mass.min() / out_base:.2f} of its mass after training alone); at gamma0 = "
         f"{scan[k]:.2g} the width of P is {sd[k] / sd_rest:.2f} of the rest state's: "
         f"sharper than l0 sets; from gamma0 = {neg:.2g} the reading turns negative "

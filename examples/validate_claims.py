@@ -1344,34 +1344,25 @@ def claims_kymograph(L: Ledger, fast: bool):
 
 def claims_annealing(L: Ledger):
     """Conclusion: oscillations instead of high-shear conditioning (the paper's
-    proposal, run on the model: see examples/oscillatory_annealing.py)."""
-    from epply_pde.protocols import Oscillate, Relax, StepStrain
+    proposal, run on the model with examples/oscillatory_annealing.py)."""
+    import oscillatory_annealing as oa
+    from _common import MATERIALS as FIGURE_MATERIALS
 
-    yf = YOUNG_FOAM.model()
-    t_read = Record(times=tuple(np.geomspace(1e-3, 1e3, 61)))
+    mat = FIGURE_MATERIALS["young_foam"]  # the same parameters as YOUNG_FOAM
+    yf = mat.model
+    t_model = np.geomspace(1e-3, 1e3, 61)
 
-    def before_step(extra):
-        steps = [Shear(CONDITIONING, until_steady=True), *extra, Hold(0.0, T_TRAIN)]
-        steps += [StepStrain(0.01), Relax(1e3, record=t_read)]
-        res = Protocol(steps).run(yf)
-        snap = next(s for s in res.snapshots if s.label == f"before {steps[-2].label}")
-        x, P = snap.x, snap.P
-        dl = x[1] - x[0]
-        mean = (x * P).sum() * dl
-        _, sr = res.reading()
-        return (
-            P[np.abs(x) > 1].sum() * dl,
-            np.sqrt(((x - mean) ** 2 * P).sum() * dl),
-            rise(sr),
-        )
+    def before_step(gamma0):
+        s, x, P = oa.run(mat, gamma0, 20, t_model, fast=False)
+        return (*oa.shape(x, P), rise(s))
 
-    base = before_step([])
+    base = before_step(None)
     amps = (0.1, 0.3, 0.6, 0.9)
-    runs = [before_step([Oscillate(g, 1.0, 20)]) for g in amps]
+    runs = [before_step(g) for g in amps]
     grid = ep.make_grid((-6.0, 6.0), 1200)
     x = grid.cell_coords[:, 0]
     rest = ep.rest_state(yf, grid).data
-    sd_rest = np.sqrt((x**2 * rest).sum() * (x[1] - x[0]))
+    _, sd_rest = oa.shape(x, rest)
     mass = [m / base[0] for m, _, _ in runs]
     rises = [r for _, _, r in runs]
     L.add(
