@@ -126,16 +126,20 @@ def _rest_jumps(model):
     Shifting by gamma moves the elements within gamma below b across it; they then
     decay at r(b+) instead of r(b-), which adds b P(b-) (e^{-r(b+) t} - e^{-r(b-) t})
     to d sigma / d gamma. Continuous wells (power law with nu > 0, smoothed) have
-    none; the top hat has two.
+    none; the top hat has two. They are the jumps the well declares
+    (``Well.jumps``): telling a jump from a steep rise numerically gave the power
+    law a spurious one of height r(1 + 1e-12) = 1e-24, which took 11 % off G' at
+    omega = 1e-30 and gave G'' ~ 1e-25/omega where it is 0.
     """
+    if not model.well.jumps:
+        return []
     x, w, _ = _rest_nodes(model)
     norm = model.rest_density(x) @ w
     out = []
-    for b in (bp * model.l_y for bp in model.well.breakpoints):
+    for b in (j * model.l_y for j in model.well.jumps):
         d = 1e-12 * model.l_y
         rm, rp = float(model.rate(b - d)), float(model.rate(b + d))
-        if abs(rp - rm) > 1e-9 * (abs(rp) + abs(rm)):
-            out.append((b, float(model.rest_density(np.array(b - d))) / norm, rm, rp))
+        out.append((b, float(model.rest_density(np.array(b - d))) / norm, rm, rp))
     return out
 
 

@@ -126,3 +126,52 @@ def test_the_range_ends_are_accepted():
     ep.EPPLY.from_params("power_law", l0=L0_MAX * SCALE[0], l_y=SCALE[0])
     fluid = ep.EPPLY.from_params("power_law", l0=0.5, eps=EPS_MAX)
     assert math.isfinite(ep.flow_curve(fluid, [1.0])[0])
+
+
+def _rest_moduli_by_quadrature(model, w):
+    """G*(omega) of the rest state by adaptive quadrature, independent of the
+    package's node sets: G* = G int p [iw/(r + iw) - x r' iw/(r + iw)^2] dl with p
+    the normalised rest density, for a continuous well (no jump term)."""
+    from scipy.integrate import quad
+
+    def density(x):
+        return float(model.rest_density(np.array([x]))[0])
+
+    def part(x, k):
+        r = float(model.rate(np.array([x]))[0])
+        dr = float(model.rate_derivative(np.array([x]))[0])
+        iw = 1j * w
+        v = density(x) * (iw / (r + iw) - x * dr * iw / (r + iw) ** 2)
+        return (v.real, v.imag)[k]
+
+    # symmetric well and density: twice the half line, split towards the edge
+    pts = [0.0, 0.5, 1.0, *(1.0 + 10.0**k for k in range(-12, 2)), 30.0]
+    pieces = list(zip(pts[:-1], pts[1:]))
+    mass = 2 * sum(quad(density, a, b, epsabs=0, epsrel=1e-12)[0] for a, b in pieces)
+    out = [
+        2
+        * sum(
+            quad(part, a, b, args=(k,), epsabs=0, epsrel=1e-12, limit=200)[0]
+            for a, b in pieces
+        )
+        for k in (0, 1)
+    ]
+    return model.modulus * out[0] / mass, model.modulus * out[1] / mass
+
+
+@pytest.mark.parametrize("eps", [0.0, 0.007])
+def test_rest_moduli_over_the_whole_frequency_range(eps):
+    """SAOS of the rest state from omega = 1e-30 to 1e30 against quadrature. With
+    eps = 0 nothing inside the well relaxes, so G' = G and G'' = 0 exactly at every
+    frequency; a spurious jump term at the continuous power-law edge used to take
+    11 % off G' at omega = 1e-30 and give G'' = 1.1e-25/omega."""
+    model = ep.EPPLY.from_params("power_law", nu=2, eps=eps, l0=0.5)
+    omegas = np.array([1e-30, 1e-6, 1e-2, 1.0, 1e6, 1e30])
+    m = ep.protocols.saos(model, omegas)
+    if eps == 0:
+        assert np.all(m.loss == 0.0)
+        np.testing.assert_allclose(m.storage, 1.0, rtol=1e-13)
+    for w, gp, gpp in zip(omegas, m.storage, m.loss):
+        rp, rpp = _rest_moduli_by_quadrature(model, w)
+        assert gp == pytest.approx(rp, rel=1e-7, abs=1e-300)
+        assert gpp == pytest.approx(rpp, rel=1e-7, abs=1e-300)
