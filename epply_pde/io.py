@@ -97,9 +97,32 @@ def write_csv(path, header, rows, *, force: bool = True, comments=()) -> Path:
     return write_text(path, buf.getvalue(), force=force)
 
 
-def save_figure(fig, path, *, force: bool = True, dpi: int = 130) -> Path:
-    """Save a matplotlib figure atomically (format from the suffix)."""
+def figure_format(path, what: str = "a figure") -> str:
+    """The image format of a figure file, from its suffix (none: png).
+
+    Raises:
+        ValueError: for a suffix matplotlib cannot write, naming the formats it can;
+            callers check this before they compute, so no run ends in this error
+    """
+    from matplotlib.backend_bases import FigureCanvasBase
+
     p = Path(path)
+    fmt = p.suffix.lstrip(".").lower() or "png"
+    known = FigureCanvasBase.get_supported_filetypes()
+    if fmt not in known:
+        msg = (
+            f"{what} {str(p)!r}: '.{fmt}' is not an image format; give a name ending "
+            f"in one of {', '.join('.' + k for k in sorted(known))} (e.g. .png)"
+        )
+        raise ValueError(msg)
+    return fmt
+
+
+def save_figure(fig, path, *, force: bool = True, dpi: int = 130) -> Path:
+    """Save a matplotlib figure atomically (format from the suffix, see
+    :func:`figure_format`)."""
+    p = Path(path)
+    fmt = figure_format(p)
     with atomic_path(p, force=force) as tmp:
-        fig.savefig(tmp, dpi=dpi, format=p.suffix.lstrip(".") or "png")
+        fig.savefig(tmp, dpi=dpi, format=fmt)
     return p

@@ -228,6 +228,26 @@ def test_other_protocols(tmp_path, capsys, sub, extra):
         ),
         (["startup", *FOAM, "--rate", 0, "--strain", 1], "--rate"),
         (["laos", *FOAM, "--amplitude", 1, "--omega", -1], "--omega"),
+        # a figure name matplotlib cannot write: refused before the run, so no
+        # CSV is left beside a missing plot
+        (["flow-curve", *FOAM, "--rates", 1, "--plot", "fc.txt"], "--plot 'fc.txt'"),
+        (
+            [
+                "rsp",
+                *FOAM,
+                "--rate",
+                1,
+                "--t-train",
+                1,
+                "--step",
+                0.1,
+                "--t-read",
+                1,
+                "--kymograph",
+                "k.csv",
+            ],
+            "'.csv' is not an image format",
+        ),
     ],
 )
 def test_bad_input_is_one_line(tmp_path, capsys, args, message):

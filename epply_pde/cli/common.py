@@ -199,11 +199,21 @@ def increasing_times(values, name="--times") -> np.ndarray:
     return t
 
 
+FIGURES = ("plot", "kymograph", "corner")
+"""The output flags that name an image: their format is checked before a run."""
+
+
 def check_outputs(args, *names) -> None:
+    """Check every output a command will write before it computes anything."""
     for name in names:
         path = getattr(args, name, None)
         if path:
             io.check_writable(path, force=args.force)
+            if name in FIGURES:
+                try:
+                    io.figure_format(path, "--" + name)
+                except ValueError as e:
+                    raise CLIError(str(e)) from None
 
 
 def write_table(args, header, columns) -> None:

@@ -50,6 +50,7 @@ def _check_outputs(args) -> None:
     check_outputs(args, "json", "plot")
     for path in _posterior_paths(args).values():
         io.check_writable(path, force=args.force)
+    check_outputs(args, "corner")
     if not args.posterior and (args.samples or args.corner):
         raise CLIError("--samples and --corner need --posterior")
 

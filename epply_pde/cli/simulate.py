@@ -25,7 +25,7 @@ def cmd_flow_curve(args) -> int:
 
     model = model_from_args(args)
     rates = positive_rates(args.rates)
-    io.check_writable(args.csv, force=args.force)
+    check_outputs(args, "csv", "plot")
     stress = flow_curve(model, rates)
     io.write_csv(
         args.csv,
