@@ -386,8 +386,10 @@ def scene_grid(
     if n > acc.max_cells:
         msg = (
             f"the scene needs {n} cells (domain [{lo:.4g}, {hi:.4g}] at spacing "
-            f"{(hi - lo) / n:.3g}), more than max_cells={acc.max_cells}; use a "
-            "coarser accuracy, lower cells_per_l0, or a narrower range of rates"
+            f"{(hi - lo) / n:.3g}), more than max_cells={acc.max_cells}; the domain "
+            "spans the strains the steps reach (rates x durations, step strains, "
+            "stresses): use smaller ones, a coarser accuracy, lower cells_per_l0, "
+            "or raise max_cells"
         )
         raise ValueError(msg)
     grid = CartesianGrid([[lo, hi]], [n])
