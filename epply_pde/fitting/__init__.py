@@ -14,6 +14,12 @@ Two fits, one result type (:class:`FitResult`):
   at a given :math:`\nu`; with ``flow_curve=(rates, stress)`` a joint fit in which
   both curves share every parameter and the strain scale is fitted too.
 
+* :func:`fit_saos`, :func:`fit_startup`, :func:`fit_creep`, :func:`fit_probe`
+  and :func:`fit_joint` (:mod:`.joint`): SAOS of the rest state, a start-up, a
+  creep, residual-stress-probe readings, alone or jointly with each other and a
+  flow curve (shared parameters, per-curve weights); which parameters each
+  curve determines is tabulated in :mod:`.curves`.
+
 How the search runs is one :class:`FitOptions`; ``posterior=True`` (or a
 :class:`PosteriorOptions`) samples the posterior with emcee (:mod:`.posterior`).
 
@@ -31,7 +37,16 @@ quantities), :mod:`.result` (FitResult, JSON), :mod:`.plot`, :mod:`.flow`,
 :mod:`.relaxation`, :mod:`.posterior`.
 """
 
+from .curves import (
+    CreepCurve,
+    FlowCurve,
+    RelaxationCurve,
+    SAOSCurve,
+    StartUpCurve,
+    curve_from,
+)
 from .flow import fit_flow_curve, information_criteria
+from .joint import fit_creep, fit_joint, fit_probe, fit_saos, fit_startup
 from .optimise import FitOptions
 from .posterior import Posterior, PosteriorOptions
 from .problem import PARAMETERS
@@ -41,6 +56,17 @@ from .result import FitParameter, FitResult, ModelChoice, Variant
 
 __all__ = [
     "PARAMETERS",
+    "CreepCurve",
+    "FlowCurve",
+    "RelaxationCurve",
+    "SAOSCurve",
+    "StartUpCurve",
+    "curve_from",
+    "fit_creep",
+    "fit_joint",
+    "fit_probe",
+    "fit_saos",
+    "fit_startup",
     "FitOptions",
     "FitParameter",
     "FitResult",

@@ -140,6 +140,9 @@ class Problem:
         nodes_per_decade: inside the optimiser the model flow curve is evaluated on
             this many Chebyshev nodes per decade of the data's rates and
             interpolated (0: at every data rate)
+        curves: further measured curves (:mod:`.curves`: SAOS, start-up, creep,
+            probe readings), each a residual block weighted by its ``weight``
+        flow_weight: the weight of the flow block (residuals x sqrt(weight))
     """
 
     well: str
@@ -154,6 +157,8 @@ class Problem:
     accuracy: object = "fast"
     rtol: float = 1e-7
     nodes_per_decade: float = 3.0
+    curves: tuple = ()
+    flow_weight: float = 1.0
 
     # -- parameters -------------------------------------------------------------
     def natural(self, x) -> dict[str, float]:
@@ -184,6 +189,7 @@ class Problem:
     @property
     def n_residuals(self) -> int:
         n = 0 if self.flow is None else len(self.flow[0])
+        n += sum(c.data.size for c in self.curves)
         return n + (0 if self.relax is None else len(self.relax[0]))
 
     # -- model curves --------------------------------------------------------------
@@ -234,6 +240,12 @@ class Problem:
         m = sf + vals["eta_s"] * rates
         return np.log(m) - np.log(stress), sf, m, slope
 
+    def curve_residuals(self, curve, vals, accuracy=None):
+        """ln(model) - ln(data) of one of :attr:`curves` (unweighted)."""
+        acc = self.accuracy if accuracy is None else accuracy
+        return curve.residuals(self.model(vals), self.scaling(vals),
+                               vals["eta_s"], acc)  # fmt: skip
+
     def relax_residuals(self, vals):
         pred = self.relax_model(vals)
         floor = 1e-12 * np.max(np.abs(self.relax[1]))
@@ -247,15 +259,18 @@ class Problem:
             out["flow"] = self.flow_parts(vals, exact)
         if self.relax is not None:
             out["relax"] = self.relax_residuals(vals)
+        if self.curves:
+            out["curves"] = tuple(self.curve_residuals(c, vals) for c in self.curves)
         return out
 
-    @staticmethod
-    def stack(parts) -> np.ndarray:
+    def stack(self, parts) -> np.ndarray:
         blocks = []
         if "flow" in parts:
-            blocks.append(parts["flow"][0])
+            blocks.append(math.sqrt(self.flow_weight) * parts["flow"][0])
         if "relax" in parts:
             blocks.append(parts["relax"])
+        for c, r in zip(self.curves, parts.get("curves", ())):
+            blocks.append(math.sqrt(c.weight) * r)
         return np.concatenate(blocks)
 
     def residuals(self, x, exact=False) -> np.ndarray:
@@ -285,6 +300,7 @@ class Problem:
             if self.relax is not None and n != "eta_s":
                 alone = n == "stress_scale" and "strain_scale" not in self.names
                 out[j] |= not alone
+            out[j] |= any(n in c.sees or n not in SCALES for c in self.curves)
         return out
 
     def jacobian(self, x, exact=False, central=False, parts=None, skip=None):
@@ -324,7 +340,7 @@ class Problem:
                         J[:, j] = (up - down) / (2 * h)
                     else:
                         J[:, j] = (up - r) / h
-            blocks.append(J)
+            blocks.append(math.sqrt(self.flow_weight) * J)
         if self.relax is not None:
             r = parts["relax"]
             J = np.zeros((len(r), len(x)))
@@ -343,4 +359,18 @@ class Problem:
                 else:
                     J[:, j] = (up - r) / h
             blocks.append(J)
+        for k, c in enumerate(self.curves):
+            r = parts["curves"][k]
+            J = np.zeros((len(r), len(x)))
+            hc = c.fd_step
+            for j, n in enumerate(self.names):
+                if (n in SCALES and n not in c.sees) or (skip is not None and skip[j]):
+                    continue
+                up = self.curve_residuals(c, self.natural(shifted(j, hc)))
+                if central:
+                    down = self.curve_residuals(c, self.natural(shifted(j, -hc)))
+                    J[:, j] = (up - down) / (2 * hc)
+                else:
+                    J[:, j] = (up - r) / hc
+            blocks.append(math.sqrt(c.weight) * J)
         return np.vstack(blocks)

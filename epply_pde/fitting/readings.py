@@ -14,7 +14,10 @@ on this one:
   model units with the fit's :class:`~epply_pde.units.Scaling`
   (:meth:`~epply_pde.units.Scaling.model_units`); inside a fit its training
   records nothing, so the engine stops only at its end;
-* :func:`relaxation_prediction`: the model's reading after the probe, in pascals.
+* :func:`relaxation_prediction`: the model's reading after the probe, in pascals;
+* :func:`saos_reading`, :func:`startup_reading`, :func:`creep_reading`: the
+  rest state's moduli (exact), a start-up's stress and a creep's strain
+  (time-stepped), all in model units.
 
 The unknown step: a probe with ``step=None`` stands for relaxation-modulus data
 whose step was not reported; they are read as linear response, :math:`G(t) =
@@ -36,12 +39,15 @@ from ..wells import check_parameter
 
 __all__ = [
     "check_probe",
+    "creep_reading",
     "describe_probe",
     "model_flow_curve",
     "probe_in_model_units",
     "relaxation_prediction",
     "rest_reading",
     "run_settings",
+    "saos_reading",
+    "startup_reading",
 ]
 
 
@@ -61,6 +67,42 @@ def rest_reading(model: EPPLY, times, step=None) -> np.ndarray:
     from ..response import rest_response
 
     return rest_response(model, times, step)
+
+
+def saos_reading(model: EPPLY, omegas) -> tuple[np.ndarray, np.ndarray]:
+    """(G', G'') of the rest state at the model angular frequencies, in units of
+    the modulus (exact quadrature, ``response.saos``)."""
+    from ..response import saos
+
+    moduli = saos(model, omegas)
+    return moduli.storage, moduli.loss
+
+
+def startup_reading(model: EPPLY, rate: float, times, accuracy="fast") -> np.ndarray:
+    """The stress of a start-up from rest at the model `rate`, at the model
+    `times` since the start (time-stepped, ``StartUp`` with its record at
+    `times`)."""
+    from ..protocols import Protocol, Record, Shear
+
+    t = np.asarray(times, float)
+    step = Shear(rate, float(t[-1]), record=Record(times=tuple(t)))
+    res = Protocol([step]).run(model, **run_settings(accuracy))
+    tab = res.step_table("shear")
+    return np.interp(t, tab["step_time"], tab["stress"])
+
+
+def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.ndarray:
+    """The strain of a creep from rest under the model `stress`, at the model
+    `times` since the load: the elastic jump stress/G included (time-stepped,
+    ``Creep``)."""
+    from ..protocols import Hold, Protocol, Record
+
+    t = np.asarray(times, float)
+    step = Hold(stress, float(t[-1]), record=Record(times=tuple(t)))
+    res = Protocol([step]).run(model, **run_settings(accuracy))
+    tab = res.step_table("hold")
+    # the rest state carries no strain: the recorded strain is the creep strain
+    return np.interp(t, tab["step_time"], tab["strain"])
 
 
 def run_settings(spec) -> dict:

@@ -194,6 +194,8 @@ class FitResult:
         covariance: (names, matrix) of the free parameters, transformed
         model_choice: the variants a flow-curve fit compared, or None
         posterior: the posterior samples and diagnostics, or None
+        curves: the measured curves of a :func:`~epply_pde.fitting.fit_joint`
+            (SAOS, start-up, creep, probe readings, flow curve), or ()
     """
 
     kind: str
@@ -216,6 +218,7 @@ class FitResult:
     covariance: tuple[tuple[str, ...], np.ndarray] | None = None
     model_choice: ModelChoice | None = None
     posterior: object | None = None
+    curves: tuple = ()
 
     # -- the fitted material --------------------------------------------------------
     def value(self, name: str) -> float:
@@ -267,6 +270,11 @@ class FitResult:
             scaling=self.scaling,
             accuracy=accuracy,
         )
+
+    def curve_prediction(self, curve, accuracy="default") -> np.ndarray:
+        """The fitted model's prediction of one of :attr:`curves` (SI units; SAOS:
+        G' then G'')."""
+        return curve.predict(self.model, self.scaling, self.value("eta_s"), accuracy)
 
     # -- reporting --------------------------------------------------------------
     def summary(self) -> str:
@@ -338,6 +346,8 @@ class FitResult:
             "runtime_s": round(self.runtime, 3),
             "method": METHOD,
         }
+        if self.curves:
+            out["curves"] = [c.describe() for c in self.curves]
         if self.model_choice is not None:
             out["model_choice"] = self.model_choice.to_dict()
         if self.posterior is not None:

@@ -1,0 +1,361 @@
+r"""The measured curves a fit can take, alone or jointly, and what each determines.
+
+Each curve is a frozen dataclass in SI units with its model prediction in
+physical units, through the fit's :class:`~epply_pde.units.Scaling` (``S =
+stress_scale`` [Pa], ``s = strain_scale``, ``tau0`` [s]; the model modulus is 1,
+so the physical modulus is :math:`G = S/s`) and, where it adds in closed form, the
+solvent term :math:`\eta_s\dot\gamma`. The residuals are :math:`\ln m_i - \ln
+d_i` (of :math:`|m|, |d|` for a curve of one negative sign).
+
+=============  ==========================================  ===========================
+curve          prediction                                  determines / cannot
+=============  ==========================================  ===========================
+FlowCurve      :math:`S\sigma_{ss}(\dot\gamma\tau_0/s)`    S, tau0/s, nu, l0 (via
+               :math:`+\eta_s\dot\gamma`                   sigma_y = S sigma_y(l0)),
+                                                           eps if the low-rate bend is
+                                                           in the data; not s alone
+SAOSCurve      :math:`(S/s)\,G^*_{rest}(\omega\tau_0)`     G = S/s, tau0/eps (the
+               :math:`+ i\eta_s\omega`                     in-well lifetime), l0 (the
+                                                           spread of rates over
+                                                           P_rest ~ P0/r), weakly nu;
+                                                           not S, s apart, so not
+                                                           sigma_y
+StartUpCurve   :math:`S\sigma(t/\tau_0)` at rate           G = S/s (elastic slope), S
+               :math:`\dot\gamma\tau_0/s`                  and s apart (the yield
+               :math:`+\eta_s\dot\gamma`                   strain ~ s), tau0 at that
+                                                           rate's steady stress; one
+                                                           rate: nu, eps weakly
+CreepCurve     :math:`s\gamma(t/\tau_0)` at stress         G = S/s (the elastic jump),
+               :math:`\sigma/S`                            S (sigma/S sets yielding or
+                                                           not), tau0, eps (the creep
+                                                           rate below yield); no
+                                                           solvent term
+RelaxationCurve see :mod:`.relaxation`                     G = S/s, tau0/eps, l0; with
+                                                           a known step and a
+                                                           conditioning, S and s apart
+=============  ==========================================  ===========================
+
+SAOS of the rest state is its linear response: the rest density
+:math:`P_{rest}\propto P_0/r` and the survivor transform
+:math:`G^*(\omega) = G\int P_{rest}\,[i\omega/(r+i\omega) - x r'\,i\omega/
+(r+i\omega)^2]\,dx` (``response.saos``); a strain is only ever
+:math:`\gamma/s` times the modulus there, so :math:`S` and :math:`s` enter only as
+:math:`S/s`, and ``strain_scale`` is held at 1 unless another curve sees it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .problem import check_curve
+from .readings import (
+    creep_reading,
+    relaxation_prediction,
+    saos_reading,
+    startup_reading,
+)
+
+__all__ = [
+    "CreepCurve",
+    "FlowCurve",
+    "RelaxationCurve",
+    "SAOSCurve",
+    "StartUpCurve",
+    "curve_from",
+]
+
+#: the difference step of a time-stepped curve (its grid moves with the
+#: parameters: a wide step keeps the difference quotient above that jitter)
+STEPPED_FD = 2e-2
+#: the difference step of an exact (quadrature) curve
+EXACT_FD = 1e-4
+
+
+def _weight(w) -> float:
+    w = float(w)
+    if not (math.isfinite(w) and w > 0):
+        msg = f"weight={w!r} must be a positive number (1: the curve counts as is)"
+        raise ValueError(msg)
+    return w
+
+
+def _times(t, y, tname, yname, minimum=4):
+    """Times > 0, strictly increasing, and values of one sign (returned as sign)."""
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    sign = -1.0 if y.size and np.all(y < 0) else 1.0
+    t, ay = check_curve(t, sign * y, tname, yname, minimum)
+    bad = np.nonzero(np.diff(t) <= 0)[0]
+    if bad.size:
+        i = bad[0] + 1
+        msg = (
+            f"{tname}[{i}] = {t[i]:g} is not after {tname}[{i - 1}] = {t[i - 1]:g}; "
+            "times must increase strictly"
+        )
+        raise ValueError(msg)
+    return t, sign * ay, sign
+
+
+class Curve:
+    """What every curve offers the fit (see the module table)."""
+
+    label = "curve"
+    time_stepped = False
+    #: the scales it depends on apart from stress_scale and tau0
+    sees = ("stress_scale", "tau0")
+    sign = 1.0
+
+    @property
+    def data(self) -> np.ndarray:  # pragma: no cover - every curve overrides
+        raise NotImplementedError
+
+    @property
+    def fd_step(self) -> float:
+        return STEPPED_FD if self.time_stepped else EXACT_FD
+
+    def predict(self, model, scaling, eta_s: float, accuracy) -> np.ndarray:
+        raise NotImplementedError  # pragma: no cover
+
+    def residuals(self, model, scaling, eta_s, accuracy) -> np.ndarray:
+        pred = self.sign * self.predict(model, scaling, eta_s, accuracy)
+        d = self.sign * self.data
+        floor = 1e-12 * float(np.max(d))
+        return np.log(np.maximum(pred, floor)) - np.log(d)
+
+    def describe(self) -> dict:
+        return {"curve": self.label, "points": int(self.data.size),
+                "weight": self.weight}  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class FlowCurve(Curve):
+    """A steady flow curve: rates [1/s], stress [Pa] (fitted through the Problem's
+    flow block, with its analytic scale Jacobian)."""
+
+    rates: np.ndarray
+    stress: np.ndarray
+    weight: float = 1.0
+    label = "flow_curve"
+    sees = ("stress_scale", "tau0", "strain_scale", "eta_s")
+
+    def __post_init__(self):
+        g, s = check_curve(self.rates, self.stress, "rates", "stress", 4)
+        object.__setattr__(self, "rates", g)
+        object.__setattr__(self, "stress", s)
+        object.__setattr__(self, "weight", _weight(self.weight))
+
+    @property
+    def data(self):
+        return self.stress
+
+
+@dataclasses.dataclass(frozen=True)
+class SAOSCurve(Curve):
+    """G'(omega), G''(omega) of the rest state [Pa] at omega [rad/s]; the
+    solvent adds eta_s*omega to G''."""
+
+    omega: np.ndarray
+    storage: np.ndarray
+    loss: np.ndarray
+    weight: float = 1.0
+    label = "saos"
+    sees = ("stress_scale", "tau0", "strain_scale", "eta_s")
+
+    def __post_init__(self):
+        w, gp = check_curve(self.omega, self.storage, "omega", "storage", 3)
+        _, gpp = check_curve(w, self.loss, "omega", "loss", 3)
+        object.__setattr__(self, "omega", w)
+        object.__setattr__(self, "storage", gp)
+        object.__setattr__(self, "loss", gpp)
+        object.__setattr__(self, "weight", _weight(self.weight))
+
+    @property
+    def data(self):
+        return np.concatenate([self.storage, self.loss])
+
+    def predict(self, model, scaling, eta_s, accuracy):
+        gp, gpp = saos_reading(model, self.omega * scaling.tau0)  # omega tau0
+        modulus = scaling.stress_scale / scaling.strain_scale
+        return np.concatenate([modulus * gp, modulus * gpp + eta_s * self.omega])
+
+
+@dataclasses.dataclass(frozen=True)
+class StartUpCurve(Curve):
+    """Start-up from rest at `rate` [1/s]: stress [Pa] at times [s] since the
+    start; the solvent adds eta_s*rate."""
+
+    times: np.ndarray
+    stress: np.ndarray
+    rate: float
+    weight: float = 1.0
+    label = "startup"
+    time_stepped = True
+    sees = ("stress_scale", "tau0", "strain_scale", "eta_s")
+
+    def __post_init__(self):
+        t, s, sign = _times(self.times, self.stress, "times", "stress")
+        rate = float(self.rate)
+        if not (math.isfinite(rate) and rate != 0):
+            msg = f"rate={self.rate!r}: give the start-up's non-zero shear rate [1/s]"
+            raise ValueError(msg)
+        if sign * rate < 0:
+            msg = (
+                f"rate={rate:g} 1/s and the stress have opposite signs; a start-up "
+                "from rest has the sign of its rate: check the sign of --rate"
+            )
+            raise ValueError(msg)
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "stress", s)
+        object.__setattr__(self, "rate", rate)
+        object.__setattr__(self, "sign", sign)
+        object.__setattr__(self, "weight", _weight(self.weight))
+
+    @property
+    def data(self):
+        return self.stress
+
+    def predict(self, model, scaling, eta_s, accuracy):
+        sigma = startup_reading(
+            model, scaling.rate_model(self.rate), scaling.time_model(self.times),
+            accuracy,
+        )  # fmt: skip
+        return scaling.stress_pa(sigma) + eta_s * self.rate
+
+    def describe(self):
+        return {**super().describe(), "rate_per_s": self.rate}
+
+
+@dataclasses.dataclass(frozen=True)
+class CreepCurve(Curve):
+    """Creep from rest under `stress` [Pa]: strain at times [s] since the load
+    (the elastic jump included). No solvent term: it would couple to the rate."""
+
+    times: np.ndarray
+    strain: np.ndarray
+    stress: float
+    weight: float = 1.0
+    label = "creep"
+    time_stepped = True
+    sees = ("stress_scale", "tau0", "strain_scale")
+
+    def __post_init__(self):
+        t, g, sign = _times(self.times, self.strain, "times", "strain")
+        stress = float(self.stress)
+        if not (math.isfinite(stress) and stress != 0):
+            msg = f"stress={self.stress!r}: give the creep's non-zero stress [Pa]"
+            raise ValueError(msg)
+        if sign * stress < 0:
+            msg = (
+                f"stress={stress:g} Pa and the strain have opposite signs; check "
+                "the sign of --stress"
+            )
+            raise ValueError(msg)
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "strain", g)
+        object.__setattr__(self, "stress", stress)
+        object.__setattr__(self, "sign", sign)
+        object.__setattr__(self, "weight", _weight(self.weight))
+
+    @property
+    def data(self):
+        return self.strain
+
+    def predict(self, model, scaling, eta_s, accuracy):
+        gamma = creep_reading(
+            model, scaling.stress_model(self.stress), scaling.time_model(self.times),
+            accuracy,
+        )  # fmt: skip
+        return scaling.strain(gamma)
+
+    def describe(self):
+        return {**super().describe(), "stress_pa": self.stress}
+
+
+@dataclasses.dataclass(frozen=True)
+class RelaxationCurve(Curve):
+    """A reading after a ResidualStressProbe in SI units (rate [1/s], t_train [s],
+    step [strain] or None, t_read [s]): stress [Pa] or G(t) [Pa] at times [s];
+    one probe reading of a (-,+) test may be negative throughout."""
+
+    times: np.ndarray
+    values: np.ndarray
+    probe: object
+    kind: str = "stress"
+    weight: float = 1.0
+    label = "relaxation"
+    sees = ("stress_scale", "tau0", "strain_scale")
+
+    def __post_init__(self):
+        from .readings import check_probe
+
+        if self.kind not in ("stress", "modulus"):
+            raise ValueError(f"kind={self.kind!r}: use 'stress' or 'modulus'")
+        t, v, sign = _times(self.times, self.values, "times", "values")
+        probe = check_probe(self.probe)
+        if probe.step is None and self.kind == "stress":
+            msg = "stress readings need the step strain: give the probe's step"
+            raise ValueError(msg)
+        probe = dataclasses.replace(probe, t_read=max(probe.t_read, float(t[-1])))
+        object.__setattr__(self, "times", t)
+        object.__setattr__(self, "values", v)
+        object.__setattr__(self, "probe", probe)
+        object.__setattr__(self, "sign", sign)
+        object.__setattr__(self, "weight", _weight(self.weight))
+
+    @property
+    def time_stepped(self):
+        return self.probe.rate != 0
+
+    @property
+    def data(self):
+        return self.values
+
+    def predict(self, model, scaling, eta_s, accuracy):
+        return relaxation_prediction(
+            model, self.probe, self.times, kind=self.kind, scaling=scaling,
+            accuracy=accuracy,
+        )  # fmt: skip
+
+    def describe(self):
+        from .readings import describe_probe
+
+        return {**super().describe(), "kind": self.kind,
+                "probe": describe_probe(self.probe)}  # fmt: skip
+
+
+def curve_from(record, *, weight: float = 1.0, **stated):
+    """The fit curve of a :mod:`epply_pde.datafiles` record (FlowCurveData,
+    SAOSData, StartUpData, CreepData, RelaxationData with ``probe=``)."""
+    from .. import datafiles as df
+
+    if isinstance(record, Curve):
+        return record
+    if isinstance(record, df.FlowCurveData):
+        return FlowCurve(record.rates, record.stress, weight)
+    if isinstance(record, df.SAOSData):
+        return SAOSCurve(record.omega, record.storage, record.loss, weight)
+    if isinstance(record, df.StartUpData):
+        keep = record.times > 0  # the start itself carries no information
+        return StartUpCurve(record.times[keep], record.stress[keep], record.rate,
+                            weight)  # fmt: skip
+    if isinstance(record, df.CreepData):
+        keep = record.times > 0
+        return CreepCurve(record.times[keep], record.strain[keep], record.stress,
+                          weight)  # fmt: skip
+    if isinstance(record, df.RelaxationData):
+        probe = stated.get("probe")
+        if probe is None:
+            from ..protocols import ResidualStressProbe
+
+            probe = ResidualStressProbe(0.0, 0.0, stated.get("step"),
+                                        float(record.times[-1]))  # fmt: skip
+        return RelaxationCurve(record.times, record.values, probe, record.kind,
+                               weight)  # fmt: skip
+    msg = (
+        f"cannot fit a {type(record).__name__}: give a FlowCurve, SAOSCurve, "
+        "StartUpCurve, CreepCurve, RelaxationCurve or a datafiles record"
+    )
+    raise TypeError(msg)
