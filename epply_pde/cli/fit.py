@@ -1,4 +1,5 @@
-"""Fitting commands: ``epply fit flow-curve`` and ``epply fit relaxation``."""
+"""Fitting commands: ``epply fit flow-curve`` and ``epply fit relaxation``; the
+other data kinds and joint fits are in :mod:`.fit_kinds`."""
 
 from __future__ import annotations
 
@@ -280,11 +281,16 @@ def add_commands(subparsers) -> None:
     sub = fit.add_subparsers(dest="fit_command", parser_class=type(fit))
     sub.required = True
 
-    def common(p):
-        p.add_argument("data", help="data file (CSV, TSV, TRIOS or RheoCompass text)")
+    def common(p, data=True):
+        if data:
+            p.add_argument(
+                "data", help="data file (CSV, TSV, TRIOS, RheoCompass text, .xlsx)"
+            )
+            p.add_argument(
+                "--sample", help="the curve to fit when the file holds several"
+            )
         p.add_argument("--json", required=True, help="output JSON of the fit")
         p.add_argument("--plot", help="optional PNG: data, fit and residuals")
-        p.add_argument("--sample", help="the curve to fit when the file holds several")
         p.add_argument("--well", default="power_law", help="the well (power_law)")
         p.add_argument(
             "--fix", action="append", metavar="NAME=VALUE",
@@ -349,3 +355,7 @@ def add_commands(subparsers) -> None:
     p.add_argument("--stress-column", help="stress column of --flow-curve")
     add_accuracy_options(p, default="fast")
     p.set_defaults(func=cmd_fit_relaxation)
+
+    from .fit_kinds import add_commands as add_kinds
+
+    add_kinds(sub, common)

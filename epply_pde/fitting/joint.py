@@ -121,6 +121,28 @@ def _scale_guess(c):
     return g, t[0], t[-1]
 
 
+def _scales(c, curve, modulus, span, rng):
+    """Random scales of a candidate `c` consistent with the first curve: the
+    modulus S/s it shows, and (start-up, creep) the strain and stress at which
+    it yields, about l_y and 0.4 S in model units [Owens 2025, end matter]."""
+    u = rng.uniform(-0.7, 0.7)
+    if isinstance(curve, StartUpCurve):
+        peak = int(np.argmax(np.abs(curve.stress)))
+        c["strain_scale"] = abs(curve.rate * curve.times[peak]) * math.exp(u)
+        c["stress_scale"] = modulus * c["strain_scale"]
+        # a model rate within 1e-2..1e2, where the start-up has its features
+        lr = rng.uniform(math.log(1e-2), math.log(1e2))
+        c["tau0"] = math.exp(lr) * c["strain_scale"] / abs(curve.rate)
+        return
+    if isinstance(curve, CreepCurve):
+        c["stress_scale"] = abs(curve.stress) / 0.4 * math.exp(u)
+        c["strain_scale"] = c["stress_scale"] / modulus
+    else:  # the modulus S/s is read off the data
+        c["stress_scale"] = modulus * c["strain_scale"]
+    t_lo, t_hi = span
+    c["tau0"] = math.exp(rng.uniform(math.log(t_lo / 30), math.log(t_hi * 3)))
+
+
 def fit_joint(
     curves: Sequence,
     *,
@@ -225,9 +247,8 @@ def fit_joint(
         c["width"] = math.exp(rng.uniform(math.log(0.01), math.log(0.3)))
         if strain:
             c["strain_scale"] = math.exp(rng.uniform(math.log(0.01), math.log(1.0)))
-        if flow is None:  # the modulus S/s is read off the data
-            c["stress_scale"] = guess["stress_scale"] * c["strain_scale"]
-            c["tau0"] = math.exp(rng.uniform(math.log(t_lo / 30), math.log(t_hi * 3)))
+        if flow is None:
+            _scales(c, others[0], guess["stress_scale"], (t_lo, t_hi), rng)
         else:  # the flow curve sees tau0/s
             c["tau0"] = guess["tau0"] * c["strain_scale"]
         c.update(fixedd)

@@ -11,6 +11,9 @@ def plot_fit(result, axes=None, title=None, band=True):
     from ..plotting import _pyplot
 
     panels = [k for k in ("flow_curve", "relaxation") if k in result.rms_by_curve]
+    others = [c for c in result.curves if c.label != "flow_curve"]
+    if others:  # a fit_joint: its flow curve, then every other curve
+        panels = [p for p in panels if p == "flow_curve"] + others
     if axes is None:
         plt = _pyplot()
         fig, grid = plt.subplots(
@@ -35,8 +38,12 @@ def plot_fit(result, axes=None, title=None, band=True):
     for (ax, axr), panel in zip(axes, panels):
         if panel == "flow_curve":
             _plot_flow(result, ax, axr, post)
-        else:
+        elif panel == "relaxation":
             _plot_relax(result, ax, axr, post)
+        else:
+            key = list(result.rms_by_curve)[len(result.rms_by_curve) - len(others)
+                                            + others.index(panel)]  # fmt: skip
+            _plot_curve(result, panel, key, ax, axr)
     if title:
         fig.suptitle(title, fontsize=9)
     return fig
@@ -105,6 +112,35 @@ def _plot_relax(result, ax, axr, post):
     ax.text(0.03, 0.03, f"rms ln {result.rms_by_curve['relaxation']:.3f}; "
             f"{describe_probe(result.probe)}",
             transform=ax.transAxes, fontsize=7)  # fmt: skip
+
+
+#: (x label, [(y label, slice of the data)]) of each curve kind
+AXES = {
+    "saos": ("angular frequency [rad/s]", ("G' [Pa]", "G'' [Pa]")),
+    "startup": ("time since the start [s]", ("stress [Pa]",)),
+    "creep": ("time since the load [s]", ("strain",)),
+    "relaxation": ("time since the step [s]", ("stress [Pa]",)),
+}
+
+
+def _plot_curve(result, curve, key, ax, axr):
+    """Data, fit and residuals of one curve of a fit_joint (log axes)."""
+    x = curve.omega if curve.label == "saos" else curve.times
+    xlabel, ylabels = AXES[curve.label]
+    d, m = curve.sign * curve.data, curve.sign * result.curve_prediction(curve)
+    n = len(x)
+    for k, ylabel in enumerate(ylabels):
+        part = slice(k * n, (k + 1) * n)
+        c = f"C{k}"
+        ax.loglog(x, d[part], "o", ms=3, mfc="none", c=c, label=f"{ylabel} data")
+        ax.loglog(x, m[part], "-", c=c, lw=1.2, label=f"{ylabel} EP-PLY")
+        axr.semilogx(x, np.log(m[part] / d[part]), ".-", ms=3, lw=0.8, c=c)
+    axr.axhline(0, c="k", lw=0.6)
+    axr.set_xlabel(xlabel)
+    axr.set_ylabel("ln(model/data)")
+    ax.set_ylabel(" ".join(ylabels) if curve.sign > 0 else "-" + ylabels[0])
+    ax.legend(fontsize=7)
+    ax.set_title(f"{key}: rms ln {result.rms_by_curve[key]:.3f}", fontsize=8)
 
 
 def corner_plot(posterior, names=None, bins=30):

@@ -1,0 +1,209 @@
+"""Fitting commands for the other data kinds: ``epply fit saos``, ``startup``,
+``creep``, ``probe`` and ``joint`` (several curves of one material, shared
+parameters)."""
+
+from __future__ import annotations
+
+import math
+
+from ..fitting import curves as fc
+from ..fitting import fit_joint, fit_probe
+from .common import CLIError, accuracy_from_args, add_accuracy_options
+from .fit import (
+    _check_outputs,
+    _close,
+    _options,
+    _parse_fix,
+    _posterior,
+    _print,
+    _source,
+    _write_outputs,
+)
+
+
+def _finite(args, *flags):
+    for flag in flags:
+        v = getattr(args, flag)
+        if v is not None and not math.isfinite(v):
+            raise CLIError(f"--{flag.replace('_', '-')} {v!r} must be a finite number")
+
+
+def _solvent(args) -> bool:
+    if args.solvent == "compare":
+        return False  # these fits compare no variants: the solvent is asked for
+    return args.solvent == "yes"
+
+
+def _weights(items) -> dict:
+    out = {}
+    for name, value in _parse_fix(items).items():
+        if not (math.isfinite(value) and value > 0):
+            raise CLIError(f"--weight {name}={value:g} must be a positive number")
+        out[name] = value
+    return out
+
+
+def _read(kind, path, args, sample=None):
+    """(curve, source, description) of one data file of `kind`."""
+    from .. import datafiles as df
+
+    if kind == "flow_curve":
+        d = df.read_flow_curve(path, sample=sample)
+        return fc.FlowCurve(d.rates, d.stress), d, f"{len(d.rates)} rates"
+    if kind == "saos":
+        d = df.read_saos(path, sample=sample)
+        text = f"{len(d.omega)} frequencies, {d.omega.min():.3g} to {d.omega.max():.3g} rad/s"
+        return fc.curve_from(d), d, text
+    if kind == "startup":
+        d = df.read_startup(path, rate=args.rate, sample=sample)
+        return fc.curve_from(d), d, f"{len(d.times)} points at {d.rate:g} 1/s"
+    if kind == "creep":
+        d = df.read_creep(path, stress=args.stress, sample=sample)
+        return fc.curve_from(d), d, f"{len(d.times)} points under {d.stress:g} Pa"
+    raise CLIError(f"unknown data kind {kind!r}")  # pragma: no cover
+
+
+def _announce(path, data, text):
+    label = f" [{data.sample}]" if getattr(data, "sample", None) else ""
+    dropped = len(data.dropped_lines)
+    _print(f"{path}{label}: {text}" + (f"; {dropped} rows dropped" if dropped else ""))
+    for line in data.dropped_rows():
+        _print(f"  dropped {path} {line}")
+
+
+def _fit(args, curves, source, title, fit=fit_joint, **kw):
+    fixed = _parse_fix(args.fix)
+    level, rtol = accuracy_from_args(args)
+    from ..accuracy import resolve
+
+    options = _options(args, accuracy=resolve(level, rtol=rtol))
+    nu = "auto" if args.nu is None else args.nu
+    post = _posterior(args)
+    try:
+        result = fit(
+            curves, nu=nu, well=args.well, solvent=_solvent(args), fixed=fixed,
+            options=options, posterior=post, source=source, **kw,
+        )  # fmt: skip
+    finally:
+        _close(post)
+    _write_outputs(args, result, title)
+    _print(result.summary())
+    return 0
+
+
+def cmd_fit_kind(args) -> int:
+    """``epply fit saos|startup|creep FILE``: read, fit, write the JSON."""
+    _check_outputs(args)
+    _finite(args, "nu", *(f for f in ("rate", "stress") if hasattr(args, f)))
+    curve, data, text = _read(args.kind, args.data, args, args.sample)
+    _announce(args.data, data, text)
+    return _fit(args, [curve], _source(data), str(args.data))
+
+
+def cmd_fit_probe(args) -> int:
+    """``epply fit probe FILE --rate R --t-train T``: every reading, one fit."""
+    from ..datafiles import read_probe
+
+    _check_outputs(args)
+    _finite(args, "nu", "rate", "t_train")
+    if args.rate is None or args.rate <= 0:
+        msg = (
+            "--rate R (the conditioning rate magnitude [1/s], > 0) is needed: each "
+            "reading is conditioned at +R or -R by its direction"
+        )
+        raise CLIError(msg)
+    if args.t_train is None or args.t_train < 0:
+        raise CLIError("--t-train T (the training time [s], >= 0) is needed")
+    data = read_probe(args.data, sample=args.sample)
+    readings = list(data.readings)
+    if args.step is not None:  # the flags state what the file does not
+        import dataclasses
+
+        readings = [r if r.step is not None else dataclasses.replace(r, step=args.step)
+                    for r in readings]  # fmt: skip
+    _announce(args.data, data, f"{len(readings)} readings")
+    for r in readings:
+        _print(f"  {r.label}: {len(r.times)} points, step {r.step}, "
+               f"conditioning {r.notation}")  # fmt: skip
+    return _fit(args, readings, _source(data), str(args.data), fit=_probe_fit,
+                rate=args.rate, t_train=args.t_train)  # fmt: skip
+
+
+def _probe_fit(readings, **kw):
+    return fit_probe(readings, **kw)
+
+
+def cmd_fit_joint(args) -> int:
+    """``epply fit joint --flow-curve F --saos S ...``: one fit of every curve."""
+    _check_outputs(args)
+    _finite(args, "nu", "rate", "stress")
+    files = [(k, getattr(args, k)) for k in ("flow_curve", "saos", "startup", "creep")]
+    files = [(k, p) for k, p in files if p]
+    if len(files) < 1:
+        msg = "give the curves: --flow-curve F, --saos F, --startup F, --creep F"
+        raise CLIError(msg)
+    if args.startup and args.rate is None:
+        raise CLIError("--startup needs --rate R (the start-up's shear rate, 1/s)")
+    if args.creep and args.stress is None:
+        raise CLIError("--creep needs --stress S (the creep stress, Pa)")
+    curves, source = [], {}
+    for kind, path in files:
+        curve, data, text = _read(kind, path, args)
+        _announce(path, data, text)
+        curves.append(curve)
+        source[kind] = _source(data)
+    weights = _weights(args.weight)
+    if weights:
+        labels = [c.label for c in curves]
+        unknown = [k for k in weights if k not in labels]
+        if unknown:
+            msg = f"--weight {unknown[0]}=...: the curves are {', '.join(labels)}"
+            raise CLIError(msg)
+    return _fit(args, curves, source, "joint fit", weights=weights or None)
+
+
+def add_commands(sub, common) -> None:
+    """Register saos, startup, creep, probe and joint under ``epply fit``."""
+
+    def extra(p):
+        p.add_argument("--nu", type=float,
+                       help="well incline (default: 2, or fitted with a flow curve)")
+        add_accuracy_options(p, default="fast")
+
+    p = sub.add_parser("saos", help="fit G', G'' against omega (or f) of the rest state")
+    common(p)
+    extra(p)
+    p.set_defaults(func=cmd_fit_kind, kind="saos")
+
+    p = sub.add_parser("startup", help="fit a start-up from rest at a stated rate")
+    common(p)
+    p.add_argument("--rate", type=float, help="the shear rate [1/s] (or a rate column)")
+    extra(p)
+    p.set_defaults(func=cmd_fit_kind, kind="startup")
+
+    p = sub.add_parser("creep", help="fit a creep from rest at a stated stress")
+    common(p)
+    p.add_argument("--stress", type=float, help="the creep stress [Pa] (or a column)")
+    extra(p)
+    p.set_defaults(func=cmd_fit_kind, kind="creep")
+
+    p = sub.add_parser("probe", help="fit residual-stress-probe readings")
+    common(p)
+    p.add_argument("--rate", type=float, help="conditioning rate magnitude [1/s]")
+    p.add_argument("--t-train", dest="t_train", type=float, help="training time [s]")
+    p.add_argument("--step", type=float, help="the step strain, if the file lacks it")
+    extra(p)
+    p.set_defaults(func=cmd_fit_probe)
+
+    p = sub.add_parser("joint", help="fit several curves of one material at once")
+    common(p, data=False)
+    p.add_argument("--flow-curve", help="a steady flow curve file")
+    p.add_argument("--saos", help="a frequency sweep file (G', G'')")
+    p.add_argument("--startup", help="a start-up file (with --rate)")
+    p.add_argument("--rate", type=float, help="the start-up's shear rate [1/s]")
+    p.add_argument("--creep", help="a creep file (with --stress)")
+    p.add_argument("--stress", type=float, help="the creep stress [Pa]")
+    p.add_argument("--weight", action="append", metavar="CURVE=W",
+                   help="weight of a curve, e.g. --weight saos=2 (repeatable)")
+    extra(p)
+    p.set_defaults(func=cmd_fit_joint)
