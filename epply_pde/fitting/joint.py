@@ -46,6 +46,7 @@ from .uncertainty import assemble
 __all__ = ["fit_creep", "fit_joint", "fit_probe", "fit_saos", "fit_startup"]
 
 NU_DEFAULT = 2.0  # [Owens 2025]: the paper's well incline
+TIME_SPAN = 1e5  # time-stepped data: t/tau0 within [1/TIME_SPAN, TIME_SPAN]
 
 
 def screen_joint(problem: Problem, x, offset: bool):
@@ -204,6 +205,15 @@ def fit_joint(
     strain = _separates_strain(others, flow)
     free = (*shape, "l0", "tau0", "stress_scale")
     free += (("strain_scale",) if strain else ()) + (("eta_s",) if solvent else ())
+    bounds = dict(bounds or {})
+    stepped = [c for c in others if c.time_stepped]
+    if stepped and "tau0" not in fixed and "tau0" not in bounds:
+        # a time-stepped run costs ~ its model duration: keep the data within
+        # TIME_SPAN model times of one tau0 (the default, wide, tau0 bounds
+        # would let a search wander into runs of 1e12 model times)
+        t_lo = min(float(c.times[0]) for c in stepped)
+        t_hi = max(float(c.times[-1]) for c in stepped)
+        bounds["tau0"] = (t_hi / TIME_SPAN, t_lo * TIME_SPAN)
     names, fixedd, lo, hi = setup(well, free, {"strain_scale": 1.0, "eta_s": 0.0},
                                   bounds, fixed)  # fmt: skip
     n_data = sum(c.data.size for c in curves)
@@ -262,7 +272,7 @@ def fit_joint(
     opts.say(f"screened {len(xs)} candidates in {time.perf_counter() - ts:.1f} s; "
              f"polishing {len(chosen)}")  # fmt: skip
     x, polished, best = multistart(problem, chosen, opts)
-    stepped = any(c.time_stepped for c in others)
+    stepped = bool(stepped)
     check = dataclasses.replace(problem, accuracy=opts.check_accuracy)
     r = check.residuals(x, exact=True)
     J = check.jacobian(x, exact=True, central=not stepped)
