@@ -249,8 +249,9 @@ def test_cli_fit_saos_from_hz_and_joint_with_a_flow_curve(tmp_path, material, ca
     f = write_saos(tmp_path / "saos.csv", w, gp, gpp, hz=True)
     assert np.allclose(df.read_saos(f).omega, w, rtol=1e-7)  # Hz x 2 pi
     out = tmp_path / "saos.json"
-    code = main(["fit", "saos", str(f), "--json", str(out), "--plot",
-                 str(tmp_path / "saos.png"), "--starts", "1", "--screen", "4"])  # fmt: skip
+    png = str(tmp_path / "saos.png")
+    code = main(["fit", "saos", str(f), "--json", str(out), "--plot", png,
+                 "--starts", "1", "--screen", "4"])  # fmt: skip
     assert code == 0, capsys.readouterr().err
     d = json.loads(out.read_text())
     assert d["fit"] == "saos" and d["rms_log_residual_by_curve"]["saos"] < 0.015
@@ -258,8 +259,8 @@ def test_cli_fit_saos_from_hz_and_joint_with_a_flow_curve(tmp_path, material, ca
     assert (tmp_path / "saos.png").stat().st_size > 0
     g, fc = synthetic_flow(material)
     flow = tmp_path / "flow.csv"
-    flow.write_text("rate [1/s],stress [Pa]\n"
-                    + "\n".join(f"{a:.8g},{b:.8g}" for a, b in zip(g, fc)) + "\n")  # fmt: skip
+    rows = "\n".join(f"{a:.8g},{b:.8g}" for a, b in zip(g, fc))
+    flow.write_text(f"rate [1/s],stress [Pa]\n{rows}\n")
     out = tmp_path / "joint.json"
     code = main(["fit", "joint", "--flow-curve", str(flow), "--saos", str(f),
                  "--json", str(out), "--starts", "1", "--screen", "4",

@@ -52,7 +52,8 @@ def _read(kind, path, args, sample=None):
         return fc.FlowCurve(d.rates, d.stress), d, f"{len(d.rates)} rates"
     if kind == "saos":
         d = df.read_saos(path, sample=sample)
-        text = f"{len(d.omega)} frequencies, {d.omega.min():.3g} to {d.omega.max():.3g} rad/s"
+        w = d.omega
+        text = f"{len(w)} frequencies, {w.min():.3g} to {w.max():.3g} rad/s"
         return fc.curve_from(d), d, text
     if kind == "startup":
         d = df.read_startup(path, rate=args.rate, sample=sample)
@@ -170,7 +171,7 @@ def add_commands(sub, common) -> None:
                        help="well incline (default: 2, or fitted with a flow curve)")
         add_accuracy_options(p, default="fast")
 
-    p = sub.add_parser("saos", help="fit G', G'' against omega (or f) of the rest state")
+    p = sub.add_parser("saos", help="fit G', G'' against omega or f (rest state)")
     common(p)
     extra(p)
     p.set_defaults(func=cmd_fit_kind, kind="saos")

@@ -20,11 +20,12 @@ SAOSCurve      :math:`(S/s)\,G^*_{rest}(\omega\tau_0)`     G = S/s, tau0/eps (th
                                                            P_rest ~ P0/r), weakly nu;
                                                            not S, s apart, so not
                                                            sigma_y
-StartUpCurve   :math:`S\sigma(t/\tau_0)` at rate           G = S/s (elastic slope), S
-               :math:`\dot\gamma\tau_0/s`                  and s apart (the yield
-               :math:`+\eta_s\dot\gamma`                   strain ~ s), tau0 at that
-                                                           rate's steady stress; one
-                                                           rate: nu, eps weakly
+StartUpCurve   :math:`S\sigma(t/\tau_0)` at rate           G = S/s (elastic slope), l0
+               :math:`\dot\gamma\tau_0/s`                  (the overshoot); at one rate
+               :math:`+\eta_s\dot\gamma`                   S, s, tau0 slide along one
+                                                           valley (rho ~ -1): a flow
+                                                           curve separates them; nu,
+                                                           eps weakly
 CreepCurve     :math:`s\gamma(t/\tau_0)` at stress         G = S/s (the elastic jump),
                :math:`\sigma/S`                            S (sigma/S sets yielding or
                                                            not), tau0, eps (the creep

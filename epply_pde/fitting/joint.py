@@ -321,8 +321,9 @@ def fit_joint(
         from .posterior import attach_posterior
 
         result = attach_posterior(result, posterior, opts, problem=check)
+    each = ", ".join(f"{k} {v:.4g}" for k, v in rms_by.items())
     opts.say(f"done in {result.runtime:.1f} s: rms log residual "
-             f"{result.rms_log_residual:.4g} ({', '.join(f'{k} {v:.4g}' for k, v in rms_by.items())})")  # fmt: skip  # noqa: E501
+             f"{result.rms_log_residual:.4g} ({each})")  # fmt: skip
     return result
 
 
@@ -333,10 +334,10 @@ def _what(c) -> str:
     what = {
         "flow_curve": "determines S, tau0/s and the well's shape",
         "saos": "determines G = S/s, tau0/eps and l0; not S and s apart",
-        "startup": f"at {d.get('rate_per_s', 0):g} 1/s; determines G = S/s, S, s "
-        "and tau0 at this rate",
-        "creep": f"at {d.get('stress_pa', 0):g} Pa; determines G = S/s, S and "
-        "tau0/eps",
+        "startup": f"at {d.get('rate_per_s', 0):g} 1/s; determines G = S/s and l0; "
+        "S, s and tau0 along one valley",
+        "creep": f"at {d.get('stress_pa', 0):g} Pa; determines G = S/s and, above "
+        "yield, S, s, tau0, l0, eps",
         "relaxation": f"after {d.get('probe', '')}; determines G = S/s, tau0/eps, l0",
     }[d["curve"]]
     return f"{head}; {what}"
@@ -351,15 +352,19 @@ def fit_saos(omega, storage, loss, *, weight: float = 1.0, **kw):
 
 def fit_startup(times, stress, *, rate: float, **kw):
     """Fit a start-up from rest: stress [Pa] at times [s] at `rate` [1/s].
-    Determines G = S/s, S and s apart, and tau0; nu is held at 2 and eps is
-    weakly determined by one rate. See :func:`fit_joint` for `kw`."""
+    Determines G = S/s and l0 (the overshoot); at one rate S, s and tau0 slide
+    along one valley (reported as correlated), which a flow curve
+    (:func:`fit_joint`) removes; nu is held at 2, eps is weakly determined.
+    See :func:`fit_joint` for `kw`."""
     return fit_joint([StartUpCurve(times, stress, rate)], **kw)
 
 
 def fit_creep(times, strain, *, stress: float, **kw):
     """Fit a creep from rest: strain at times [s] under `stress` [Pa] (the elastic
-    jump included). Determines G = S/s, S (whether and how the stress yields)
-    and tau0; nu is held at 2. See :func:`fit_joint` for `kw`."""
+    jump included). Above the yield stress it determines G = S/s, S, s, tau0,
+    l0 and eps (the delayed yielding and the flow); below it the creep is a
+    slow fluidity-limited rise, and S, s are poorly determined. nu is held at
+    2. See :func:`fit_joint` for `kw`."""
     return fit_joint([CreepCurve(times, strain, stress)], **kw)
 
 
