@@ -10,8 +10,18 @@ docs/fitting.md.
   trained 100 s, the paper's typical protocol [Owens 2025, SI "Experiment
   parameters"] (an assumption: the data's protocol is not reported).
 
-Run ``python examples/fit_measured_data.py [out_folder]`` (default docs/fitting);
-about five minutes on two cores. Importing this module does nothing.
+and two further sections:
+
+* a joint fit of a flow curve and SAOS (G', G'') of one material, both synthetic
+  (no measured SAOS ships): the flow curve sees stress_scale and tau0/strain_scale,
+  SAOS the modulus stress_scale/strain_scale and tau0, so together they give
+  every parameter; recovered against the truth;
+* the posterior of the foam's rest-state fit (emcee) and its corner plot.
+
+Run ``python examples/fit_measured_data.py [out_folder] [--only PART,...]``
+(default docs/fitting; parts shipped, joint, posterior; all by default): the
+shipped data take about five minutes on two cores, joint and posterior about a
+minute. Importing this module does nothing.
 """
 
 from __future__ import annotations
@@ -28,6 +38,10 @@ FOAM = DATA / "shaving_foam_relaxation.tsv"
 SAMPLES = ("T_20", "T_30", "T_40")
 PAPER_CARBOPOL = {"nu": 2.0, "l0": 0.65}
 ASSUMED_PROBE = {"rate": 10.0, "t_train": 100.0}
+# the synthetic material of the joint fit (model units, then the scales)
+JOINT_TRUTH = {"nu": 2.0, "eps": 0.01, "l0": 0.6, "tau0": 20.0,
+               "stress_scale": 50.0, "strain_scale": 0.1}  # fmt: skip
+PARTS = ("shipped", "joint", "posterior")  # shipped: the Carbopol and the foam
 
 
 def fit_carbopol(progress=print):
@@ -74,6 +88,55 @@ def fit_foam(progress=print):
         source=src,
     )
     return out
+
+
+def synthetic_joint_data(seed=0, noise=0.01):
+    """(rates, stress), (omega, G', G'') of JOINT_TRUTH with log-normal noise."""
+    import numpy as np
+
+    import epply_pde as ep
+    from epply_pde.response import saos
+
+    t = JOINT_TRUTH
+    m = ep.EPPLY.from_params("power_law", nu=t["nu"], eps=t["eps"], l0=t["l0"])
+    rng = np.random.default_rng(seed)
+
+    def noisy(v):
+        return v * np.exp(noise * rng.standard_normal(v.shape))
+
+    g = np.geomspace(1e-3, 30.0, 14)
+    fc = t["stress_scale"] * ep.flow_curve(m, g * t["tau0"] / t["strain_scale"])
+    w = np.geomspace(1e-3, 10.0, 16)
+    mod = saos(m, w * t["tau0"])
+    modulus = t["stress_scale"] / t["strain_scale"]
+    return (g, noisy(fc)), (w, noisy(modulus * mod.storage), noisy(modulus * mod.loss))
+
+
+def fit_joint_example(progress=print):
+    """The joint fit of the synthetic flow curve and SAOS."""
+    from epply_pde.fitting import FitOptions, FlowCurve, SAOSCurve, fit_joint
+
+    (g, fc), (w, gp, gpp) = synthetic_joint_data()
+    progress("joint fit: synthetic flow curve + SAOS")
+    return fit_joint(
+        [FlowCurve(g, fc), SAOSCurve(w, gp, gpp)],
+        options=FitOptions(progress=progress),
+        source={"data": "synthetic, examples/fit_measured_data.py JOINT_TRUTH"},
+    )
+
+
+def fit_foam_posterior(progress=print):
+    """The foam's rest-state fit with its posterior (emcee, seeded)."""
+    from epply_pde.datafiles import read_relaxation
+    from epply_pde.fitting import FitOptions, PosteriorOptions, fit_relaxation
+
+    d = read_relaxation(FOAM)
+    progress("foam, rest state, posterior")
+    return fit_relaxation(
+        d.times, d.values, options=FitOptions(progress=progress),
+        posterior=PosteriorOptions(seed=0),
+        source={"path": "examples/data/" + FOAM.name},
+    )  # fmt: skip
 
 
 def shown(fits):
@@ -179,13 +242,51 @@ def plot_foam(fits):
     return fig
 
 
-def main(out=None, progress=print):
+def main_more(out, parts, progress=print):
+    """The joint fit and the posterior: JSON and PNG files into `out`."""
+    from epply_pde import io
+    from epply_pde.fitting.plot import corner_plot
+    from epply_pde.plotting import _pyplot
+
+    plt = _pyplot()
+    files, fits = [], {}
+    if "joint" in parts:
+        t0 = time.perf_counter()
+        fit = fits["joint"] = fit_joint_example(progress)
+        d = {"truth": JOINT_TRUTH, "fit": fit.to_dict(),
+             "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
+        files.append(io.write_text(out / "joint.json", json.dumps(d, indent=1) + "\n"))
+        fig = fit.plot(title="joint fit: synthetic flow curve + SAOS")
+        files.append(io.save_figure(fig, out / "joint_flow_saos.png", dpi=110))
+        plt.close(fig)
+    if "posterior" in parts:
+        t0 = time.perf_counter()
+        fit = fits["posterior"] = fit_foam_posterior(progress)
+        d = {"fit": fit.to_dict(), "wall_s": round(time.perf_counter() - t0, 1)}
+        files.append(
+            io.write_text(out / "foam_posterior.json", json.dumps(d, indent=1) + "\n")
+        )
+        fig = corner_plot(fit.posterior)
+        files.append(io.save_figure(fig, out / "foam_posterior_corner.png", dpi=100))
+        plt.close(fig)
+    return files, fits
+
+
+def main(out=None, progress=print, parts=PARTS):
     """Fit everything and write PNG, CSV and JSON files into `out`."""
     from epply_pde import io
     from epply_pde.plotting import _pyplot
 
     out = Path(out) if out is not None else HERE.parent / "docs" / "fitting"
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown:
+        raise ValueError(f"parts {unknown}: choose from {', '.join(PARTS)}")
     t0 = time.perf_counter()
+    more, fits = main_more(out, parts, progress)
+    if "shipped" not in parts:
+        progress(f"wrote {', '.join(str(f) for f in more)} in "
+                 f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
+        return {"files": more, **fits}
     carbopol = fit_carbopol(progress)
     t1 = time.perf_counter()
     foam = fit_foam(progress)
@@ -217,11 +318,18 @@ def main(out=None, progress=print):
     ):
         files.append(io.save_figure(fig, out / name, dpi=110))
         plt.close(fig)
+    files = more + files
     progress(
         f"wrote {', '.join(str(f) for f in files)} in {time.perf_counter() - t0:.0f} s"
     )
-    return {"files": files, "carbopol": carbopol, "foam": foam}
+    return {"files": files, "carbopol": carbopol, "foam": foam, **fits}
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else None)
+    args = sys.argv[1:]
+    chosen = PARTS
+    if "--only" in args:
+        i = args.index("--only")
+        chosen = tuple(args[i + 1].split(","))
+        args = args[:i] + args[i + 2 :]
+    main(args[0] if args else None, parts=chosen)
