@@ -314,3 +314,25 @@ def test_readers_refuse_a_bad_file_naming_the_line(tmp_path, reader, text, kw):
     with pytest.raises(df.DataFileError, match="line 3") as err:
         reader(p, **kw)
     assert "\n" not in str(err.value)
+
+
+def test_cli_fit_probe_reads_step_and_direction_from_the_file(tmp_path, material):
+    """A probe file with a (0,+) reading at a 5 % step (a step from rest, read by
+    its section title): `epply fit probe` fits it, the step from the file."""
+    t = np.geomspace(0.5, 2e3, 12)
+    probe = ResidualStressProbe(0.0, 0.0, 0.05 / STRAIN, t[-1] / TAU0)
+    s = noisy(S * probe.reading_stress(material, t / TAU0), 6)
+    rows = "\n".join(f"{a:.8g}\t{b:.8g}" for a, b in zip(t, s))
+    f = tmp_path / "rsp.txt"
+    head = "[step]\nStep name\t(0,+) step 5 %\nStep time\tStress\ns\tPa"
+    f.write_text(f"{head}\n{rows}\n")
+    assert df.read_probe(f).readings[0].step == pytest.approx(0.05)
+    out = tmp_path / "rsp.json"
+    code = main(["fit", "probe", str(f), "--rate", "1", "--t-train", "0", "--json",
+                 str(out), "--starts", "1", "--screen", "4"])  # fmt: skip
+    assert code == 0
+    d = json.loads(out.read_text())
+    assert d["curves"][0]["probe"].startswith("step from rest, step 0.05")
+    assert d["rms_log_residual_by_curve"]["relaxation"] < 1.5 * NOISE
+    m = d["derived"]["modulus"]
+    assert abs(m["value"] - S / STRAIN) < 3 * m["uncertainty"]
