@@ -115,6 +115,8 @@ def main(cases=CASES):
             p = fit.parameters.get(k) or fit.derived.get(k)
             if p is None or p.fixed:
                 continue
+            if k == "stress_scale" and fit.parameters["strain_scale"].fixed:
+                continue  # s held at 1: stress_scale is the modulus
             z = "n/a" if not p.error else f"{(p.value - true) / p.error:+.1f} sigma"
             err = "n/a" if p.error is None else f"{p.error:.3g}"
             print(f"  {k:16s} truth {true:<8g} fit {p.value:.4g} +/- {err} ({z})")

@@ -226,8 +226,9 @@ def test_curves_refuse_bad_input():
         RelaxationCurve(t, t, probe, "stress")
     with pytest.raises(ValueError, match="opposite signs; a start-up from rest"):
         fit_startup(t, t, rate=-1.0)
-    with pytest.raises(ValueError, match="not supported"):
-        fit_joint([ep.fitting.CreepCurve(t, t, 1.0)], solvent=True)
+    for kw in ({"solvent": True}, {"fixed": {"eta_s": 1.0}}):
+        with pytest.raises(ValueError, match="not supported"):
+            fit_joint([ep.fitting.CreepCurve(t, t, 1.0)], **kw)
     with pytest.raises(ValueError, match="without its step strain"):
         fit_probe([(t, t, None, 1)], rate=1, t_train=0)
 

@@ -190,7 +190,8 @@ def fit_joint(
         raise ValueError(msg)
     flow = flows[0] if flows else None
     others = [c for c in curves if not isinstance(c, FlowCurve)]
-    if solvent and any(isinstance(c, CreepCurve) for c in others):
+    eta_given = float((fixed or {}).get("eta_s", 0.0)) != 0.0
+    if (solvent or eta_given) and any(isinstance(c, CreepCurve) for c in others):
         msg = (
             "a creep curve with a solvent term is not supported (eta_s couples to "
             "the creep rate); use solvent=False or fix eta_s=0"
