@@ -7,34 +7,23 @@ so the physical modulus is :math:`G = S/s`) and, where it adds in closed form, t
 solvent term :math:`\eta_s\dot\gamma`. The residuals are :math:`\ln m_i - \ln
 d_i` (of :math:`|m|, |d|` for a curve of one negative sign).
 
-=============  ==========================================  ===========================
-curve          prediction                                  determines / cannot
-=============  ==========================================  ===========================
-FlowCurve      :math:`S\sigma_{ss}(\dot\gamma\tau_0/s)`    S, tau0/s, nu, l0 (via
-               :math:`+\eta_s\dot\gamma`                   sigma_y = S sigma_y(l0)),
-                                                           eps if the low-rate bend is
-                                                           in the data; not s alone
-SAOSCurve      :math:`(S/s)\,G^*_{rest}(\omega\tau_0)`     G = S/s, tau0/eps (the
-               :math:`+ i\eta_s\omega`                     in-well lifetime), l0 (the
-                                                           spread of rates over
-                                                           P_rest ~ P0/r), weakly nu;
-                                                           not S, s apart, so not
-                                                           sigma_y
-StartUpCurve   :math:`S\sigma(t/\tau_0)` at rate           G = S/s (elastic slope), l0
-               :math:`\dot\gamma\tau_0/s`                  (the overshoot); at one rate
-               :math:`+\eta_s\dot\gamma`                   S, s, tau0 slide along one
-                                                           valley (rho ~ -1): a flow
-                                                           curve separates them; nu,
-                                                           eps weakly
-CreepCurve     :math:`s\gamma(t/\tau_0)` at stress         G = S/s (the elastic jump),
-               :math:`\sigma/S`                            S (sigma/S sets yielding or
-                                                           not), tau0, eps (the creep
-                                                           rate below yield); no
-                                                           solvent term
-RelaxationCurve see :mod:`.relaxation`                     G = S/s, tau0/eps, l0; with
-                                                           a known step and a
-                                                           conditioning, S and s apart
-=============  ==========================================  ===========================
+What each curve predicts, and what it determines:
+
+* :class:`FlowCurve`: :math:`S\sigma_{ss}(\dot\gamma\tau_0/s) + \eta_s\dot\gamma`;
+  S, tau0/s, nu, l0 (via sigma_y = S sigma_y(l0)), eps if the low-rate bend is in
+  the data; not s alone.
+* :class:`SAOSCurve`: :math:`(S/s)\,G^*_{rest}(\omega\tau_0) + i\eta_s\omega`;
+  G = S/s, the in-well lifetime tau0/eps, l0 (the spread of rates over
+  :math:`P_{rest}\propto P_0/r`), weakly nu; not S and s apart, so not sigma_y.
+* :class:`StartUpCurve`: :math:`S\sigma(t/\tau_0)` at the model rate
+  :math:`\dot\gamma\tau_0/s`, :math:`+\eta_s\dot\gamma`; G = S/s (the elastic
+  slope) and l0 (the overshoot); at one rate S, s and tau0 slide along one valley
+  (rho ~ -1), which a flow curve removes; nu and eps weakly.
+* :class:`CreepCurve`: :math:`s\gamma(t/\tau_0)` at the model stress
+  :math:`\sigma/S`; G = S/s (the elastic jump) and, above the yield stress, S, s,
+  tau0, l0 and eps (the delayed yielding and the flow); no solvent term.
+* :class:`RelaxationCurve` (see :mod:`.relaxation`): G = S/s, tau0/eps and l0; with
+  a known step (a stress reading, or after a conditioning) S and s apart.
 
 SAOS of the rest state is its linear response: the rest density
 :math:`P_{rest}\propto P_0/r` and the survivor transform
@@ -54,6 +43,7 @@ import numpy as np
 from .problem import check_curve
 from .readings import (
     creep_reading,
+    model_flow_curve,
     relaxation_prediction,
     saos_reading,
     startup_reading,
@@ -134,7 +124,8 @@ class Curve:
 @dataclasses.dataclass(frozen=True)
 class FlowCurve(Curve):
     """A steady flow curve: rates [1/s], stress [Pa] (fitted through the Problem's
-    flow block, with its analytic scale Jacobian)."""
+    flow block, with its analytic scale Jacobian; :meth:`predict` is the exact
+    curve, as ``FitResult.flow_stress``)."""
 
     rates: np.ndarray
     stress: np.ndarray
@@ -151,6 +142,10 @@ class FlowCurve(Curve):
     @property
     def data(self):
         return self.stress
+
+    def predict(self, model, scaling, eta_s, accuracy):
+        sigma = model_flow_curve(model, scaling.rate_model(self.rates))
+        return scaling.stress_pa(sigma) + eta_s * self.rates
 
 
 @dataclasses.dataclass(frozen=True)
