@@ -213,7 +213,7 @@ def test_weights_decide_between_inconsistent_curves(material):
     assert heavy_saos["saos"] < 2 * NOISE
     with pytest.raises(ValueError, match="2 weights for 1 curves"):
         fit_joint([curves[1]], weights=[1, 2])
-    with pytest.raises(ValueError, match="weight=-1.0 must be a positive number"):
+    with pytest.raises(ValueError, match=r"weight=-1\.0 must be a positive number"):
         SAOSCurve(w, gp, gpp, weight=-1)
 
 

@@ -167,8 +167,11 @@ def add_commands(sub, common) -> None:
     """Register saos, startup, creep, probe and joint under ``epply fit``."""
 
     def extra(p):
-        p.add_argument("--nu", type=float,
-                       help="well incline (default: 2, or fitted with a flow curve)")
+        p.add_argument(
+            "--nu",
+            type=float,
+            help="well incline (default: 2, or fitted with a flow curve)",
+        )
         add_accuracy_options(p, default="fast")
 
     p = sub.add_parser("saos", help="fit G', G'' against omega or f (rest state)")
@@ -204,7 +207,11 @@ def add_commands(sub, common) -> None:
     p.add_argument("--rate", type=float, help="the start-up's shear rate [1/s]")
     p.add_argument("--creep", help="a creep file (with --stress)")
     p.add_argument("--stress", type=float, help="the creep stress [Pa]")
-    p.add_argument("--weight", action="append", metavar="CURVE=W",
-                   help="weight of a curve, e.g. --weight saos=2 (repeatable)")
+    p.add_argument(
+        "--weight",
+        action="append",
+        metavar="CURVE=W",
+        help="weight of a curve, e.g. --weight saos=2 (repeatable)",
+    )
     extra(p)
     p.set_defaults(func=cmd_fit_joint)

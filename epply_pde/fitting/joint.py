@@ -116,8 +116,10 @@ def _scale_guess(c):
     if isinstance(c, CreepCurve):
         return abs(c.stress / c.strain[0]), t[0], t[-1]
     first = abs(c.values[0])
-    g = first if c.kind == "modulus" or c.probe.step is None else first / abs(
-        c.probe.step
+    g = (
+        first
+        if c.kind == "modulus" or c.probe.step is None
+        else first / abs(c.probe.step)
     )
     return g, t[0], t[-1]
 
@@ -148,7 +150,7 @@ def fit_joint(
     curves: Sequence,
     *,
     weights=None,
-    nu: float | None | str = "auto",
+    nu: float | str | None = "auto",
     well: str = "power_law",
     solvent: bool = False,
     fixed: Mapping[str, float] | None = None,
