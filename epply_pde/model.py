@@ -273,17 +273,34 @@ class EPPLY:
             return p0 / r
         return np.where(r == 0, p0, 0.0)
 
+    @property
+    def critical_alpha(self) -> float:
+        """alpha_c: above it the noise sustains itself at rest (eps = 0; 0 for
+        eps > 0).
+
+        :math:`\\int_{|s|<\\ell_y} P_0(s)(\\ell_y^2 - s^2)/2\\,ds`, in closed form for
+        the Gaussian P0 (``l_y**2 / 2`` for ``l0 = 0``); derivation in
+        :mod:`epply_pde.noise.rest`.
+        """
+        if self.eps > 0:
+            return 0.0
+        ly, l0 = self.l_y, self.l0
+        if l0 == 0:
+            return 0.5 * ly * ly
+        z = ly / (l0 * math.sqrt(2.0))
+        inside = math.erf(z)  # the mass of P0 in the well
+        second = l0 * l0 * (inside - 2.0 * z / math.sqrt(math.pi) * math.exp(-z * z))
+        return 0.5 * (ly * ly * inside - second)
+
     def _check_rest_density(self) -> None:
         """With noise the rest state is a density only for a glass (eps = 0 and
         alpha <= alpha_c: Y = 0 at rest, P0 truncated to the well, as at alpha =
         0); rebirth at 0 makes it a delta. Derivation: :mod:`epply_pde.noise.rest`."""
-        from .noise.rest import critical_alpha
-
         where = "epply_pde.rest_state(model, grid) gives it on a grid"
         if self.l0 == 0:
             msg = f"rest_density: with l0=0 the rest state holds a delta at 0; {where}"
             raise ValueError(msg)
-        if self.eps > 0 or self.alpha > critical_alpha(self):
+        if self.eps > 0 or self.alpha > self.critical_alpha:
             msg = (
                 f"rest_density: with alpha={self.alpha:g} the noise sustains itself "
                 "at rest (Y > 0), and the rest state solves alpha Y P'' - r P + P0 Y "

@@ -18,7 +18,7 @@ __all__ = ["CLIError", "build_parser", "main"]
 
 
 def build_parser() -> Parser:
-    from . import explore, fit, scenes, simulate
+    from . import explore, fit, fit_kinds, scenes, simulate
 
     parser = Parser(
         prog="epply",
@@ -28,7 +28,7 @@ def build_parser() -> Parser:
     sub.required = True
     simulate.add_commands(sub)
     scenes.add_commands(sub)
-    fit.add_commands(sub)
+    fit_kinds.add_commands(*fit.add_commands(sub))
     explore.add_commands(sub)
     return parser
 

@@ -276,8 +276,13 @@ def cmd_fit_relaxation(args) -> int:
     return 0
 
 
-def add_commands(subparsers) -> None:
-    """Register ``epply fit flow-curve`` and ``epply fit relaxation``."""
+def add_commands(subparsers):
+    """Register ``epply fit flow-curve`` and ``epply fit relaxation``.
+
+    Returns:
+        (the ``epply fit`` subparsers, the function adding the shared options),
+        for :func:`.fit_kinds.add_commands` to register the other data kinds
+    """
     fit = subparsers.add_parser("fit", help="fit EP-PLY to measured data")
     sub = fit.add_subparsers(dest="fit_command", parser_class=type(fit))
     sub.required = True
@@ -356,7 +361,4 @@ def add_commands(subparsers) -> None:
     p.add_argument("--stress-column", help="stress column of --flow-curve")
     add_accuracy_options(p, default="fast")
     p.set_defaults(func=cmd_fit_relaxation)
-
-    from .fit_kinds import add_commands as add_kinds
-
-    add_kinds(sub, common)
+    return sub, common

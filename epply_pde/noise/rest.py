@@ -31,27 +31,16 @@ import math
 import numpy as np
 from scipy.linalg import solve_banded
 from scipy.optimize import brentq
-from scipy.special import erf
 
 from ..engine.stepper import node_arrays
 from ..model import EPPLY
 
 
 def critical_alpha(model: EPPLY) -> float:
-    """alpha_c: above it the noise sustains itself at rest (eps = 0; 0 for eps > 0).
-
-    :math:`\\int_{|s|<\\ell_y} P_0(s)(\\ell_y^2 - s^2)/2\\,ds`, in closed form for the
-    Gaussian P0 (``l_y**2 / 2`` for ``l0 = 0``).
-    """
-    if model.eps > 0:
-        return 0.0
-    ly, l0 = model.l_y, model.l0
-    if l0 == 0:
-        return 0.5 * ly * ly
-    z = ly / (l0 * math.sqrt(2.0))
-    inside = erf(z)  # the mass of P0 in the well
-    second = l0 * l0 * (inside - 2.0 * z / math.sqrt(math.pi) * math.exp(-z * z))
-    return 0.5 * (ly * ly * inside - second)
+    """alpha_c: above it the noise sustains itself at rest; the formula is
+    :attr:`EPPLY.critical_alpha` (on the model, which needs it without importing
+    the noise package)."""
+    return model.critical_alpha
 
 
 def _q_of(r, q, dl, D):
