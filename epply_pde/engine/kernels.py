@@ -23,7 +23,9 @@ SERIES_SWITCH = 0.5  # below this decay the moments are summed as a Taylor serie
 def _moments(a):  # pragma: no cover - compiled
     """mu_m(a) = int_0^1 exp(-a (1 - u)) u^m du for m = 0, 1, 2, and exp(-a)."""
     e = math.exp(-a)
-    if a > SERIES_SWITCH:
+    if a == 0.0:  # a node at rest in the well (the series below gives the same)
+        return 1.0, 0.5, 1.0 / 3.0, 1.0
+    if abs(a) > SERIES_SWITCH:  # (a < 0 only for the fitted yield, see below)
         m0 = -math.expm1(-a) / a
         m1 = (1.0 - m0) / a
         m2 = (1.0 - 2.0 * m1) / a
@@ -42,8 +44,51 @@ def _moments(a):  # pragma: no cover - compiled
     return m0, m1, m2, e
 
 
+FIT_MAX = 30.0  # the largest decay of the fitted yield over a step, kappa h
+
+
 @nb.njit(cache=True)
-def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
+def _fitted_moments(a, b):  # pragma: no cover - compiled
+    """int_0^1 exp(-a (1 - u) - b u) u^m du for m = 0, 1, 2 (a >= 0, 0 <= b <=
+    FIT_MAX): the moments of a node's decay a against the yield's decay b."""
+    if b == 0.0:
+        m0, m1, m2, _ = _moments(a)
+        return m0, m1, m2
+    c = a - b
+    if c >= 0.0:
+        m0, m1, m2, _ = _moments(c)
+        f = math.exp(-b)
+        return f * m0, f * m1, f * m2
+    # exp(-a) int exp(-d u) u^m du, d = -c <= FIT_MAX: the moments reversed in u
+    m0, m1, m2, _ = _moments(-c)
+    f = math.exp(-a)
+    return f * m0, f * (m0 - m1), f * (m0 - 2.0 * m1 + m2)
+
+
+@nb.njit(cache=True)
+def fitted_decay(P, r, q, dl):  # pragma: no cover - compiled
+    """The decay rate kappa = -Y'/Y of the yield rate Y = sum r P dl at fixed
+    rates: kappa = sum r^2 P / sum r P - sum r q dl, clipped at 0 (0 if Y = 0).
+
+    For the top hat between two node crossings r takes the values 0 and 1/tau
+    only, so Y(t) = Y(0) exp(-int kappa dt) exactly, with kappa varying only as P0
+    moves under the nodes: :func:`collocation_step` then interpolates the slowly
+    varying Y exp(kappa t), and a step runs from one crossing to the next.
+    """
+    rp = 0.0
+    rrp = 0.0
+    rq = 0.0
+    for i in range(P.shape[0]):
+        rp += r[i] * P[i]
+        rrp += r[i] * r[i] * P[i]
+        rq += r[i] * q[i]
+    if rp <= 0.0:
+        return 0.0
+    return max(rrp / rp - rq * dl, 0.0)
+
+
+@nb.njit(cache=True)
+def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kappa=0.0):
     """One exponential-collocation step; the node paths are fixed by the caller.
 
     Args:
@@ -55,6 +100,9 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
         h: the step length
         dl: the node spacing (quadrature weight)
         out: receives the distribution at the end
+        kappa: the fitted decay rate of the yield (:func:`fitted_decay`): the
+            rebirth source is interpolated as exp(-kappa t) times a quadratic;
+            0 (the default) interpolates Y itself
 
     Returns:
         (Y_half, Y_end, error): the collocation yield rates and the L1 difference
@@ -76,16 +124,35 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
     tbase = np.empty(n)
     tend = np.empty(n)
     e1s = np.empty(n)
+    # the fitted yield: each column of the quadratic interpolant carries the
+    # factor exp(-b (u - u_k)) of its node u_k, so the unknowns stay Y_half, Y_end
+    b = min(kappa * h, FIT_MAX)
+    fit = b > 0.0
+    gh = math.exp(0.5 * b)
     for i in range(n):
-        m0, m1, m2, eh = _moments(lamh[i])
-        wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
+        m0, m1, m2, eh = _moments(lamh[i] - 0.5 * b) if fit else _moments(lamh[i])
+        if fit:
+            eh = math.exp(-lamh[i])
+            f0, f1, f2 = _fitted_moments(lamh[i], 0.5 * b)
+            wh0 = 0.5 * (f0 - 1.5 * f1 + 0.5 * f2)
+            wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2) * gh
+        else:
+            wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
+            wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2)
         whh = 0.5 * (2.0 * m1 - m2)
-        wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2)
         z = lam1[i] - 2.0 * lamh[i]
         ch1 = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
-        m0, m1, m2, e1 = _moments(lam1[i])
-        w10 = m0 - 3.0 * m1 + 2.0 * m2
-        w1h = 4.0 * m1 - 4.0 * m2
+        m0, m1, m2, e1 = _moments(lam1[i] - b) if fit else _moments(lam1[i])
+        if fit:
+            e1 = math.exp(-lam1[i])
+            f0, f1, f2 = _fitted_moments(lam1[i], b)
+            w10 = f0 - 3.0 * f1 + 2.0 * f2
+            w1h = (4.0 * f1 - 4.0 * f2) * gh
+            t0 = f0 - f1
+        else:
+            w10 = m0 - 3.0 * m1 + 2.0 * m2
+            w1h = 4.0 * m1 - 4.0 * m2
+            t0 = m0 - m1
         w11 = -m1 + 2.0 * m2
         z = lamh[i] - 0.5 * lam1[i]
         c1h = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
@@ -100,7 +167,7 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out):
         base[i] = h * w10 * q0[i] * Y0
         bh[i] = h * w1h * c1h * qh[i]
         bend[i] = h * w11 * q1[i]
-        tbase[i] = h * (m0 - m1) * q0[i] * Y0
+        tbase[i] = h * t0 * q0[i] * Y0
         tend[i] = h * m1 * q1[i]
         e1s[i] = e1
     det = (1.0 - a11) * (1.0 - a22) - a12 * a21

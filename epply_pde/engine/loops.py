@@ -28,6 +28,7 @@ from .kernels import (
     corrected_path,
     delta_split,
     edge_masses,
+    fitted_decay,
     negative,
     next_crossing,
     noise_factor,
@@ -146,9 +147,11 @@ def moving_loop(
     h_prev,
     jumps,
     alpha,
+    fit=True,
 ):  # pragma: no cover - compiled
     """Advance a moving lattice (shear, oscillation or stress hold) to t_end
-    (with noise, alpha > 0, by the extrapolated Euler step).
+    (with noise, alpha > 0, by the extrapolated Euler step). `fit`: under shear
+    across jumps of r, interpolate the yield's fitted decay (:func:`.kernels.fitted_decay`).
 
     The compiled twin of :meth:`Engine._moving`, for the built-in wells. Returns
     (x0, strain, t, h, steps, rejected, status, rate_prev, h_prev) with status 0 on
@@ -174,9 +177,13 @@ def moving_loop(
     side = 1e-10 * dl * (1.0 if dp[0] > 0 else -1.0) if crossing else 0.0
     scale = l0 if l0 > 0.0 else ly  # the length a stress hold's path is judged by
     cell = alpha > 0.0  # noise: P is a density, its rates are cell averages
+    fitted = fit and crossing and not cell
+    kappa = 0.0
     while t < t_end:
         _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
         Y0, rate0 = control_law(P, r0, q0, x0, dl)
+        if fitted:
+            kappa = fitted_decay(P, r0, q0, dl)
         hh = min(h, h_max, t_end - t)
         if dkind == KIND_OSCILLATION:
             hh = min(hh, 2.0 * math.pi / (16.0 * dp[1]))
@@ -209,7 +216,7 @@ def moving_loop(
                 )
             else:
                 _, _, err = collocation_step(
-                    P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, hh, dl, out
+                    P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, hh, dl, out, kappa
                 )
             if dkind != KIND_STRESS:
                 break

@@ -12,6 +12,7 @@ from ..model import EPPLY
 from .kernels import (
     collocation_step,
     corrected_path,
+    fitted_decay,
     negative,
     next_crossing,
     noise_factor,
@@ -96,11 +97,16 @@ class Controls:
         rtol: the tolerance on the L1 error of P per step (P has unit mass)
         h_max: the largest step
         h_first: the first trial step
+        fit_yield: under shear across the jumps of r (the top hat, alpha = 0),
+            interpolate the yield rate with its fitted decay factored out
+            (:func:`.kernels.fitted_decay`), so a step runs from one node crossing
+            to the next; False interpolates the yield rate itself (the old way)
     """
 
     rtol: float = 1e-6
     h_max: float = math.inf
     h_first: float = 1e-9
+    fit_yield: bool = True
 
 
 class Engine:
@@ -166,6 +172,7 @@ class Engine:
             lat.P, lat.x0, lat.anchor, lat.dl, lat.strain, lat.t, t_end, self.h,
             ctl.rtol, ctl.h_max, d.kind, d.params, m.well.kernel_id, m.well.params,
             m.l_y, m.l0, m.modulus, rate_prev, h_prev, self._jumps(lat.dl), m.alpha,
+            ctl.fit_yield,
         )  # fmt: skip
         x0, strain, t, h, steps, rej, status, rate_prev, h_prev = out
         lat.x0, lat.strain, lat.t = x0, strain, t
@@ -219,10 +226,14 @@ class Engine:
         side = 1e-10 * dl * math.copysign(1.0, d.rate) if crossing else 0.0
         alpha = model.alpha
         scale = model.l0 if model.l0 > 0 else model.l_y  # judges a hold's path
+        fitted = ctl.fit_yield and crossing and not alpha
+        kappa = 0.0
         while lat.t < t_end and self.steps < max_steps:
             x = lat.x
             r0, q0 = node_arrays(model, x + side, dl)
             Y0, rate0 = control_law(lat.P, r0, q0, lat.x0, dl)
+            if fitted:
+                kappa = fitted_decay(lat.P, r0, q0, dl)
             h = min(self.h, ctl.h_max, t_end - lat.t)
             if d.kind == KIND_OSCILLATION:
                 h = min(h, 2 * math.pi / (16 * d.omega))
@@ -251,8 +262,9 @@ class Engine:
                     )  # fmt: skip
                 else:
                     _, _, err = collocation_step(
-                        lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out
-                    )
+                        lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out,
+                        kappa,
+                    )  # fmt: skip
                 if d.kind != KIND_STRESS:
                     break
                 # correct the path with the end rate the collocation solution implies
