@@ -88,6 +88,46 @@ def fitted_decay(P, r, q, dl):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def _weights(lamh, lam1, b):  # pragma: no cover - compiled
+    """A node's collocation weights for its decays lamh, lam1 (to theta = 1/2, 1)
+    and the yield's fitted decay b over the step: (wh0, whh, wh1, ch1, e^-lamh)
+    for the half step, (w10, w1h, w11, c1h, e^-lam1) for the full one, (t0, t1)
+    for its trapezoidal companion; ch1 and c1h are the ratios of the node's exact
+    decay to the linear one. With b > 0 each weight carries the factor
+    exp(-b (u - u_k)) of its interpolation node u_k, so the unknowns stay Y."""
+    fit = b > 0.0
+    m0, m1, m2, eh = _moments(lamh - 0.5 * b) if fit else _moments(lamh)
+    if fit:
+        gh = math.exp(0.5 * b)
+        eh = math.exp(-lamh)
+        f0, f1, f2 = _fitted_moments(lamh, 0.5 * b)
+        wh0 = 0.5 * (f0 - 1.5 * f1 + 0.5 * f2)
+        wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2) * gh
+    else:
+        gh = 1.0
+        wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
+        wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2)
+    whh = 0.5 * (2.0 * m1 - m2)
+    z = lam1 - 2.0 * lamh
+    ch1 = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
+    m0, m1, m2, e1 = _moments(lam1 - b) if fit else _moments(lam1)
+    if fit:
+        e1 = math.exp(-lam1)
+        f0, f1, f2 = _fitted_moments(lam1, b)
+        w10 = f0 - 3.0 * f1 + 2.0 * f2
+        w1h = (4.0 * f1 - 4.0 * f2) * gh
+        t0 = f0 - f1
+    else:
+        w10 = m0 - 3.0 * m1 + 2.0 * m2
+        w1h = 4.0 * m1 - 4.0 * m2
+        t0 = m0 - m1
+    w11 = -m1 + 2.0 * m2
+    z = lamh - 0.5 * lam1
+    c1h = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
+    return wh0, whh, wh1, ch1, eh, w10, w1h, w11, c1h, e1, t0, m1
+
+
+@nb.njit(cache=True)
 def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kappa=0.0):
     """One exponential-collocation step; the node paths are fixed by the caller.
 
@@ -127,35 +167,15 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
     # the fitted yield: each column of the quadratic interpolant carries the
     # factor exp(-b (u - u_k)) of its node u_k, so the unknowns stay Y_half, Y_end
     b = min(kappa * h, FIT_MAX)
-    fit = b > 0.0
-    gh = math.exp(0.5 * b)
+    # the weights depend on the node only through its decays: nodes in a row with
+    # the same decays (the top hat's flat parts) share them
+    last_h = -1.0
+    last_1 = -1.0
     for i in range(n):
-        m0, m1, m2, eh = _moments(lamh[i] - 0.5 * b) if fit else _moments(lamh[i])
-        if fit:
-            eh = math.exp(-lamh[i])
-            f0, f1, f2 = _fitted_moments(lamh[i], 0.5 * b)
-            wh0 = 0.5 * (f0 - 1.5 * f1 + 0.5 * f2)
-            wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2) * gh
-        else:
-            wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
-            wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2)
-        whh = 0.5 * (2.0 * m1 - m2)
-        z = lam1[i] - 2.0 * lamh[i]
-        ch1 = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
-        m0, m1, m2, e1 = _moments(lam1[i] - b) if fit else _moments(lam1[i])
-        if fit:
-            e1 = math.exp(-lam1[i])
-            f0, f1, f2 = _fitted_moments(lam1[i], b)
-            w10 = f0 - 3.0 * f1 + 2.0 * f2
-            w1h = (4.0 * f1 - 4.0 * f2) * gh
-            t0 = f0 - f1
-        else:
-            w10 = m0 - 3.0 * m1 + 2.0 * m2
-            w1h = 4.0 * m1 - 4.0 * m2
-            t0 = m0 - m1
-        w11 = -m1 + 2.0 * m2
-        z = lamh[i] - 0.5 * lam1[i]
-        c1h = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
+        if lamh[i] != last_h or lam1[i] != last_1:
+            last_h, last_1 = lamh[i], lam1[i]
+            w = _weights(last_h, last_1, b)
+            wh0, whh, wh1, ch1, eh, w10, w1h, w11, c1h, e1, t0, t1 = w
         wr_h = rh[i] * dl
         wr_1 = r1[i] * dl
         b1 += wr_h * (eh * P[i] + h * wh0 * q0[i] * Y0)
@@ -168,7 +188,7 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
         bh[i] = h * w1h * c1h * qh[i]
         bend[i] = h * w11 * q1[i]
         tbase[i] = h * t0 * q0[i] * Y0
-        tend[i] = h * m1 * q1[i]
+        tend[i] = h * t1 * q1[i]
         e1s[i] = e1
     det = (1.0 - a11) * (1.0 - a22) - a12 * a21
     yh = ((1.0 - a22) * b1 + a12 * b2) / det
