@@ -47,6 +47,7 @@ from .loops import EDGE_CELLS, EDGE_MASS, moving_loop, relax_loop
 from .stepper import (
     ACTIVE,
     INTERPRETED_STEPS,
+    INTERPRETED_WORK,
     ORDER,
     Controls,
     Engine,
@@ -61,6 +62,7 @@ __all__ = [
     "EDGE_CELLS",
     "EDGE_MASS",
     "INTERPRETED_STEPS",
+    "INTERPRETED_WORK",
     "NEGATIVE",
     "ORDER",
     "Controls",

@@ -22,7 +22,12 @@ import numba as nb
 import numpy as np
 
 from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS, control_law
-from ..wells.builtin import kernel_integral, kernel_rate
+from ..wells.builtin import (
+    KERNEL_POWER_LAW,
+    KERNEL_TOP_HAT,
+    kernel_integral,
+    kernel_rate,
+)
 from .kernels import (
     collocation_step,
     corrected_path,
@@ -178,6 +183,12 @@ def moving_loop(
     scale = l0 if l0 > 0.0 else ly  # the length a stress hold's path is judged by
     cell = alpha > 0.0  # noise: P is a density, its rates are cell averages
     fitted = fit and crossing and not cell
+    # the built-in wells with jumps (the top hat, the power law at nu = 0) are
+    # constant between them, and the steps end at the jumps: along each node's
+    # path its rate is then its start rate
+    flat = fitted and (
+        wkind == KERNEL_TOP_HAT or (wkind == KERNEL_POWER_LAW and wp[0] == 0.0)
+    )
     kappa = 0.0
     while t < t_end:
         _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
@@ -201,7 +212,11 @@ def moving_loop(
         for _ in range(2 if dkind == KIND_STRESS else 1):
             _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh, cell)
             _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1, cell)
-            if dkind == KIND_RATE and d1 != 0.0 and not cell:  # exact along lines
+            if flat:
+                for i in range(n):
+                    lamh[i] = 0.5 * hh * r0[i]
+                    lam1[i] = hh * r0[i]
+            elif dkind == KIND_RATE and d1 != 0.0 and not cell:  # exact along lines
                 for i in range(n):
                     x = x0 + i * dl
                     lamh[i] = (

@@ -35,7 +35,11 @@ mechanical noise (alpha > 0) every drive takes the extrapolated Euler step
 well and Gaussian rebirth; 1.6-1.9 for HL, whose rebirth at 0 is a kink)."""
 INTERPRETED_STEPS = 1000
 """A moving step runs its first steps in the numpy loop, the rest compiled (see
-:mod:`.loops` for why both exist and what they share)."""
+:mod:`.loops` for why both exist and what they share): at most this many, and
+at most INTERPRETED_WORK node-steps (a large lattice hands over sooner)."""
+INTERPRETED_WORK = 1_000_000
+"""~0.3 s of the numpy loop (0.3 us per node and step), the same order as the
+compilation it saves a short run from; beyond it the compiled loop is faster."""
 
 
 def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
@@ -127,10 +131,11 @@ class Engine:
         self.rejected = 0
         self._rate_prev = None
         self._h_prev = 0.0
-        # True: the compiled loop once `interpreted_steps` steps are done;
+        # True: the compiled loop once `interpreted_steps` steps are done (None:
+        # INTERPRETED_STEPS, or INTERPRETED_WORK node-steps if that comes sooner);
         # False: the numpy reference loop throughout (plugin wells always run it)
         self.compiled = True
-        self.interpreted_steps = INTERPRETED_STEPS
+        self.interpreted_steps = None
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a
@@ -156,8 +161,11 @@ class Engine:
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
         elif self.model.well.kernel_id is not None and self.compiled:
-            if self.steps < self.interpreted_steps:
-                self._moving(lat, t_end, max_steps=self.interpreted_steps)
+            first = self.interpreted_steps
+            if first is None:
+                first = min(INTERPRETED_STEPS, INTERPRETED_WORK // len(lat.P))
+            if self.steps < first:
+                self._moving(lat, t_end, max_steps=first)
             if lat.t < t_end:
                 self._moving_compiled(lat, t_end)
         else:
