@@ -104,6 +104,9 @@ def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl, alpha):  # pragma: no co
     return t, h, Y, steps, rejected
 
 
+GAUSS_RESTART = 32  # nodes between exact values of the Gaussian recurrence
+
+
 @nb.njit(cache=True)
 def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell):  # pragma: no cover
     """Rates and normalised P0 at the nodes x0 + i dl + shift (for l0 = 0 the
@@ -124,6 +127,30 @@ def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell):  # pragma: no cover
     if l0 == 0.0:
         delta_split(x0 + shift, dl, n, q)
         return
+    z *= dl
+    for i in range(n):
+        q[i] /= z
+
+
+@nb.njit(cache=True)
+def _post_hop_recurrence(l0, x0, dl, q):  # pragma: no cover - compiled
+    """P0 (l0 > 0) normalised at the nodes x0 + i dl, by the Gaussian's ratio from
+    node to node, exp(-(x dl + dl^2/2)/l0^2), itself multiplied by
+    exp(-dl^2/l0^2) and exact every GAUSS_RESTART nodes: relative error < 1e-13,
+    at a fifth of the cost of an exp per node (the top hat's steps are so cheap
+    that those exps were a third of them)."""
+    n = q.shape[0]
+    c = math.exp(-((dl / l0) ** 2))
+    z = 0.0
+    for s in range(0, n, GAUSS_RESTART):
+        x = x0 + s * dl
+        g = math.exp(-0.5 * (x / l0) ** 2)
+        ratio = math.exp(-(x * dl + 0.5 * dl * dl) / (l0 * l0))
+        for i in range(s, min(s + GAUSS_RESTART, n)):
+            q[i] = g
+            z += g
+            g *= ratio
+            ratio *= c
     z *= dl
     for i in range(n):
         q[i] /= z
@@ -156,7 +183,8 @@ def moving_loop(
 ):  # pragma: no cover - compiled
     """Advance a moving lattice (shear, oscillation or stress hold) to t_end
     (with noise, alpha > 0, by the extrapolated Euler step). `fit`: under shear
-    across jumps of r, interpolate the yield's fitted decay (:func:`.kernels.fitted_decay`).
+    across jumps of r, interpolate the yield with its fitted decay factored out
+    (:func:`.kernels.fitted_decay`).
 
     The compiled twin of :meth:`Engine._moving`, for the built-in wells. Returns
     (x0, strain, t, h, steps, rejected, status, rate_prev, h_prev) with status 0 on
@@ -191,7 +219,12 @@ def moving_loop(
     )
     kappa = 0.0
     while t < t_end:
-        _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
+        if flat and l0 > 0.0:
+            for i in range(n):
+                r0[i] = kernel_rate(wkind, wp, ly, x0 + i * dl + side)
+            _post_hop_recurrence(l0, x0 + side, dl, q0)
+        else:
+            _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
         Y0, rate0 = control_law(P, r0, q0, x0, dl)
         if fitted:
             kappa = fitted_decay(P, r0, q0, dl)
@@ -210,8 +243,15 @@ def moving_loop(
         dh, d1 = path(dkind, dp, t, hh, rate0, slope)
         err = 0.0
         for _ in range(2 if dkind == KIND_STRESS else 1):
-            _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh, cell)
-            _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1, cell)
+            if flat and l0 > 0.0:  # the rates stay those at the start
+                _post_hop_recurrence(l0, x0 + dh, dl, qh)
+                _post_hop_recurrence(l0, x0 + d1 - side, dl, q1)
+                for i in range(n):
+                    rh[i] = r0[i]
+                    r1[i] = r0[i]
+            else:
+                _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh, cell)
+                _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1, cell)
             if flat:
                 for i in range(n):
                     lamh[i] = 0.5 * hh * r0[i]
