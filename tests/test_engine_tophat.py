@@ -167,9 +167,9 @@ def test_protocols_agree_with_the_old_way(monkeypatch):
 
 
 def test_slow_start_up_reaches_the_exact_steady_stress():
-    """StartUp(0.01, 6) on the top hat of rate 1 (power law nu = 0): one step per
-    crossing (2400 on its grid; ~3700 before the fit, 11100 with steps across
-    the crossings), and the exact steady stress at the end."""
+    """StartUp(0.01, 6) on the top hat of rate 1 (power law nu = 0): about one
+    step per node crossing (1298 steps for 1206 crossings; 3529 without the fit),
+    and the exact steady stress at the end (to 1e-4, the lattice's error)."""
     m = ep.EPPLY.from_params("power_law", nu=0, eps=0.0, l0=0.65)
     res = StartUp(0.01, 6.0, points=20).run(m)
     o = StartUp.overshoot(res)

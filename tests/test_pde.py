@@ -398,8 +398,9 @@ def test_handover_from_numpy_to_compiled_loop(young_foam, drive, T):
 def test_top_hat_shear_steps_align_with_the_jumps():
     """Under shear, nodes cross the top hat's jumps one cell apart; ending the steps
     at those crossings (with one-sided rates) keeps each step smooth. Start-up to a
-    strain of 6 at rate 0.01 then takes ~3700 steps (11100 without) and still ends
-    at the exact steady stress."""
+    strain of 6 at rate 0.01 then takes ~3500 steps without the fitted yield (11100
+    across the crossings; 1300 with the fit, tests/test_engine_tophat.py) and
+    still ends at the exact steady stress."""
     from epply_pde.protocols import StartUp
 
     m = ep.EPPLY.from_params("power_law", nu=0, eps=0.0, l0=0.65)
