@@ -10,7 +10,9 @@ survive a noisy machine. The scenes are those of the performance issue:
   0.001, 0.01, 0.1, 0.3, reading to 1e4;
 * S3 old-foam directionality: nu = 2, eps = 5e-4, l0 = 0.35, (+,+) and (-,+), steps
   0.003, 0.03, 0.24, reading to 1e5 (and 1e4, to measure the log-time cost);
-* S4 start-up: nu = 2, l0 = 0.65, eps = 0, rates 0.01, 0.1, 1, to strain 10;
+* S4 start-up: nu = 2, l0 = 0.65, eps = 0, rates 0.01, 0.1, 1, to strain 10; and
+  the slow top-hat start-up StartUp(1e-3, 10) beside the nu = 2 well in the same
+  run (issue 12 item 5, ``benchmarks/tophat_slow.py``);
 * S5 extremes: timings of the corners of the stability matrix (which itself is the
   parametrised test ``tests/test_extremes.py``);
 * S6 grids from each step's reach: StartUp(100, 5) on the top hat (l0 = 0.65,
@@ -419,7 +421,44 @@ def scene_s4(quick):
             t / 3,
             baseline=True,
         )
+    _slow_top_hat(sc, quick)
     return sc
+
+
+def _slow_top_hat(sc, quick):
+    """S4's slow top-hat rows (issue 12 item 5): StartUp(1e-3, 10) on the top hat
+    beside the nu = 2 well in the same run (benchmarks/tophat_slow.py)."""
+    import tophat_slow
+
+    rate, strain = (1e-2, 1.0) if quick else (1e-3, 10.0)
+    rows = tophat_slow.measure_case(
+        rate, strain, old_way=not quick, repeat=1 if quick else 3
+    )
+    for r in rows:
+        well = "top hat" if r["well"] == "top_hat" else "nu = 2"
+        sc.add(
+            f"slow start-up, {well}, {r['method']}",
+            f"StartUp({rate:g}, {strain:g}), {r['steps']} steps",
+            r["error"],
+            r["seconds"],
+            baseline=r["method"] != "after",
+        )
+    top = next(r for r in rows if r["method"] == "after" and r["well"] == "top_hat")
+    nu2 = next(r for r in rows if r["method"] == "after" and r["well"] == "nu2")
+    sc.notes.append(
+        f"Slow start-up rows: StartUp({rate:g}, {strain:g}) with accuracy default on "
+        "the top hat (l0 = 0.65; "
+        f"{top['cells']} cells, the grid refined for its boundary layer) and on the "
+        f"nu = 2 well ({nu2['cells']} cells), each against its own reference on the "
+        "same grid at rtol 1e-10; the old way is the yield rate interpolated itself "
+        "(`Controls(fit_yield=False)`, one run). `benchmarks/tophat_slow.py` adds "
+        "the code before the change and the lattice sawtooth."
+    )
+    sc.results = {
+        "slow": (rate, strain),
+        "ratio": top["seconds"] / nu2["seconds"],
+        "errors": (top["error"], nu2["error"]),
+    }
 
 
 def scene_s5(quick):
@@ -791,6 +830,14 @@ def targets(summary, extra):
             out.append(
                 f"| S3: >= 100x faster than the baseline; reading 1e4 -> 1e5 adds <= 30 % | x{ratio:.0f}; x{grow:.2f} (full Result x{res[('full', 1e5)] / res[('full', 1e4)]:.2f}) | {'met' if ratio >= 100 and grow <= 1.3 else 'NOT met'} |"
             )
+    if "S4" in summary and getattr(summary["S4"], "results", None):
+        res = summary["S4"].results
+        rate, strain = res["slow"]
+        e_top, e_nu2 = res["errors"]
+        ok = res["ratio"] <= 5 and e_top <= max(e_nu2, 1e-8)
+        out.append(
+            f"| S4: slow top-hat StartUp({rate:g}, {strain:g}) within 5x of the nu = 2 well in the same run, as accurate (against rtol 1e-10 on its grid) | x{res['ratio']:.1f}; errors {e_top:.1e} (top hat) and {e_nu2:.1e} (nu = 2) sigma_y | {'met' if ok else 'NOT met'} |"
+        )
     if "S6" in summary:
         res = summary["S6"].results
         small, big = res["cells"]
@@ -811,10 +858,6 @@ def targets(summary, extra):
     return out
 
 
-if __name__ == "__main__":
-    main()
-
-
 def _kept_sections(page: Path) -> str:
     """Sections other scripts write into the page (between ``<!-- NAME:begin -->``
     and ``<!-- NAME:end -->``, e.g. the explorer's latency from
@@ -825,3 +868,7 @@ def _kept_sections(page: Path) -> str:
         return ""
     pattern = r"\n<!-- (\w+):begin -->.*?<!-- \1:end -->\n"
     return "".join(m.group(0) for m in re.finditer(pattern, page.read_text(), re.S))
+
+
+if __name__ == "__main__":
+    main()
