@@ -100,6 +100,7 @@ for name, m in (("top_hat", ep.EPPLY.from_params("top_hat", l0=0.65)),
     out[name] = {"seconds": time.perf_counter() - t0,
                  "stress": [float(v) for v in res["stress"]],
                  "steps": int(res.info["solver_steps"])}
+out["package"] = ep.__file__
 print("JSON" + json.dumps(out))
 """
 
@@ -108,7 +109,10 @@ def before(path, rate, strain):
     """The start-ups with the package in `path`, in a subprocess."""
     env = dict(os.environ, PYTHONPATH=str(path))
     cmd = [sys.executable, "-c", BEFORE, str(rate), str(strain), str(POINTS)]
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+    # run in `path`: python -c puts the working directory first on sys.path
+    proc = subprocess.run(
+        cmd, env=env, cwd=path, capture_output=True, text=True, check=True
+    )
     line = next(x for x in proc.stdout.splitlines() if x.startswith("JSON"))
     return json.loads(line[4:])
 
@@ -145,6 +149,7 @@ def measure_case(rate, strain, *, before_dir=None, old_way=True, repeat=3):
         add("old way (fit_yield=False)", "top_hat", s, t, n)
     if before_dir:
         got = before(before_dir, rate, strain)
+        print(f"before: {got['package']}")
         for well in ("nu2", "top_hat"):
             g = got[well]
             add("before", well, np.array(g["stress"]), g["seconds"], g["steps"])
