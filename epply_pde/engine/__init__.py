@@ -22,6 +22,28 @@ trapezoidal companion gives the error estimate for step-size control, which lets
 relaxation take geometrically growing steps: cost grows like :math:`\log t`.
 Total mass is restored to round-off after every step by rescaling the reborn part.
 
+Under shear of the top hat the steps end where the nodes cross its jumps (every
+node crosses at the same phase, one cell apart), and between two crossings r
+takes only the values 0 and 1/tau along every path (eps = 0), so the yield rate
+decays exactly as :math:`Y(0)\,e^{-\int\kappa\,dt}`,
+:math:`\kappa = \sum r^2P/\sum rP - \sum r p_0\,\Delta\ell` (rebirth where
+r > 0 slows it), :math:`\kappa` varying only as P0 moves under the nodes. The
+collocation then interpolates :math:`Y e^{\kappa t}` instead of Y
+(:func:`.kernels.fitted_decay`; ``Controls(fit_yield=False)`` is the old way),
+and one step runs from one crossing to the next, where resolving the decay of Y
+on the time tau took ~5 at rate 1e-3; the compiled loop keeps each node's start
+rate along the step and takes P0 by its Gaussian recurrence. A slow start-up
+then costs one step per crossing: StartUp(1e-3, 10) on the top hat (l0 = 0.65,
+5682 cells) takes 4915 steps and 1.9x the time of the nu = 2 well in the same
+run, where it took 23958 steps and 138x (``benchmarks/tophat_slow.py``). With a
+background fluidity eps > 0, Y relaxes to a constant plus an exponential, which
+the fit leaves to the collocation: the steps stay near the old count. What stays
+is the lattice's own error: each node yields as a whole when it crosses, so the
+stress under slow steady shear is a sawtooth of period dl/gdot, of peak-to-peak
+~G dl when dl >> gdot tau: measured at gdot = 1e-3, 1.7e-2 G at dl = 0.02 and
+5.3e-4 G (1.4e-3 sigma_y) on the grid the start-up picks (dl = 1/480 ~ 2 gdot
+tau, where each yield spreads over tau).
+
 Mechanical noise (``alpha > 0``) adds :math:`\alpha Y(t)\,\partial_\ell^2 P`,
 which acts along the lattice as the three-point Laplacian with zero flux at its
 ends (the lattice moves rigidly, so the material frame changes nothing). A step is

@@ -70,8 +70,8 @@ def fitted_decay(P, r, q, dl):  # pragma: no cover - compiled
     """The decay rate kappa = -Y'/Y of the yield rate Y = sum r P dl at fixed
     rates: kappa = sum r^2 P / sum r P - sum r q dl, clipped at 0 (0 if Y = 0).
 
-    For the top hat between two node crossings r takes the values 0 and 1/tau
-    only, so Y(t) = Y(0) exp(-int kappa dt) exactly, with kappa varying only as P0
+    For the top hat (eps = 0) between two node crossings r takes the values 0 and
+    1/tau only, so Y(t) = Y(0) exp(-int kappa dt) exactly, with kappa varying only as P0
     moves under the nodes: :func:`collocation_step` then interpolates the slowly
     varying Y exp(kappa t), and a step runs from one crossing to the next.
     """

@@ -8,7 +8,8 @@ negativity test, the step-size factor, the relabelling, and
 written twice is the loop itself, vectorised in numpy and scalar here, and how the
 rates are evaluated (the well's numpy methods there, its compiled kernel here).
 Why keep both: the numpy loop serves plugin wells, which have no compiled
-kernel, and the first steps of every run, so that a short step such as the
+kernel, and the first steps of every run (up to 1000, fewer on a large
+lattice: ``stepper.INTERPRETED_WORK``), so that a short step such as the
 paper's training never waits ~1.5-2.5 s for this loop to compile; per step it is
 only ~0.1 ms slower on ~900 cells (0.33 against 0.25 ms, measured on start-up
 runs; ``tests/test_pde.py`` checks that both take the same steps to round-off).
