@@ -188,13 +188,14 @@ def main(argv=None):
             f"(the grid's error and the unfinished approach: {abs(top['end'] - top['steady']):.1e})"
         )
     if not args.quick:
-        rate = CASES[0][0]
         coarse = ep.make_grid((-6, 16), 1100)  # dl = 0.02
-        for label, grid in (("picked", None), ("dl = 0.02", coarse)):
-            ptp, dl = sawtooth(TOP_HAT, rate, grid)
-            print(
-                f"sawtooth at rate {rate:g}, grid {label} (dl = {dl:.4g}): peak-to-peak {ptp:.2e} = {ptp / SIGMA_Y:.2e} sigma_y"
-            )
+        for rate, _ in CASES:
+            for label, grid in (("picked", None), ("dl = 0.02", coarse)):
+                ptp, dl = sawtooth(TOP_HAT, rate, grid)
+                print(
+                    f"sawtooth at rate {rate:g}, grid {label} (dl = {dl:.4g}): "
+                    f"peak-to-peak {ptp:.2e} = {ptp / SIGMA_Y:.2e} sigma_y"
+                )
 
 
 if __name__ == "__main__":

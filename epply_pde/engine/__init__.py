@@ -40,9 +40,12 @@ background fluidity eps > 0, Y relaxes to a constant plus an exponential, which
 the fit leaves to the collocation: the steps stay near the old count. What stays
 is the lattice's own error: each node yields as a whole when it crosses, so the
 stress under slow steady shear is a sawtooth of period dl/gdot, of peak-to-peak
-~G dl when dl >> gdot tau: measured at gdot = 1e-3, 1.7e-2 G at dl = 0.02 and
-5.3e-4 G (1.4e-3 sigma_y) on the grid the start-up picks (dl = 1/480 ~ 2 gdot
-tau, where each yield spreads over tau).
+~G dl when dl >> gdot tau, falling faster with dl once dl ~ gdot tau spreads each
+yield over several crossings (``benchmarks/tophat_slow.py``, l0 = 0.65, in units
+of G): at gdot = 1e-3, 1.7e-2 at dl = 0.02 and 5.3e-4 on the grid the start-up
+picks (dl = 1/480); at gdot = 1e-2, 4.8e-3 at dl = 0.02 (4.7e-3 and 1.2e-3 at
+dl = 0.01 in ``benchmarks/holds_and_jumps.py``) and 3.1e-4 on the picked grid
+(dl = 0.005). The fit leaves it as it was: it is the lattice's, not the steps'.
 
 Mechanical noise (``alpha > 0``) adds :math:`\alpha Y(t)\,\partial_\ell^2 P`,
 which acts along the lattice as the three-point Laplacian with zero flux at its
