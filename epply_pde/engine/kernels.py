@@ -44,7 +44,7 @@ def _moments(a):  # pragma: no cover - compiled
     return m0, m1, m2, e
 
 
-FIT_MAX = 30.0  # the largest decay of the fitted yield over a step, kappa h
+FIT_MAX = 30.0  # kappa h is clipped here (the weights carry exp(b / 2); Y is ~0)
 
 
 @nb.njit(cache=True)
