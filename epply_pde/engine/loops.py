@@ -8,7 +8,8 @@ negativity test, the step-size factor, the relabelling, and
 written twice is the loop itself, vectorised in numpy and scalar here, and how the
 rates are evaluated (the well's numpy methods there, its compiled kernel here).
 Why keep both: the numpy loop serves plugin wells, which have no compiled
-kernel, and the first steps of every run, so that a short step such as the
+kernel, and the first steps of every run (up to 1000, fewer on a large
+lattice: ``stepper.INTERPRETED_WORK``), so that a short step such as the
 paper's training never waits ~1.5-2.5 s for this loop to compile; per step it is
 only ~0.1 ms slower on ~900 cells (0.33 against 0.25 ms, measured on start-up
 runs; ``tests/test_pde.py`` checks that both take the same steps to round-off).
@@ -22,12 +23,18 @@ import numba as nb
 import numpy as np
 
 from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS, control_law
-from ..wells.builtin import kernel_integral, kernel_rate
+from ..wells.builtin import (
+    KERNEL_POWER_LAW,
+    KERNEL_TOP_HAT,
+    kernel_integral,
+    kernel_rate,
+)
 from .kernels import (
     collocation_step,
     corrected_path,
     delta_split,
     edge_masses,
+    fitted_decay,
     negative,
     next_crossing,
     noise_factor,
@@ -98,6 +105,9 @@ def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl, alpha):  # pragma: no co
     return t, h, Y, steps, rejected
 
 
+GAUSS_RESTART = 32  # nodes between exact values of the Gaussian recurrence
+
+
 @nb.njit(cache=True)
 def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell):  # pragma: no cover
     """Rates and normalised P0 at the nodes x0 + i dl + shift (for l0 = 0 the
@@ -118,6 +128,30 @@ def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell):  # pragma: no cover
     if l0 == 0.0:
         delta_split(x0 + shift, dl, n, q)
         return
+    z *= dl
+    for i in range(n):
+        q[i] /= z
+
+
+@nb.njit(cache=True)
+def _post_hop_recurrence(l0, x0, dl, q):  # pragma: no cover - compiled
+    """P0 (l0 > 0) normalised at the nodes x0 + i dl, by the Gaussian's ratio from
+    node to node, exp(-(x dl + dl^2/2)/l0^2), itself multiplied by
+    exp(-dl^2/l0^2) and exact every GAUSS_RESTART nodes: relative error < 1e-13,
+    at a fifth of the cost of an exp per node (the top hat's steps are so cheap
+    that those exps were a third of them)."""
+    n = q.shape[0]
+    c = math.exp(-((dl / l0) ** 2))
+    z = 0.0
+    for s in range(0, n, GAUSS_RESTART):
+        x = x0 + s * dl
+        g = math.exp(-0.5 * (x / l0) ** 2)
+        ratio = math.exp(-(x * dl + 0.5 * dl * dl) / (l0 * l0))
+        for i in range(s, min(s + GAUSS_RESTART, n)):
+            q[i] = g
+            z += g
+            g *= ratio
+            ratio *= c
     z *= dl
     for i in range(n):
         q[i] /= z
@@ -146,9 +180,12 @@ def moving_loop(
     h_prev,
     jumps,
     alpha,
+    fit=True,
 ):  # pragma: no cover - compiled
     """Advance a moving lattice (shear, oscillation or stress hold) to t_end
-    (with noise, alpha > 0, by the extrapolated Euler step).
+    (with noise, alpha > 0, by the extrapolated Euler step). `fit`: under shear
+    across jumps of r, interpolate the yield with its fitted decay factored out
+    (:func:`.kernels.fitted_decay`).
 
     The compiled twin of :meth:`Engine._moving`, for the built-in wells. Returns
     (x0, strain, t, h, steps, rejected, status, rate_prev, h_prev) with status 0 on
@@ -174,9 +211,24 @@ def moving_loop(
     side = 1e-10 * dl * (1.0 if dp[0] > 0 else -1.0) if crossing else 0.0
     scale = l0 if l0 > 0.0 else ly  # the length a stress hold's path is judged by
     cell = alpha > 0.0  # noise: P is a density, its rates are cell averages
+    fitted = fit and crossing and not cell
+    # the built-in wells with jumps (the top hat, the power law at nu = 0) are
+    # constant between them, and the steps end at the jumps: along each node's
+    # path its rate is then its start rate
+    flat = fitted and (
+        wkind == KERNEL_TOP_HAT or (wkind == KERNEL_POWER_LAW and wp[0] == 0.0)
+    )
+    kappa = 0.0
     while t < t_end:
-        _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
+        if flat and l0 > 0.0:
+            for i in range(n):
+                r0[i] = kernel_rate(wkind, wp, ly, x0 + i * dl + side)
+            _post_hop_recurrence(l0, x0 + side, dl, q0)
+        else:
+            _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
         Y0, rate0 = control_law(P, r0, q0, x0, dl)
+        if fitted:
+            kappa = fitted_decay(P, r0, q0, dl)
         hh = min(h, h_max, t_end - t)
         if dkind == KIND_OSCILLATION:
             hh = min(hh, 2.0 * math.pi / (16.0 * dp[1]))
@@ -192,9 +244,20 @@ def moving_loop(
         dh, d1 = path(dkind, dp, t, hh, rate0, slope)
         err = 0.0
         for _ in range(2 if dkind == KIND_STRESS else 1):
-            _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh, cell)
-            _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1, cell)
-            if dkind == KIND_RATE and d1 != 0.0 and not cell:  # exact along lines
+            if flat and l0 > 0.0:  # the rates stay those at the start
+                _post_hop_recurrence(l0, x0 + dh, dl, qh)
+                _post_hop_recurrence(l0, x0 + d1 - side, dl, q1)
+                for i in range(n):
+                    rh[i] = r0[i]
+                    r1[i] = r0[i]
+            else:
+                _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh, cell)
+                _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1, cell)
+            if flat:
+                for i in range(n):
+                    lamh[i] = 0.5 * hh * r0[i]
+                    lam1[i] = hh * r0[i]
+            elif dkind == KIND_RATE and d1 != 0.0 and not cell:  # exact along lines
                 for i in range(n):
                     x = x0 + i * dl
                     lamh[i] = (
@@ -209,7 +272,7 @@ def moving_loop(
                 )
             else:
                 _, _, err = collocation_step(
-                    P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, hh, dl, out
+                    P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, hh, dl, out, kappa
                 )
             if dkind != KIND_STRESS:
                 break

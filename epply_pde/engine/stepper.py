@@ -12,6 +12,7 @@ from ..model import EPPLY
 from .kernels import (
     collocation_step,
     corrected_path,
+    fitted_decay,
     negative,
     next_crossing,
     noise_factor,
@@ -34,7 +35,11 @@ mechanical noise (alpha > 0) every drive takes the extrapolated Euler step
 well and Gaussian rebirth; 1.6-1.9 for HL, whose rebirth at 0 is a kink)."""
 INTERPRETED_STEPS = 1000
 """A moving step runs its first steps in the numpy loop, the rest compiled (see
-:mod:`.loops` for why both exist and what they share)."""
+:mod:`.loops` for why both exist and what they share): at most this many, and
+at most INTERPRETED_WORK node-steps (a large lattice hands over sooner)."""
+INTERPRETED_WORK = 1_000_000
+"""~0.3 s of the numpy loop (0.3 us per node and step), the same order as the
+compilation it saves a short run from; beyond it the compiled loop is faster."""
 
 
 def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
@@ -96,11 +101,16 @@ class Controls:
         rtol: the tolerance on the L1 error of P per step (P has unit mass)
         h_max: the largest step
         h_first: the first trial step
+        fit_yield: under shear across the jumps of r (the top hat, alpha = 0),
+            interpolate the yield rate with its fitted decay factored out
+            (:func:`.kernels.fitted_decay`), so a step runs from one node crossing
+            to the next; False interpolates the yield rate itself (the old way)
     """
 
     rtol: float = 1e-6
     h_max: float = math.inf
     h_first: float = 1e-9
+    fit_yield: bool = True
 
 
 class Engine:
@@ -121,10 +131,11 @@ class Engine:
         self.rejected = 0
         self._rate_prev = None
         self._h_prev = 0.0
-        # True: the compiled loop once `interpreted_steps` steps are done;
+        # True: the compiled loop once `interpreted_steps` steps are done (None:
+        # INTERPRETED_STEPS, or INTERPRETED_WORK node-steps if that comes sooner);
         # False: the numpy reference loop throughout (plugin wells always run it)
         self.compiled = True
-        self.interpreted_steps = INTERPRETED_STEPS
+        self.interpreted_steps = None
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a
@@ -150,8 +161,11 @@ class Engine:
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
         elif self.model.well.kernel_id is not None and self.compiled:
-            if self.steps < self.interpreted_steps:
-                self._moving(lat, t_end, max_steps=self.interpreted_steps)
+            first = self.interpreted_steps
+            if first is None:
+                first = min(INTERPRETED_STEPS, INTERPRETED_WORK // len(lat.P))
+            if self.steps < first:
+                self._moving(lat, t_end, max_steps=first)
             if lat.t < t_end:
                 self._moving_compiled(lat, t_end)
         else:
@@ -166,6 +180,7 @@ class Engine:
             lat.P, lat.x0, lat.anchor, lat.dl, lat.strain, lat.t, t_end, self.h,
             ctl.rtol, ctl.h_max, d.kind, d.params, m.well.kernel_id, m.well.params,
             m.l_y, m.l0, m.modulus, rate_prev, h_prev, self._jumps(lat.dl), m.alpha,
+            ctl.fit_yield,
         )  # fmt: skip
         x0, strain, t, h, steps, rej, status, rate_prev, h_prev = out
         lat.x0, lat.strain, lat.t = x0, strain, t
@@ -219,10 +234,14 @@ class Engine:
         side = 1e-10 * dl * math.copysign(1.0, d.rate) if crossing else 0.0
         alpha = model.alpha
         scale = model.l0 if model.l0 > 0 else model.l_y  # judges a hold's path
+        fitted = ctl.fit_yield and crossing and not alpha
+        kappa = 0.0
         while lat.t < t_end and self.steps < max_steps:
             x = lat.x
             r0, q0 = node_arrays(model, x + side, dl)
             Y0, rate0 = control_law(lat.P, r0, q0, lat.x0, dl)
+            if fitted:
+                kappa = fitted_decay(lat.P, r0, q0, dl)
             h = min(self.h, ctl.h_max, t_end - lat.t)
             if d.kind == KIND_OSCILLATION:
                 h = min(h, 2 * math.pi / (16 * d.omega))
@@ -251,8 +270,9 @@ class Engine:
                     )  # fmt: skip
                 else:
                     _, _, err = collocation_step(
-                        lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out
-                    )
+                        lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out,
+                        kappa,
+                    )  # fmt: skip
                 if d.kind != KIND_STRESS:
                     break
                 # correct the path with the end rate the collocation solution implies
