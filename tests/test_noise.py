@@ -415,7 +415,7 @@ def test_every_protocol_runs_with_noise_and_delta_rebirth():
 def test_engine_keeps_mass_positivity_and_loops_agree():
     """The noise step on a moving lattice: mass to round-off and P >= 0 at every
     step, for Gaussian and delta rebirth; the compiled loop takes the same steps
-    as the numpy loop (both call the same kernels)."""
+    as the numpy loop (both call the same kernels), up to a sliver step."""
     from epply_pde import engine as E
 
     grid = ep.make_grid((-6, 14), 800)
@@ -434,7 +434,11 @@ def test_engine_keeps_mass_positivity_and_loops_agree():
             assert lat.P.min() >= -1e-13 * lat.P.max()
             out.append((lat, eng.steps))
         (a, na), (b, nb) = out
-        assert na == nb and np.max(np.abs(a.P - b.P)) < 1e-11
+        # the loops agree to round-off, not bit for bit (the numpy loop relabels
+        # through Lattice.shift): where a step ends a round-off away from both a
+        # node crossing and the end time, one loop may take a last sliver step
+        # (1.3e-14 of time measured for the top hat here) that the other does not
+        assert abs(na - nb) <= 1 and np.max(np.abs(a.P - b.P)) < 1e-11
 
 
 def test_aging_after_cessation():
