@@ -1,450 +1,27 @@
-"""Exact steady states under constant shear, by the method of characteristics.
+"""Steady states under constant shear, and the rest state: the public entry points.
 
-Under a constant rate :math:`\\dot\\gamma > 0` the stationary distribution solves the
-linear first-order ODE :math:`\\dot\\gamma P' = -rP + P_0 Y` along :math:`\\ell`, whose
-solution is
-
-.. math::
-    P(\\ell) = \\frac{Y}{\\dot\\gamma}\\int_{-\\infty}^{\\ell} P_0(s)\\,
-    e^{-(R(\\ell)-R(s))/\\dot\\gamma}\\,ds, \\qquad R' = r,
-
-with :math:`Y` fixed by :math:`\\int P = 1`. We write :math:`P = YQ` and march
-:math:`Q' = -kQ + f` (:math:`k = r/\\dot\\gamma`, :math:`f = P_0/\\dot\\gamma`) across
-panels, accumulating :math:`M_0 = \\int Q` and :math:`M_1 = \\int \\ell Q`; then
-:math:`Y = 1/M_0` and :math:`\\sigma = G M_1/M_0`. Each panel is one of two kinds:
-
-* *resolved* (``R``): the decay over the panel is at most ``KAPPA`` e-folds, so the
-  exact integrals are smooth and Gauss-Legendre quadrature applies;
-* *slow manifold* (``S``): the decay length :math:`1/k` is much shorter than the
-  scale :math:`L` on which :math:`P_0/r` varies. There the solution is the slow
-  manifold :math:`Q_s = \\sum_n (-D)^n (P_0/r)`, :math:`D = k^{-1} d/d\\ell`, plus the
-  exact homogeneous transient :math:`(Q(a) - Q_s(a))e^{-(K(\\ell) - K(a))}`; the series
-  is summed by Chebyshev differentiation on the panel.
-
-All exponentials have non-positive arguments, so the method neither overflows nor
-underflows harmfully at :math:`\\dot\\gamma = 10^{-6}` or :math:`10^4`. Negative rates
-follow by mirror symmetry. The cost is a few hundred panels whatever the rate.
+Without noise the steady state is exact by the method of characteristics
+(:mod:`epply_pde.characteristics`); a flow curve at a loose tolerance uses the
+compiled march of :mod:`epply_pde.steady_kernels`, whose cost falls as the
+tolerance loosens. With mechanical noise (alpha > 0) or delta rebirth (l0 = 0) the
+solvers of :mod:`epply_pde.noise.steady` serve both.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
-import numba as nb
 import numpy as np
 from pde import CartesianGrid, ScalarField
 
+from .characteristics import SteadyState, check_rate, panel_steady_state
 from .model import EPPLY
+from .noise import steady as noisy
+from .steady_kernels import march_moments
 
-STIFF = 100.0  # k * L above which the slow-manifold series is used
-SLOW_DECAY = 100.0  # least decay across a slow-manifold panel (series stays stable)
-RATIO = 1.5  # largest rate ratio across a panel (unless it barely decays)
-SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond this * l0
-TAIL_DECAY = 50.0  # e-folds of decay beyond the source that the march covers
-# Gauss-Legendre orders of the resolved panels, and the relative error each is
-# trusted to: the worst stress errors measured over power-law, top-hat and smoothed
-# wells, gdot 1e-5..1e3, were 3e-15 (8 points), 8e-12 (6) and 2.8e-8 (5), except the
-# smoothed well of width 0.05 at gdot = 1e-3, 4.9e-10 with 6 points
-GL_ORDERS = {8: 1e-14, 6: 1e-11, 5: 3e-8}
-# the largest decay (e-folds) across a resolved panel, for each order. Where r is
-# constant (the top hat beyond its edge) only this limits a panel, and the
-# high-rate stress sits in that exponential tail: n-point Gauss-Legendre integrates
-# exp(-x) over kappa e-folds to a relative ~kappa^(2n+1) (n!)^4 / ((2n+1) (2n)!^3),
-# so 6 and 5 points need kappa <= 2 and 2.5 (4 and 6 once gave 2e-8 and 6e-5)
-KAPPA = {8: 2.0, 6: 2.0, 5: 2.5}
-N_CHEB = 16
-MAX_SERIES = 14
+__all__ = ["SteadyState", "flow_curve", "make_grid", "rest_state", "steady_state"]
 
-
-def _gauss(n):
-    u, w = np.polynomial.legendre.leggauss(n)
-    return 0.5 * (u + 1.0), 0.5 * w
-
-
-_GL = {n: _gauss(n) for n in GL_ORDERS}
-
-
-def _gl_order(rtol: float) -> int:
-    """The cheapest rule whose measured error is below `rtol`."""
-    for n in sorted(GL_ORDERS):
-        if GL_ORDERS[n] <= rtol:
-            return n
-    return max(GL_ORDERS)
-
-
-def _chebyshev(n: int):
-    """Chebyshev-Lobatto points on [0, 1] (increasing), the differentiation matrix,
-    Clenshaw-Curtis weights and barycentric weights."""
-    j = np.arange(n)
-    t = np.cos(np.pi * j / (n - 1))[::-1]  # increasing on [-1, 1]
-    c = np.where((j == 0) | (j == n - 1), 2.0, 1.0) * (-1.0) ** j
-    c = c[::-1] if n % 2 == 0 else c
-    dx = t[:, None] - t[None, :]
-    d = np.outer(c, 1 / c) / (dx + np.eye(n))
-    d -= np.diag(d.sum(axis=1))
-    # Clenshaw-Curtis weights on [-1, 1] for the increasing points
-    theta = np.pi * j / (n - 1)
-    w = np.zeros(n)
-    for k in range(n):
-        s = 0.0
-        for m in range(1, (n - 1) // 2 + 1):
-            b = 1.0 if 2 * m == n - 1 else 2.0
-            s += b / (4 * m * m - 1) * math.cos(2 * m * theta[k])
-        ck = 1.0 if k in (0, n - 1) else 2.0
-        w[k] = ck / (n - 1) * (1 - s)
-    w = w[::-1]
-    bary = np.where((j == 0) | (j == n - 1), 0.5, 1.0) * (-1.0) ** j
-    return 0.5 * (t + 1), 2.0 * d, 0.5 * w, bary
-
-
-_CH_U, _CH_D, _CH_W, _CH_BARY = _chebyshev(N_CHEB)
-
-
-@dataclasses.dataclass(frozen=True)
-class SteadyState:
-    """The exact steady state at one shear rate.
-
-    Attributes:
-        shear_rate (float): the imposed rate
-        stress (float): the continuum stress :math:`G\\int\\ell P` (not a grid sum)
-        yield_rate (float): the continuum :math:`Y = \\int r P`
-        field (ScalarField | None): P on the requested grid, normalised on the grid
-        mass_defect (float): :math:`|1 - \\sum_i P(\\ell_i)\\Delta\\ell|` before the
-            normalisation: the quadrature error of the grid plus any mass beyond it
-            (0 without a grid). Values above ~1e-6 mean the grid is too short or too
-            coarse for the rate.
-    """
-
-    shear_rate: float
-    stress: float
-    yield_rate: float
-    field: ScalarField | None = None
-    mass_defect: float = 0.0
-
-
-# --------------------------------------------------------------------------- panels
-
-
-def _split(edges, pieces):
-    """Split panel k of `edges` into pieces[k] equal parts."""
-    pieces = np.maximum(pieces.astype(int), 1)
-    a, b = edges[:-1], edges[1:]
-    start = np.repeat(a, pieces)
-    width = np.repeat((b - a) / pieces, pieces)
-    offset = np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)
-    return np.append(start + offset * width, edges[-1])
-
-
-def _split_panels(a, b, pieces):
-    """Split panel k = [a_k, b_k] into pieces[k] equal parts; return the new (a, b)."""
-    pieces = np.maximum(pieces.astype(int), 1)
-    width = np.repeat((b - a) / pieces, pieces)
-    offset = np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)
-    start = np.repeat(a, pieces) + offset * width
-    end = start + width
-    last = np.cumsum(pieces) - 1
-    end[last] = b  # exactly, so that neighbours share their edges
-    return start, end
-
-
-def _refine_geometric(edges, points, levels=12):
-    """Add edges that approach each kink in `points` geometrically."""
-    extra = []
-    for p in points:
-        gaps = np.abs(edges - p)
-        gaps = gaps[gaps > 0]
-        if gaps.size == 0:
-            continue
-        near = gaps.min()
-        extra.extend(p + s * near * 0.5**k for k in range(1, levels) for s in (-1, 1))
-    return np.unique(np.concatenate([edges, extra]))
-
-
-class _Problem:
-    """The ODE Q' = -k Q + f of one rate, with the helpers the panels need."""
-
-    def __init__(self, model: EPPLY, shear_rate: float, kappa: float = 2.0):
-        self.model = model
-        self.kappa = kappa
-        self.g = float(shear_rate)
-        self.l0 = model.l0
-        self.src = SOURCE_TAIL * model.l0
-
-    def k(self, l):
-        return self.model.rate(l) / self.g
-
-    def dK(self, a, b):
-        """Decay (e-folds) from a to b."""
-        return self.model.rate_integral(a, b) / self.g
-
-    def f(self, l):
-        return self.model.post_hop(l) / self.g
-
-    def scale(self, l, r):
-        """The length on which P0/r varies (smaller of the two scales)."""
-        dr = np.abs(self.model.rate_derivative(l))
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            lr = np.where(dr > 0, r / dr, np.inf)
-        # P0 only matters where it is not negligible
-        lp = np.where(
-            np.abs(l) < self.src, self.l0**2 / np.maximum(np.abs(l), self.l0), np.inf
-        )
-        return np.minimum(lr, lp)
-
-    def end(self) -> float:
-        """Where the march can stop: TAIL_DECAY e-folds beyond the source."""
-        start = max(self.src, 1.5 * self.model.l_y)
-        width = max(self.model.l_y, self.src)
-        for _ in range(200):
-            if self.dK(start, start + width) >= TAIL_DECAY:
-                break
-            width *= 2.0
-        return start + width
-
-    def panels(self):
-        """Return panel edges and a boolean 'slow manifold' flag per panel."""
-        ly = self.model.l_y
-        lo, hi = -self.src, self.end()
-        kinks = [ly * p for p in self.model.well.breakpoints if lo < ly * p < hi]
-        h_src = min(0.5 * self.l0, 0.25 * ly)
-        n0 = max(4, int(math.ceil((self.src - lo) / h_src)))
-        edges = np.unique(
-            np.concatenate(
-                [np.linspace(lo, self.src, n0 + 1), kinks, [0.0, hi], [self.src]]
-            )
-        )
-        edges = edges[(edges >= lo) & (edges <= hi)]
-        edges = _refine_geometric(edges, kinks)
-        # refine panel by panel: a panel that needs no split is final, so each round
-        # only evaluates the panels the previous one created
-        a, b = edges[:-1], edges[1:]
-        done_a, done_b, done_slow = [], [], []
-        for _ in range(80):
-            width = b - a
-            # the rate and its scale at the ends and the middle, in one batch
-            pts = np.stack([a, 0.5 * (a + b), b])
-            rs = self.model.rate(pts)
-            rmin, rmax = rs.min(axis=0), rs.max(axis=0)
-            dk = self.dK(a, b)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ratio = np.where(rmin > 0, rmax / rmin, np.inf)
-            sc = self.scale(pts, rs).min(axis=0)
-            with np.errstate(invalid="ignore", over="ignore"):
-                stiff = (rmin / self.g * sc >= STIFF) & (dk >= SLOW_DECAY)
-            smooth = ratio <= RATIO
-            slow = stiff & smooth & (width <= 2.0 * sc)
-            bumpy = ~smooth & (dk > 1e-3)
-            in_src = (b > -self.src) & (a < self.src)
-            with np.errstate(invalid="ignore"):
-                need = np.ceil(np.minimum(dk / self.kappa, 1e6))
-            need = np.where(in_src, np.maximum(need, np.ceil(width / h_src)), need)
-            pieces = np.where(slow, 1, need)
-            # smooth the rate first, then shrink slow panels to their scale
-            pieces = np.where(bumpy | (stiff & smooth & ~slow), 2, pieces)
-            pieces = np.where(width < 1e-13 * max(1.0, abs(hi)), 1, pieces)
-            final = pieces == 1
-            done_a.append(a[final])
-            done_b.append(b[final])
-            done_slow.append(slow[final])
-            if np.all(final):
-                break
-            a, b = _split_panels(a[~final], b[~final], pieces[~final])
-        a, b, slow = (np.concatenate(v) for v in (done_a, done_b, done_slow))
-        order = np.argsort(a)
-        return np.append(a[order], b[order][-1]), slow[order]
-
-
-# ---------------------------------------------------------------- panel quantities
-
-
-def _resolved(prob: _Problem, a, b, gl):
-    """Panel terms (E, J, H0, H1, I0, I1) of resolved panels by Gauss-Legendre."""
-    gl_u, gl_w = gl
-    width = (b - a)[:, None]
-    s = a[:, None] + width * gl_u  # (P, m)
-    w = width * gl_w
-    ks = prob.dK(a[:, None], s)  # decay from a to s_j
-    kb = prob.dK(a, b)
-    fs = prob.f(s)
-    e_s = np.exp(-ks)
-    J = np.sum(w * np.exp(-(kb[:, None] - ks)) * fs, axis=1)
-    H0 = np.sum(w * e_s, axis=1)
-    H1 = np.sum(w * s * e_s, axis=1)
-    # J at the nodes: inner rule on [a, s_j]
-    inner_w = (s - a[:, None])[:, :, None] * gl_w  # (P, m, m)
-    inner_s = a[:, None, None] + (s - a[:, None])[:, :, None] * gl_u
-    inner_k = prob.dK(a[:, None, None], inner_s)
-    Js = np.sum(inner_w * np.exp(-(ks[:, :, None] - inner_k)) * prob.f(inner_s), axis=2)
-    I0 = np.sum(w * Js, axis=1)
-    I1 = np.sum(w * s * Js, axis=1)
-    return np.exp(-kb), J, H0, H1, I0, I1
-
-
-def _slow(prob: _Problem, a, b):
-    """Panel terms and Chebyshev values of Q_s on slow-manifold panels."""
-    width = (b - a)[:, None]
-    s = a[:, None] + width * _CH_U  # (P, n), s[:, 0] = a, s[:, -1] = b
-    r = prob.model.rate(s)
-    inv_k = prob.g / r
-    deriv = _CH_D[None, :, :] / width[:, :, None]  # d/ds on each panel
-
-    def T(x):  # T x = (1/k) dx/ds, batched over panels
-        return inv_k * np.einsum("pij,pj->pi", deriv, x)
-
-    g0 = prob.model.post_hop(s) / r  # f/k = P0/r
-    Qs = g0.copy()
-    term = g0
-    sign = -1.0
-    for _ in range(MAX_SERIES):
-        term = T(term)
-        Qs += sign * term
-        sign = -sign
-        if np.all(np.abs(term) <= 1e-16 * (np.abs(Qs) + 1e-300)):
-            break
-
-    def boundary_series(start):
-        total = start.copy()
-        term = start
-        for _ in range(MAX_SERIES):
-            term = T(term)
-            total += term
-            if np.all(np.abs(term) <= 1e-16 * (np.abs(total) + 1e-300)):
-                break
-        return total
-
-    C = boundary_series(inv_k.copy())  # sum_n c_n, c_0 = 1/k
-    Dm = boundary_series(s * inv_k)  # sum_n d_n, d_0 = s/k
-    kb = prob.dK(a, b)
-    E = np.exp(-kb)
-    H0 = C[:, 0] - C[:, -1] * E
-    H1 = Dm[:, 0] - Dm[:, -1] * E
-    w = width * _CH_W
-    IQ0 = np.sum(w * Qs, axis=1)
-    IQ1 = np.sum(w * s * Qs, axis=1)
-    J = Qs[:, -1] - Qs[:, 0] * E
-    I0 = IQ0 - Qs[:, 0] * H0
-    I1 = IQ1 - Qs[:, 0] * H1
-    return E, J, H0, H1, I0, I1, Qs
-
-
-@nb.njit(cache=True)
-def _march(E, J, H0, H1, I0, I1):  # pragma: no cover - compiled
-    """Run the panel recurrence; return Q at each panel start, M0 and M1."""
-    n = E.shape[0]
-    q_start = np.empty(n + 1)
-    q = 0.0
-    m0 = 0.0
-    m1 = 0.0
-    for p in range(n):
-        q_start[p] = q
-        m0 += q * H0[p] + I0[p]
-        m1 += q * H1[p] + I1[p]
-        q = E[p] * q + J[p]
-    q_start[n] = q
-    return q_start, m0, m1
-
-
-# --------------------------------------------------------------------------- solver
-
-
-class _Solution:
-    """The marched solution of one rate, able to evaluate Q anywhere."""
-
-    def __init__(self, model: EPPLY, shear_rate: float, rtol: float = 1e-14):
-        order = _gl_order(rtol)
-        self.gl = _GL[order]
-        prob = _Problem(model, shear_rate, KAPPA[order])
-        edges, slow = prob.panels()
-        a, b = edges[:-1], edges[1:]
-        E = np.empty(len(a))
-        J, H0, H1, I0, I1 = (np.empty(len(a)) for _ in range(5))
-        Qs = np.zeros((len(a), N_CHEB))
-        res = ~slow
-        if np.any(res):
-            E[res], J[res], H0[res], H1[res], I0[res], I1[res] = _resolved(
-                prob, a[res], b[res], self.gl
-            )
-        if np.any(slow):
-            out = _slow(prob, a[slow], b[slow])
-            E[slow], J[slow], H0[slow], H1[slow], I0[slow], I1[slow] = out[:6]
-            Qs[slow] = out[6]
-        q_start, m0, m1 = _march(E, J, H0, H1, I0, I1)
-        self.prob, self.edges, self.slow, self.Qs = prob, edges, slow, Qs
-        self.q_start = q_start
-        self.m0, self.m1 = m0, m1
-
-    @property
-    def yield_rate(self) -> float:
-        return 1.0 / self.m0
-
-    @property
-    def stress(self) -> float:
-        return self.prob.model.modulus * self.m1 / self.m0
-
-    def q(self, x):
-        """Return Q at the sorted points `x`."""
-        x = np.asarray(x, float)
-        prob, edges = self.prob, self.edges
-        out = np.zeros_like(x)
-        idx = np.searchsorted(edges, x, side="right") - 1
-        inside = (idx >= 0) & (idx < len(edges) - 1)
-        beyond = idx >= len(edges) - 1
-        if np.any(beyond):
-            last = edges[-1]
-            out[beyond] = self.q_start[-1] * np.exp(-prob.dK(last, x[beyond]))
-        ii = np.nonzero(inside)[0]
-        if ii.size == 0:
-            return out
-        p = idx[ii]
-        xa = edges[p]
-        qa = self.q_start[p]
-        slow = self.slow[p]
-        # resolved panels: Gauss-Legendre on [a, x]
-        rs = ii[~slow]
-        if rs.size:
-            pa, xr = xa[~slow], x[rs]
-            gl_u, gl_w = self.gl
-            width = (xr - pa)[:, None]
-            s = pa[:, None] + width * gl_u
-            kx = prob.dK(pa, xr)
-            ks = prob.dK(pa[:, None], s)
-            part = np.sum(width * gl_w * np.exp(-(kx[:, None] - ks)) * prob.f(s), 1)
-            out[rs] = qa[~slow] * np.exp(-kx) + part
-        ss = ii[slow]
-        if ss.size:
-            pp = p[slow]
-            pa, pb = edges[pp], edges[pp + 1]
-            u = (x[ss] - pa) / (pb - pa)
-            qs = self.Qs[pp]
-            val = _barycentric(u, qs)
-            trans = (qa[slow] - qs[:, 0]) * np.exp(-prob.dK(pa, x[ss]))
-            out[ss] = val + trans
-        return out
-
-
-def _barycentric(u, values):
-    """Evaluate the Chebyshev interpolant of each row of `values` at u (one per row)."""
-    diff = u[:, None] - _CH_U[None, :]
-    exact = np.isclose(diff, 0.0, atol=1e-15)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        wts = _CH_BARY / diff
-        res = np.sum(wts * values, axis=1) / np.sum(wts, axis=1)
-    hit = exact.any(axis=1)
-    if np.any(hit):
-        res[hit] = values[hit][exact[hit]]
-    return res
-
-
-def _check_rate(shear_rate) -> float:
-    g = float(shear_rate)
-    if not math.isfinite(g):
-        msg = f"shear_rate={shear_rate!r} is not finite; give a finite rate"
-        raise ValueError(msg)
-    if g == 0:
-        msg = "shear_rate=0 has no sheared steady state; use rest_state() for gdot=0"
-        raise ValueError(msg)
-    return g
+METHODS = ("auto", "march", "panels")
 
 
 def steady_state(
@@ -454,54 +31,60 @@ def steady_state(
 
     Args:
         model: the material
-        shear_rate: the imposed rate (either sign, not zero)
+        shear_rate: the imposed rate (either sign, not zero; |rate| within
+            :data:`epply_pde.characteristics.RATE_RANGE`)
         grid: an optional 1D :class:`~pde.CartesianGrid`; P is then sampled at its
             cells and normalised on them
         rtol: the relative accuracy asked for; it picks the quadrature order (see
-            :data:`GL_ORDERS`: round-off by default, 1e-11 and 1e-8 are faster)
+            :data:`epply_pde.characteristics.GL_ORDERS`: round-off by default, 1e-11
+            and 1e-8 are faster)
 
     Returns:
         :class:`SteadyState` with the continuum stress and yield rate, and P on the
         grid if one was given.
     """
     if model.alpha > 0 or model.l0 == 0:  # mechanical noise or delta rebirth
-        from .noise.steady import steady_state as noisy
+        return noisy.steady_state(model, shear_rate, grid, rtol=rtol)
+    return panel_steady_state(model, check_rate(shear_rate), grid, rtol=rtol)
 
-        return noisy(model, shear_rate, grid, rtol=rtol)
-    g = _check_rate(shear_rate)
-    model.check_rates()  # a plugin well's rate, before the march uses it
-    sign = 1.0 if g > 0 else -1.0
-    if not model.well.symmetric and g < 0:
-        msg = "negative rates need a symmetric well (mirror symmetry is used)"
-        raise NotImplementedError(msg)
-    sol = _Solution(model, abs(g), rtol)
-    Y, sigma = sol.yield_rate, sign * sol.stress
-    if grid is None:
-        return SteadyState(g, sigma, Y)
-    x = grid.cell_coords[:, 0]
-    dl = grid.discretization[0]
-    q = sol.q(sign * x) if sign > 0 else sol.q(sign * x[::-1])[::-1]
-    # the exact P is positive; interpolation on slow-manifold panels can leave
-    # round-off negatives (~1e-28) in the far tails
-    p = np.maximum(Y * q, 0.0)
-    mass = p.sum() * dl
-    if not mass > 0:
-        msg = f"the grid {grid} does not cover the steady state at shear rate {g:g}"
+
+def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.ndarray:
+    """Return the steady stress at each rate, exact to `rtol`.
+
+    Args:
+        model: the material
+        shear_rates: the rates (either sign, not zero)
+        rtol: the relative accuracy asked for; the cost falls as it loosens (the
+            march: ~0.1 ms a rate at 1e-6, ~0.3 ms at 1e-12, for a power-law well)
+        method: "auto" (the march where it applies, else the panels), "march"
+            (the compiled one-pass march, :mod:`epply_pde.steady_kernels`; built-in
+            wells without noise) or "panels" (:mod:`epply_pde.characteristics`,
+            ~2 ms a rate whatever `rtol`)
+    """
+    if method not in METHODS:
+        msg = f"method={method!r} is not known; choose one of {', '.join(METHODS)}"
         raise ValueError(msg)
-    field = ScalarField(grid, p / mass, label="P")
-    return SteadyState(g, sigma, Y, field, mass_defect=abs(1.0 - mass))
-
-
-def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7) -> np.ndarray:
-    """Return the steady stress at each rate, exact to `rtol` (about 2 ms per rate;
-    pass a smaller `rtol`, down to round-off, for more digits at up to twice the
-    cost)."""
     if model.alpha > 0 or model.l0 == 0:  # mechanical noise or delta rebirth
-        from .noise.steady import flow_curve as noisy
-
-        return noisy(model, shear_rates, rtol=rtol)
+        return noisy.flow_curve(model, shear_rates, rtol=rtol)
     rates = np.atleast_1d(np.asarray(shear_rates, float))
-    return np.array([steady_state(model, g, rtol=rtol).stress for g in rates])
+    gs = np.array([check_rate(g) for g in rates.ravel()])
+    out = np.full(gs.size, np.nan)
+    todo = np.ones(gs.size, bool)
+    march = method != "panels" and model.well.kernel_id is not None
+    if method == "march" and not march:
+        msg = (
+            f"method='march' needs a built-in (compiled) well; well "
+            f"{model.well.name!r} has none: use method='auto' or 'panels'"
+        )
+        raise ValueError(msg)
+    if march and (model.well.symmetric or np.all(gs > 0)):
+        m0, m1, panels = march_moments(model, np.abs(gs), rtol)
+        ok = panels > 0
+        out[ok] = np.sign(gs[ok]) * model.modulus * m1[ok] / m0[ok]
+        todo = ~ok
+    for i in np.nonzero(todo)[0]:  # plugin wells, and rates too stiff to march
+        out[i] = panel_steady_state(model, gs[i], rtol=rtol).stress
+    return out.reshape(rates.shape)
 
 
 def rest_state(model: EPPLY, grid: CartesianGrid) -> ScalarField:

@@ -49,7 +49,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ..model import EPPLY
-from ..steady import SteadyState
+from ..characteristics import SteadyState, check_rate, panel_steady_state
 from ..wells.builtin import PowerLaw, TopHat
 from . import bvp, exact
 
@@ -260,9 +260,7 @@ class _Steady:
         model = self.model
         if model.l0 == 0:
             return _Advected(self.rate, self.g, self.rtol).moments()
-        from .. import steady as base
-
-        s = base.steady_state(model.replace(alpha=0.0), self.g, rtol=self.rtol)
+        s = panel_steady_state(model.replace(alpha=0.0), self.g, rtol=self.rtol)
         m0 = 1.0 / s.yield_rate
         return m0, s.stress / model.modulus * m0, 1.0
 
@@ -295,21 +293,10 @@ class _Steady:
         return self.yield_rate * self._q(self.sign * np.asarray(x, float))
 
 
-def _check_rate(shear_rate) -> float:
-    g = float(shear_rate)
-    if not math.isfinite(g):
-        msg = f"shear_rate={shear_rate!r} is not finite; give a finite rate"
-        raise ValueError(msg)
-    if g == 0:
-        msg = "shear_rate=0 has no sheared steady state; use rest_state() for gdot=0"
-        raise ValueError(msg)
-    return g
-
-
 def steady_state(model: EPPLY, shear_rate, grid=None, *, rtol=1e-14) -> SteadyState:
     """The steady state of a model with noise (alpha > 0) or delta rebirth (l0 = 0);
     the arguments and the result are those of :func:`~epply_pde.steady_state`."""
-    g = _check_rate(shear_rate)
+    g = check_rate(shear_rate)
     st = _Steady(model, g, rtol)
     return _result(st, g, grid)
 
@@ -337,7 +324,7 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7) -> np.ndarray:
     seen: list[tuple[float, float]] = []  # (ln |gdot|, ln D)
     slope = 1.0
     for i, g in enumerate(rates):
-        g = _check_rate(g)
+        g = check_rate(g)
         guess = None
         if model.alpha > 0 and seen:
             lg = math.log(abs(g))
