@@ -466,17 +466,21 @@ def panel_steady_state(
 
 
 # the range of |gdot| (model units) the steady state computes correctly, and tests
-# (tests/test_ranges.py against the low- and high-rate limits)
-RATE_RANGE = (1e-9, 1e12)
+# (tests/test_ranges.py against the low- and high-rate limits). Below REL_MIN r(0)
+# the stress is an odd part ~gdot/r(0) of a symmetric state, and round-off in it
+# grows as r(0)/gdot (1e-8 r(0): ~1e-8 relative, measured)
+RATE_RANGE = (1e-15, 1e12)
+REL_MIN = 1e-8
 _RATE_FIX = (
     "for gdot -> 0 use rest_state(), rheology.zero_shear_viscosity (eps > 0) or "
     "analytic.yield_stress (eps = 0); for gdot -> infinity the high-rate law"
 )
 
 
-def check_rate(shear_rate) -> float:
+def check_rate(shear_rate, model: EPPLY | None = None) -> float:
     """Return the rate as a float, or raise a ValueError that names the value, the
-    range of |gdot| computed correctly (:data:`RATE_RANGE`) and the fix."""
+    range of |gdot| computed correctly (:data:`RATE_RANGE`, and at least
+    :data:`REL_MIN` times the rate r(0) at the centre of the well) and the fix."""
     g = float(shear_rate)
     if not math.isfinite(g):
         msg = f"shear_rate={shear_rate!r} is not finite; give a finite rate"
@@ -485,11 +489,17 @@ def check_rate(shear_rate) -> float:
         msg = "shear_rate=0 has no sheared steady state; use rest_state() for gdot=0"
         raise ValueError(msg)
     lo, hi = RATE_RANGE
+    why = ""
+    if model is not None:
+        r0 = float(model.rate(np.zeros(1))[0])
+        if REL_MIN * r0 > lo:
+            lo = REL_MIN * r0
+            why = f" ({REL_MIN:g} times the rate r(0) = {r0:g} inside the well)"
     if not lo <= abs(g) <= hi:
         msg = (
             f"shear_rate={g:g} is out of range; |shear_rate| must be in "
-            f"[{lo:g}, {hi:g}] (model units), where the steady state is computed "
-            f"correctly; {_RATE_FIX}"
+            f"[{lo:g}, {hi:g}]{why} (model units), where the steady state is "
+            f"computed correctly; {_RATE_FIX}"
         )
         raise ValueError(msg)
     return g

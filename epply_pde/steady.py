@@ -17,11 +17,12 @@ from pde import CartesianGrid, ScalarField
 from .characteristics import SteadyState, check_rate, panel_steady_state
 from .model import EPPLY
 from .noise import steady as noisy
-from .steady_kernels import march_moments
+from .steady_kernels import MARCH_RTOL_MIN, march_moments
 
 __all__ = ["SteadyState", "flow_curve", "make_grid", "rest_state", "steady_state"]
 
 METHODS = ("auto", "march", "panels")
+SMALL_STRESS = 1e-3  # |sigma|/(G l_y) below which the march hands a rate over
 
 
 def steady_state(
@@ -45,7 +46,7 @@ def steady_state(
     """
     if model.alpha > 0 or model.l0 == 0:  # mechanical noise or delta rebirth
         return noisy.steady_state(model, shear_rate, grid, rtol=rtol)
-    return panel_steady_state(model, check_rate(shear_rate), grid, rtol=rtol)
+    return panel_steady_state(model, check_rate(shear_rate, model), grid, rtol=rtol)
 
 
 def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.ndarray:
@@ -55,8 +56,9 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         model: the material
         shear_rates: the rates (either sign, not zero)
         rtol: the relative accuracy asked for; the cost falls as it loosens (the
-            march: ~0.1 ms a rate at 1e-6, ~0.3 ms at 1e-12, for a power-law well)
-        method: "auto" (the march where it applies, else the panels), "march"
+            march: ~0.1 ms a rate at 1e-6, ~0.5 ms at 1e-8, for a power-law well)
+        method: "auto" (the march for a built-in well at rtol >= 1e-8, else the
+            panels), "march"
             (the compiled one-pass march, :mod:`epply_pde.steady_kernels`; built-in
             wells without noise) or "panels" (:mod:`epply_pde.characteristics`,
             ~2 ms a rate whatever `rtol`)
@@ -67,11 +69,13 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
     if model.alpha > 0 or model.l0 == 0:  # mechanical noise or delta rebirth
         return noisy.flow_curve(model, shear_rates, rtol=rtol)
     rates = np.atleast_1d(np.asarray(shear_rates, float))
-    gs = np.array([check_rate(g) for g in rates.ravel()])
+    gs = np.array([check_rate(g, model) for g in rates.ravel()])
     out = np.full(gs.size, np.nan)
     todo = np.ones(gs.size, bool)
-    march = method != "panels" and model.well.kernel_id is not None
-    if method == "march" and not march:
+    compiled = model.well.kernel_id is not None
+    march = method == "march" or (method == "auto" and rtol >= MARCH_RTOL_MIN)
+    march = march and compiled
+    if method == "march" and not compiled:
         msg = (
             f"method='march' needs a built-in (compiled) well; well "
             f"{model.well.name!r} has none: use method='auto' or 'panels'"
@@ -79,7 +83,9 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         raise ValueError(msg)
     if march and (model.well.symmetric or np.all(gs > 0)):
         m0, m1, panels = march_moments(model, np.abs(gs), rtol)
-        ok = panels > 0
+        # the march's error is absolute, ~rtol l_y: where the stress is a small odd
+        # part (eps > 0 at low rates) the panels serve it to relative accuracy
+        ok = (panels > 0) & (np.abs(m1) >= SMALL_STRESS * model.l_y * np.abs(m0))
         out[ok] = np.sign(gs[ok]) * model.modulus * m1[ok] / m0[ok]
         todo = ~ok
     for i in np.nonzero(todo)[0]:  # plugin wells, and rates too stiff to march

@@ -52,25 +52,33 @@ class Settings:
     tail: float  # e-folds of decay beyond the source that the march covers
     cheb: int  # Chebyshev-Lobatto nodes of a slow-manifold panel
     slow: float  # least decay (e-folds) across a slow-manifold panel
+    slow_ratio: float = 1.5  # largest rate ratio across a slow-manifold panel
 
 
-# (largest rtol, settings), tightest first; chosen by the measured error curve
+# (the worst relative stress error measured, settings), tightest first: over power
+# law (nu 1.3, 2, 5; eps 0, 1e-3, 0.01), top hat (eps 0, 0.02) and smoothed (width
+# 0.05, 0.3) wells, 1e-6 <= gdot <= 1e4, against the panels at rtol 1e-14
 _TABLE = (
-    (1e-11, Settings(10, 2.0, 1.3, 1e-13, 0.25, 7.6, 40.0, 16, 150.0)),
-    (1e-9, Settings(8, 2.5, 1.5, 1e-11, 0.35, 7.0, 34.0, 14, 120.0)),
-    (1e-7, Settings(7, 3.0, 1.7, 1e-9, 0.5, 6.4, 29.0, 12, 100.0)),
-    (1e-5, Settings(6, 3.5, 2.0, 1e-7, 0.7, 5.6, 24.0, 10, 80.0)),
-    (1e-3, Settings(5, 4.0, 2.5, 1e-5, 1.0, 4.8, 18.0, 8, 60.0)),
-    (math.inf, Settings(4, 4.0, 3.0, 1e-3, 1.2, 4.0, 12.0, 8, 50.0)),
+    (3e-11, Settings(10, 2.0, 1.3, 1e-13, 0.25, 7.6, 40.0, 16, 150.0, 1.5)),
+    (1.6e-9, Settings(12, 4.0, 2.5, 1e-13, 0.35, 7.6, 40.0, 16, 100.0, 1.5)),
+    (4.6e-8, Settings(10, 6.0, 6.0, 1e-7, 0.7, 5.6, 24.0, 12, 40.0, 2.5)),
+    (5.6e-7, Settings(8, 5.0, 6.0, 1e-6, 1.0, 5.6, 20.0, 10, 40.0, 2.5)),
+    (7.6e-5, Settings(7, 4.0, 8.0, 1e-5, 1.2, 5.0, 18.0, 8, 30.0, 3.0)),
 )
+# the margin between a row's measured error and the rtol it serves
+MARGIN = 10.0
+# below this rtol the panels (exact to round-off) are the default
+MARCH_RTOL_MIN = 1e-8
 
 
 def settings(rtol: float) -> Settings:
-    """The cheapest settings trusted to `rtol` (the tightest below 1e-11)."""
-    for top, s in _TABLE:
-        if rtol <= top:
-            return s
-    return _TABLE[-1][1]
+    """The cheapest settings whose measured error, times :data:`MARGIN`, is within
+    `rtol` (the tightest if none is)."""
+    best = _TABLE[0][1]
+    for err, s in _TABLE:
+        if err * MARGIN <= rtol:
+            best = s
+    return best
 
 
 def _rules(m: int):
@@ -133,7 +141,7 @@ def _series(T, start, out, tmp):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, flat,
-              h_src, src, tail, slow):  # fmt: skip  # pragma: no cover - compiled
+              h_src, src, tail, slow, slow_ratio):  # fmt: skip  # pragma: no cover
     """March one rate g > 0; return (M0, M1, panels), panels = -1 if too stiff."""
     m = u.shape[0]
     nc = cu.shape[0]
@@ -158,6 +166,9 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
     while True:
         # a slow-manifold panel first: as long as P0/r is smooth on it (P0 on
         # its scale l0^2/|l|, r by its ratio), if it decays at least `slow`
+        # P0 is cut at +-src on both sides alike: an uneven cut would put an
+        # odd error in M1 that swamps the stress at low rates
+        src_on = norm if a < src else 0.0
         ra = kernel_rate(kind, p, ly, a + 1e-9 * max(1.0, abs(a)))
         done = False
         if ra * inv_g * l0 >= slow:
@@ -168,11 +179,11 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
                 rb = kernel_rate(kind, p, ly, bs - 0.01 * (bs - a))
                 lo = min(ra, min(rm, rb))
                 hi = max(ra, max(rm, rb))
-                if hi <= 1.5 * lo:
+                if hi <= slow_ratio * lo:
                     break
                 bs = a + 0.5 * (bs - a)
             dk = kernel_integral(kind, p, ly, a, bs) * inv_g
-            if dk >= slow and hi <= 1.5 * lo:
+            if dk >= slow and hi <= slow_ratio * lo:
                 hs = bs - a
                 for i in range(nc):
                     cs[i] = a + hs * cu[i]
@@ -181,7 +192,7 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
                     r = kernel_rate(kind, p, ly, a + hs * ui)
                     ik[i] = g / r
                     z = cs[i] / l0
-                    g0[i] = math.exp(-0.5 * z * z) * norm * ik[i]
+                    g0[i] = math.exp(-0.5 * z * z) * src_on * ik[i]
                 for i in range(nc):
                     for j in range(nc):
                         T[i, j] = ik[i] * cd[i, j] / hs
@@ -240,7 +251,7 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
                 s = a + h * u[j]
                 kj[j] = kernel_integral(kind, p, ly, a, s) * inv_g
                 z = s / l0
-                phi[j] = math.exp(kj[j] - 0.5 * z * z) * norm
+                phi[j] = math.exp(kj[j] - 0.5 * z * z) * src_on
                 total += w[j] * phi[j]
             for j in range(m):
                 acc = 0.0
@@ -266,11 +277,11 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
 
 @nb.njit(cache=True)
 def _many(kind, p, ly, l0, rates, breaks, u, w, S, cu, cd, cw, kappa, ratio, flat,
-          h_src, src, tail, slow, m0, m1, panels):  # fmt: skip  # pragma: no cover
+          h_src, src, tail, slow, slow_ratio, m0, m1, panels):  # fmt: skip  # pragma: no cover
     for i in range(rates.shape[0]):
         m0[i], m1[i], panels[i] = _one_rate(
             kind, p, ly, l0, rates[i], breaks, u, w, S, cu, cd, cw, kappa, ratio,
-            flat, h_src, src, tail, slow,
+            flat, h_src, src, tail, slow, slow_ratio,
         )
 
 
@@ -292,5 +303,5 @@ def march_moments(model, rates, rtol: float, st: Settings | None = None):
     cu, cd, cw = chebyshev(st.cheb)
     _many(well.kernel_id, np.ascontiguousarray(well.params, float), ly, l0, rates,
           breaks, u, w, S, cu, cd, cw, st.kappa, st.ratio, st.flat, st.h_src * l0,
-          src, st.tail, st.slow, m0, m1, panels)  # fmt: skip
+          src, st.tail, st.slow, st.slow_ratio, m0, m1, panels)  # fmt: skip
     return m0, m1, panels
