@@ -126,3 +126,88 @@ def test_the_range_ends_are_accepted():
     ep.EPPLY.from_params("power_law", l0=L0_MAX * SCALE[0], l_y=SCALE[0])
     fluid = ep.EPPLY.from_params("power_law", l0=0.5, eps=EPS_MAX)
     assert math.isfinite(ep.flow_curve(fluid, [1.0])[0])
+
+
+# ---------------------------------------------------------------- rates (class 2)
+from epply_pde.characteristics import RATE_RANGE, REL_MIN  # noqa: E402
+
+
+@pytest.mark.parametrize("method", ["march", "panels"])
+def test_low_rate_end_tends_to_the_yield_stress(method):
+    """eps = 0: at the lowest rates the stress tends to sigma_y from above."""
+    from epply_pde.analytic import yield_stress
+
+    m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
+    lo = RATE_RANGE[0]
+    s = ep.flow_curve(m, [lo, 1e3 * lo, -lo], rtol=1e-6, method=method)
+    sy = yield_stress(0.65)
+    assert sy < s[0] < s[1]
+    assert s[0] == pytest.approx(sy, rel=1e-4)
+    assert s[2] == -s[0]
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"well": "power_law", "nu": 2.0, "eps": 0.01},
+        {"well": "top_hat", "tau": 1e-6, "eps": 1e6},
+        {"well": "smoothed", "width": 0.05, "eps": 1e-6},
+    ],
+)
+def test_low_rate_end_with_eps_is_the_zero_shear_viscosity(params):
+    """eps > 0: at REL_MIN r(0) the stress is eta0 gdot (eta0 by linear response,
+    independent of the steady state), positive, to 1e-6."""
+    from epply_pde.rheology import zero_shear_viscosity
+
+    m = ep.EPPLY.from_params(l0=0.65, **params)
+    g = max(RATE_RANGE[0], REL_MIN * float(m.rate(np.zeros(1))[0]))
+    eta = zero_shear_viscosity(m)
+    s = ep.flow_curve(m, [g, -g], rtol=1e-8)
+    assert s[0] > 0 > s[1]
+    assert s[0] / g == pytest.approx(eta, rel=1e-6)
+
+
+def test_high_rate_end_is_on_the_high_rate_law():
+    """Power law: sigma -> L Gamma(2/m)/Gamma(1/m), L = (m gdot)^(1/m), m = nu + 1,
+    with a correction ~l_y/L (so it falls tenfold per 1e3 in rate at nu = 2); the
+    top hat against its closed form at the top of the range."""
+    nu, mm = 2.0, 3.0
+    m = ep.EPPLY.from_params("power_law", nu=nu, l0=0.65)
+    g = np.array([1e9, RATE_RANGE[1]])
+    L = (mm * g) ** (1 / mm)
+    law = L * math.gamma(2 / mm) / math.gamma(1 / mm)
+    for method in ("march", "panels"):
+        dev = ep.flow_curve(m, g, rtol=1e-8, method=method) / law - 1
+        assert 0 < dev[1] < 1e-4
+        assert dev[0] / dev[1] == pytest.approx(10.0, rel=1e-3)
+    th = ep.EPPLY.from_params("top_hat", l0=0.5)
+    want, _ = ref.top_hat_stress(0.5, RATE_RANGE[1])
+    got = ep.flow_curve(th, [RATE_RANGE[1]], rtol=1e-8, method="march")[0]
+    assert got == pytest.approx(want, rel=1e-8)
+
+
+@pytest.mark.parametrize("g", [1e-16, -1e-16, 1e13, 1e100, -1e300])
+def test_rates_outside_the_range_are_refused(g):
+    m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
+    for call in (
+        lambda: ep.flow_curve(m, [1.0, g]),
+        lambda: ep.steady_state(m, g),
+        lambda: ep.steady_state(m.replace(alpha=0.1), g),
+    ):
+        with pytest.raises(ValueError, match=r"out of range.*must be in.*rest_state"):
+            call()
+
+
+def test_tiny_rates_with_eps_are_refused_not_negative():
+    """eps > 0 below REL_MIN r(0): refused, naming r(0) (it once gave a negative
+    stress below ~1e-12)."""
+    m = ep.EPPLY.from_params("power_law", nu=2.0, eps=0.01, l0=0.65)
+    with pytest.raises(ValueError, match=r"shear_rate=1e-12 .*r\(0\) = 0.01"):
+        ep.flow_curve(m, [1e-12])
+    assert ep.flow_curve(m, [1e-10])[0] > 0
+
+
+def test_zero_rate_still_refused_towards_the_rest_state():
+    m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
+    with pytest.raises(ValueError, match="rest_state"):
+        ep.steady_state(m, 0.0)
