@@ -50,9 +50,8 @@ def model_flow_curve(model: EPPLY, rates, rtol: float | None = None) -> np.ndarr
     (None: the full accuracy of :func:`epply_pde.flow_curve`)."""
     from ..steady import flow_curve
 
-    if rtol is None:
-        return flow_curve(model, rates)
-    return flow_curve(model, rates, rtol=rtol)
+    # the optimiser's rtol matches the data's noise; None: full accuracy
+    return flow_curve(model, rates, rtol=1e-12 if rtol is None else rtol)
 
 
 def rest_reading(model: EPPLY, times, step=None) -> np.ndarray:
