@@ -40,9 +40,13 @@ def main():
                 row = []
                 for method in ("march", "panels"):
                     s = ep.flow_curve(m, g, rtol=rt, method=method)
-                    dt = best_time(lambda: ep.flow_curve(m, g, rtol=rt, method=method))
+                    def run(method=method):
+                        return ep.flow_curve(m, g, rtol=rt, method=method)
+
+                    dt = best_time(run)
                     row += [f"{np.max(np.abs(s / want - 1)):.1e}", f"{dt * 1e3:.1f}"]
-                print(f"| {name} | 1e{lo}..1e{hi} | {rt:.0e} | " + " | ".join(row) + " |")
+                cells = " | ".join(row)
+                print(f"| {name} | 1e{lo}..1e{hi} | {rt:.0e} | {cells} |")
 
 
 if __name__ == "__main__":

@@ -477,10 +477,18 @@ _RATE_FIX = (
 )
 
 
-def check_rate(shear_rate, model: EPPLY | None = None) -> float:
+def rate_range(model: EPPLY) -> tuple[float, float]:
+    """The range of |gdot| where the steady state of `model` is computed correctly:
+    :data:`RATE_RANGE`, and at least :data:`REL_MIN` times r(0)."""
+    r0 = float(model.rate(np.zeros(1))[0])
+    return max(RATE_RANGE[0], REL_MIN * r0), RATE_RANGE[1]
+
+
+def check_rate(shear_rate, model: EPPLY | None = None, span=None) -> float:
     """Return the rate as a float, or raise a ValueError that names the value, the
-    range of |gdot| computed correctly (:data:`RATE_RANGE`, and at least
-    :data:`REL_MIN` times the rate r(0) at the centre of the well) and the fix."""
+    range of |gdot| computed correctly (:data:`RATE_RANGE`, and with a `model` at
+    least :data:`REL_MIN` times the rate r(0) at the centre of the well; `span`:
+    that range, already computed by :func:`rate_range`) and the fix."""
     g = float(shear_rate)
     if not math.isfinite(g):
         msg = f"shear_rate={shear_rate!r} is not finite; give a finite rate"
@@ -488,13 +496,13 @@ def check_rate(shear_rate, model: EPPLY | None = None) -> float:
     if g == 0:
         msg = "shear_rate=0 has no sheared steady state; use rest_state() for gdot=0"
         raise ValueError(msg)
-    lo, hi = RATE_RANGE
+    if span is None:
+        span = RATE_RANGE if model is None else rate_range(model)
+    lo, hi = span
     why = ""
-    if model is not None:
-        r0 = float(model.rate(np.zeros(1))[0])
-        if REL_MIN * r0 > lo:
-            lo = REL_MIN * r0
-            why = f" ({REL_MIN:g} times the rate r(0) = {r0:g} inside the well)"
+    if lo > RATE_RANGE[0]:
+        r0 = lo / REL_MIN
+        why = f" ({REL_MIN:g} times the rate r(0) = {r0:g} inside the well)"
     if not lo <= abs(g) <= hi:
         msg = (
             f"shear_rate={g:g} is out of range; |shear_rate| must be in "

@@ -277,6 +277,7 @@ def steady_rate(model: EPPLY, stress: float, rtol: float = 1e-6) -> float:
     or for asymmetric wells at negative stress."""
     from scipy.optimize import brentq
 
+    from .characteristics import rate_range
     from .steady import steady_state
 
     if stress == 0 or (stress < 0 and not model.well.symmetric):
@@ -286,7 +287,7 @@ def steady_rate(model: EPPLY, stress: float, rtol: float = 1e-6) -> float:
     def gap(lg):
         return steady_state(model, math.exp(lg), rtol=1e-7).stress - s
 
-    lo, hi = math.log(1e-12), math.log(1e6)
+    lo, hi = math.log(max(1e-12, rate_range(model)[0])), math.log(1e6)
     if gap(lo) >= 0:
         return 0.0
     if gap(hi) < 0:

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from pde import CartesianGrid, ScalarField
 
-from .characteristics import SteadyState, check_rate, panel_steady_state
+from .characteristics import SteadyState, check_rate, panel_steady_state, rate_range
 from .model import EPPLY
 from .noise import steady as noisy
 from .steady_kernels import MARCH_RTOL_MIN, march_moments
@@ -56,12 +56,16 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         model: the material
         shear_rates: the rates (either sign, not zero)
         rtol: the relative accuracy asked for; the cost falls as it loosens (the
-            march: ~0.1 ms a rate at 1e-6, ~0.5 ms at 1e-8, for a power-law well)
+            march: ~0.05 ms a rate at 1e-6, ~0.3 ms at 1e-8, for the power law
+            nu = 2; see benchmarks/flow_curve_speed.py)
         method: "auto" (the march for a built-in well at rtol >= 1e-8, else the
-            panels), "march"
-            (the compiled one-pass march, :mod:`epply_pde.steady_kernels`; built-in
-            wells without noise) or "panels" (:mod:`epply_pde.characteristics`,
-            ~2 ms a rate whatever `rtol`)
+            panels), "march" (the compiled one-pass march,
+            :mod:`epply_pde.steady_kernels`; built-in wells), or "panels"
+            (:mod:`epply_pde.characteristics`, ~2 ms a rate whatever `rtol`)
+
+    Raises:
+        ValueError: for a rate outside the range computed correctly
+            (:func:`epply_pde.characteristics.rate_range`), or an unknown method
     """
     if method not in METHODS:
         msg = f"method={method!r} is not known; choose one of {', '.join(METHODS)}"
@@ -69,7 +73,8 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
     if model.alpha > 0 or model.l0 == 0:  # mechanical noise or delta rebirth
         return noisy.flow_curve(model, shear_rates, rtol=rtol)
     rates = np.atleast_1d(np.asarray(shear_rates, float))
-    gs = np.array([check_rate(g, model) for g in rates.ravel()])
+    span = rate_range(model)
+    gs = np.array([check_rate(g, span=span) for g in rates.ravel()])
     out = np.full(gs.size, np.nan)
     todo = np.ones(gs.size, bool)
     compiled = model.well.kernel_id is not None
@@ -90,6 +95,14 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         todo = ~ok
     for i in np.nonzero(todo)[0]:  # plugin wells, and rates too stiff to march
         out[i] = panel_steady_state(model, gs[i], rtol=rtol).stress
+    bad = ~(np.sign(out) == np.sign(gs))  # nan, or the wrong sign
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        msg = (
+            f"the steady stress at shear_rate={gs[i]:g} came out {out[i]!r}, not "
+            f"finite with the rate's sign: a bug; please report it with {model!r}"
+        )
+        raise RuntimeError(msg)
     return out.reshape(rates.shape)
 
 

@@ -114,9 +114,9 @@ def rules(m: int):
 
 
 @nb.njit(cache=True)
-def _series(T, start, out, tmp):  # pragma: no cover - compiled
-    """out = sum_n (sign)^n T^n start for the Neumann series of a slow panel; the
-    sign of the n-th term is held in out's caller (alternating when T < 0)."""
+def _series(T, sign, start, out, tmp, nxt):  # pragma: no cover - compiled
+    """out = sum_n sign^n T^n start, the Neumann series of a slow-manifold panel,
+    summed until a term is below round-off (at most MAX_SERIES terms)."""
     n = start.shape[0]
     for i in range(n):
         out[i] = start[i]
@@ -124,12 +124,11 @@ def _series(T, start, out, tmp):  # pragma: no cover - compiled
     for _ in range(MAX_SERIES):
         big = 0.0
         ref = 0.0
-        nxt = np.empty(n)
         for i in range(n):
             acc = 0.0
             for j in range(n):
                 acc += T[i, j] * tmp[j]
-            nxt[i] = acc
+            nxt[i] = sign * acc
         for i in range(n):
             tmp[i] = nxt[i]
             out[i] += nxt[i]
@@ -151,7 +150,8 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
     kj = np.empty(m)
     T = np.empty((nc, nc))
     cs, ik, g0 = np.empty(nc), np.empty(nc), np.empty(nc)
-    qs, cc, dm, tmp = np.empty(nc), np.empty(nc), np.empty(nc), np.empty(nc)
+    qs, cc, dm = np.empty(nc), np.empty(nc), np.empty(nc)
+    tmp, nxt = np.empty(nc), np.empty(nc)
     a = -src
     q = 0.0
     m0 = 0.0
@@ -196,18 +196,11 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
                 for i in range(nc):
                     for j in range(nc):
                         T[i, j] = ik[i] * cd[i, j] / hs
-                # Q_s = sum (-T)^n g0: the series in -T
-                for i in range(nc):
-                    for j in range(nc):
-                        T[i, j] = -T[i, j]
-                _series(T, g0, qs, tmp)
-                for i in range(nc):
-                    for j in range(nc):
-                        T[i, j] = -T[i, j]
-                _series(T, ik, cc, tmp)  # C = sum T^n (1/k)
+                _series(T, -1.0, g0, qs, tmp, nxt)  # Q_s = sum (-T)^n P0/k
+                _series(T, 1.0, ik, cc, tmp, nxt)  # C = sum T^n (1/k)
                 for i in range(nc):
                     g0[i] = cs[i] * ik[i]
-                _series(T, g0, dm, tmp)  # sum T^n (l/k)
+                _series(T, 1.0, g0, dm, tmp, nxt)  # sum T^n (l/k)
                 E = math.exp(-dk)
                 H0 = cc[0] - cc[nc - 1] * E
                 H1 = dm[0] - dm[nc - 1] * E
@@ -277,7 +270,8 @@ def _one_rate(kind, p, ly, l0, g, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
 
 @nb.njit(cache=True)
 def _many(kind, p, ly, l0, rates, breaks, u, w, S, cu, cd, cw, kappa, ratio, flat,
-          h_src, src, tail, slow, slow_ratio, m0, m1, panels):  # fmt: skip  # pragma: no cover
+          h_src, src, tail, slow, slow_ratio, m0, m1,
+          panels):  # fmt: skip  # pragma: no cover - compiled
     for i in range(rates.shape[0]):
         m0[i], m1[i], panels[i] = _one_rate(
             kind, p, ly, l0, rates[i], breaks, u, w, S, cu, cd, cw, kappa, ratio,
