@@ -58,8 +58,8 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         rtol: the relative accuracy asked for; the cost falls as it loosens (the
             march: ~0.05 ms a rate at 1e-6, ~0.3 ms at 1e-8, for the power law
             nu = 2; see benchmarks/flow_curve_speed.py)
-        method: "auto" (the march for a built-in well at rtol >= 1e-8, else the
-            panels), "march" (the compiled one-pass march,
+        method: "auto" (the march for a built-in well at rtol >= 3e-10, else
+            the panels), "march" (the compiled one-pass march,
             :mod:`epply_pde.steady_kernels`; built-in wells), or "panels"
             (:mod:`epply_pde.characteristics`, ~2 ms a rate whatever `rtol`)
 

@@ -68,7 +68,7 @@ _TABLE = (
 # the margin between a row's measured error and the rtol it serves
 MARGIN = 10.0
 # below this rtol the panels (exact to round-off) are the default
-MARCH_RTOL_MIN = 1e-8
+MARCH_RTOL_MIN = MARGIN * _TABLE[0][0]
 
 
 def settings(rtol: float) -> Settings:
