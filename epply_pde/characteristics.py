@@ -449,6 +449,7 @@ def panel_steady_state(
         raise NotImplementedError(msg)
     sol = _Solution(model, abs(g), rtol)
     Y, sigma = sol.yield_rate, sign * sol.stress
+    check_stress(model, g, sigma)
     if grid is None:
         return SteadyState(g, sigma, Y)
     x = grid.cell_coords[:, 0]
@@ -511,3 +512,14 @@ def check_rate(shear_rate, model: EPPLY | None = None, span=None) -> float:
         )
         raise ValueError(msg)
     return g
+
+
+def check_stress(model: EPPLY, g: float, stress: float) -> None:
+    """Refuse a stress that is not finite or not of the rate's sign (never
+    returned silently; inside :func:`rate_range` it does not happen)."""
+    if not np.sign(stress) == np.sign(g):
+        msg = (
+            f"the steady stress at shear_rate={g:g} came out {float(stress)!r}, not "
+            f"finite with the rate's sign: a bug; please report it with {model!r}"
+        )
+        raise RuntimeError(msg)

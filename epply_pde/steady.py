@@ -14,7 +14,13 @@ import math
 import numpy as np
 from pde import CartesianGrid, ScalarField
 
-from .characteristics import SteadyState, check_rate, panel_steady_state, rate_range
+from .characteristics import (
+    SteadyState,
+    check_rate,
+    check_stress,
+    panel_steady_state,
+    rate_range,
+)
 from .model import EPPLY
 from .noise import steady as noisy
 from .steady_kernels import MARCH_RTOL_MIN, march_moments
@@ -95,14 +101,8 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         todo = ~ok
     for i in np.nonzero(todo)[0]:  # plugin wells, and rates too stiff to march
         out[i] = panel_steady_state(model, gs[i], rtol=rtol).stress
-    bad = ~(np.sign(out) == np.sign(gs))  # nan, or the wrong sign
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        msg = (
-            f"the steady stress at shear_rate={gs[i]:g} came out {out[i]!r}, not "
-            f"finite with the rate's sign: a bug; please report it with {model!r}"
-        )
-        raise RuntimeError(msg)
+    for i in np.nonzero(~(np.sign(out) == np.sign(gs)))[0]:  # nan, wrong sign
+        check_stress(model, gs[i], out[i])
     return out.reshape(rates.shape)
 
 

@@ -211,3 +211,17 @@ def test_zero_rate_still_refused_towards_the_rest_state():
     m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
     with pytest.raises(ValueError, match="rest_state"):
         ep.steady_state(m, 0.0)
+
+
+def test_a_wrong_signed_stress_is_refused_not_returned(monkeypatch):
+    """The last guard: a stress not of the rate's sign (or nan) raises."""
+    import epply_pde.steady as st
+
+    def broken(model, g, rtol):
+        n = len(g)
+        return np.ones(n), -np.ones(n), np.ones(n, np.int64)
+
+    monkeypatch.setattr(st, "march_moments", broken)
+    m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
+    with pytest.raises(RuntimeError, match=r"shear_rate=2 came out -1.0, not finite"):
+        ep.flow_curve(m, [2.0], rtol=1e-6)
