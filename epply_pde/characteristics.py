@@ -504,7 +504,8 @@ def check_rate(shear_rate, model: EPPLY | None = None, span=None) -> float:
     if lo > RATE_RANGE[0]:
         r0 = lo / REL_MIN
         why = f" ({REL_MIN:g} times the rate r(0) = {r0:g} inside the well)"
-    if not lo <= abs(g) <= hi:
+    # the ends are accepted within round-off (exp(log(lo)) may land just below lo)
+    if not lo * (1 - 1e-12) <= abs(g) <= hi * (1 + 1e-12):
         msg = (
             f"shear_rate={g:g} is out of range; |shear_rate| must be in "
             f"[{lo:g}, {hi:g}]{why} (model units), where the steady state is "
