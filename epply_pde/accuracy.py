@@ -21,6 +21,10 @@ __all__ = ["LEVELS", "Accuracy", "resolve"]
 MAX_CELLS = 2_000_000
 
 
+RTOL_RANGE = (1e-14, 0.1)
+"""The step tolerances accepted: a relative error per step."""
+
+
 @dataclasses.dataclass(frozen=True)
 class Accuracy:
     """The numerical accuracy of a run.
@@ -51,6 +55,15 @@ class Accuracy:
                 msg = f"{key}={value!r} must be a positive finite number"
                 raise ValueError(msg)
             object.__setattr__(self, key, v)
+        lo, hi = RTOL_RANGE
+        if not lo <= self.rtol <= hi:
+            msg = (
+                f"rtol={self.rtol:g} is out of range; it must be in [{lo:g}, {hi:g}]: "
+                "above, a step is not resolved at all; below, round-off sets the "
+                "error and the steps only get dearer (1e-16 costs ~3x 1e-14 for the "
+                "same stress); the levels use 1e-3 (fast) to 1e-8 (accurate)"
+            )
+            raise ValueError(msg)
         m = self.max_cells
         if isinstance(m, bool) or not isinstance(m, int | float) or not m >= 8:
             msg = f"max_cells={m!r} must be a whole number of at least 8"

@@ -274,3 +274,33 @@ def test_a_wrong_signed_stress_is_refused_not_returned(monkeypatch):
     m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
     with pytest.raises(RuntimeError, match=r"shear_rate=2 came out -1.0, not finite"):
         ep.flow_curve(m, [2.0], rtol=1e-6)
+
+
+@pytest.mark.parametrize("rtol", [0.5, 2.0, 1e-16])
+def test_step_tolerance_outside_its_range_is_refused(rtol, tmp_path, capsys):
+    """A step tolerance above 0.1 resolves nothing (rtol = 2 used to run and print a
+    reading); below 1e-14 round-off sets the error and only the cost grows."""
+    with pytest.raises(ValueError, match=r"rtol=.* is out of range; it must be in"):
+        ep.Accuracy(rtol=rtol)
+    with pytest.raises(ValueError, match="out of range"):
+        ep.protocols.StartUp(1.0, 1.0).run(
+            ep.EPPLY.from_params("power_law", l0=0.5),
+            accuracy=ep.LEVELS["fast"].replace(rtol=rtol),
+        )
+    args = ["rsp", "--l0", "0.5", "--rate", "1", "--t-train", "1", "--step", "0.1"]
+    args += ["--t-read", "1", "--rtol", str(rtol), "--csv", str(tmp_path / "a.csv")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert (
+        "--rtol" in err and "out of range" in err and len(err.strip().splitlines()) == 1
+    )
+    assert not (tmp_path / "a.csv").exists()
+
+
+def test_step_tolerance_range_ends_run():
+    model = ep.EPPLY.from_params("power_law", l0=0.5)
+    for rtol in (0.1, 1e-14):
+        acc = ep.Accuracy(rtol=rtol, cells_per_l0=6, cells_per_ly=30)
+        res = ep.protocols.StartUp(1.0, 0.2, points=3).run(model, accuracy=acc)
+        # elastic at small strain: sigma = G gamma (minus what has yielded, tiny)
+        assert 0.15 < res["stress"][-1] <= 0.2

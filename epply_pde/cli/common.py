@@ -14,7 +14,7 @@ import sys
 import numpy as np
 
 from .. import io
-from ..accuracy import LEVELS
+from ..accuracy import LEVELS, resolve
 from ..model import EPPLY
 from ..wells import available_wells, well_parameters
 
@@ -155,6 +155,11 @@ def accuracy_from_args(args) -> tuple[str | None, float | None]:
         )
     if args.rtol is not None and not (math.isfinite(args.rtol) and args.rtol > 0):
         raise CLIError(f"--rtol {args.rtol!r} must be a positive number, e.g. 1e-5")
+    if args.rtol is not None:
+        try:
+            resolve(level or "default", rtol=args.rtol)
+        except ValueError as e:
+            raise CLIError(f"--rtol: {e}") from None
     return level, args.rtol
 
 
