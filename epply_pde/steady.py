@@ -25,6 +25,11 @@ from .model import EPPLY
 from .noise import steady as noisy
 from .steady_kernels import MARCH_RTOL_MIN, march_moments
 
+MARCH_MIN_RATES = 8
+"""'auto' marches from this many rates on: below, the panels (~2 ms a rate) cost
+less than the march's first compilation in a fresh process (~3 s), which a single
+steady state (a probe's conditioning, a grid's tail) should not pay."""
+
 __all__ = ["SteadyState", "flow_curve", "make_grid", "rest_state", "steady_state"]
 
 METHODS = ("auto", "march", "panels")
@@ -64,9 +69,10 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         rtol: the relative accuracy asked for; the cost falls as it loosens (the
             march: ~0.05 ms a rate at 1e-6, ~0.3 ms at 1e-8, for the power law
             nu = 2; see benchmarks/flow_curve_speed.py)
-        method: "auto" (the march for a built-in well at rtol >= 3e-10, else
-            the panels), "march" (the compiled one-pass march,
-            :mod:`epply_pde.steady_kernels`; built-in wells), or "panels"
+        method: "auto" (the march for a built-in well at rtol >= 3e-10 and at
+            least :data:`MARCH_MIN_RATES` rates, else the panels), "march" (the
+            compiled one-pass march, :mod:`epply_pde.steady_kernels`; built-in
+            wells), or "panels"
             (:mod:`epply_pde.characteristics`, ~2 ms a rate whatever `rtol`)
 
     Raises:
@@ -84,7 +90,8 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
     out = np.full(gs.size, np.nan)
     todo = np.ones(gs.size, bool)
     compiled = model.well.kernel_id is not None
-    march = method == "march" or (method == "auto" and rtol >= MARCH_RTOL_MIN)
+    auto = rtol >= MARCH_RTOL_MIN and gs.size >= MARCH_MIN_RATES
+    march = method == "march" or (method == "auto" and auto)
     march = march and compiled
     if method == "march" and not compiled:
         msg = (

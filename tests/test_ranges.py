@@ -273,7 +273,7 @@ def test_a_wrong_signed_stress_is_refused_not_returned(monkeypatch):
     monkeypatch.setattr(st, "march_moments", broken)
     m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
     with pytest.raises(RuntimeError, match=r"shear_rate=2 came out -1.0, not finite"):
-        ep.flow_curve(m, [2.0], rtol=1e-6)
+        ep.flow_curve(m, [2.0], rtol=1e-6, method="march")
 
 
 @pytest.mark.parametrize("rtol", [0.5, 2.0, 1e-16])
