@@ -778,11 +778,13 @@ def render(summary, extra, parts, quick, seconds):
         lines += [
             "",
             "A cold run compiles the kernels it needs (well rate and integral, the",
-            "steady-state march, the relaxation step) and caches them on disk",
-            "(numba `cache=True`); a moving (rate- or stress-controlled) step runs its",
-            "first 1000 steps in the numpy loop and only then the compiled one, so",
-            "short steps such as the paper's training never wait for that compiler.",
-            "Both loops take identical steps (`tests/test_pde.py`).",
+            "steady state's panels, the collocation step its numpy loop calls) and",
+            "caches them on disk (numba `cache=True`); a moving (rate- or",
+            "stress-controlled) step runs its first 1000 steps (at most 1e6",
+            "node-steps) in the numpy loop and only then the compiled loop, so short",
+            "steps such as the paper's training never wait for that loop's compiler.",
+            "Both loops call the same kernels and agree to round-off",
+            "(`tests/test_pde.py`, `tests/test_engine_tophat.py`).",
             "",
         ]
     if "memory" in extra:
