@@ -38,6 +38,7 @@ sys.path.insert(0, str(HERE))
 
 import fit_before as old  # noqa: E402
 
+import epply_pde.protocols.composed as composed  # noqa: E402
 import epply_pde.steady as steady  # noqa: E402
 from epply_pde.datafiles import read_flow_curve, read_relaxation  # noqa: E402
 from epply_pde.fitting import fit_flow_curve, fit_relaxation  # noqa: E402
@@ -60,10 +61,12 @@ CPU = {"last": 0.0}
 
 def timed(fn, repeat):
     """(best wall time [s], result, steady rates of one run), after a warm-up;
-    the best CPU time in CPU["last"]."""
+    the best CPU time in CPU["last"]. The probe's cache of trained states is
+    emptied before every timed run: each fit pays for its own states."""
     fn()
     best, cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
+        composed._STATES.clear()
         RATES["n"] = 0
         t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
@@ -117,6 +120,14 @@ def relaxation_cases(repeat):
     proto = old.RelaxationProtocol(rate=10.0, t_train=100.0)
     to, fo, no = timed(lambda: old.fit_relaxation(t, v, kind=d.kind, protocol=proto), 1)
     out.append(row("old, after 10 1/s and 100 s training", to, fo, no))
+    print("  the trained fits' parameters (new vs old, each +/- its own error):")
+    for name, p in fn_.parameters.items():
+        q = fo.parameters.get(name)
+        if p.fixed or q is None:
+            continue
+        z = abs(p.value - q.value) / min(p.error or np.inf, q.error or np.inf)
+        print(f"    {name:<13} new {p.value:.5g} +/- {p.error:.3g}   old {q.value:.5g} "
+              f"+/- {q.error:.3g}   |new - old| = {z:.2f} of the smaller")  # fmt: skip
     return out
 
 

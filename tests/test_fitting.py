@@ -27,7 +27,7 @@ from epply_pde.fitting import (
     relaxation_prediction,
 )
 from epply_pde.fitting.readings import check_probe, rest_reading
-from epply_pde.protocols import Record, ResidualStressProbe
+from epply_pde.protocols import Record, ResidualStressProbe, composed
 from epply_pde.units import Scaling, fit_herschel_bulkley
 
 DATA = Path(__file__).parent.parent / "examples" / "data"
@@ -182,6 +182,51 @@ def test_relaxation_after_conditioning_recovers_truth():
     within(fit, {"eps": 0.007, "l0": 0.8, "tau0": 22.0, "stress_scale": 30.0})
     assert any("refined at accuracy 'default'" in ln for ln in lines)
     assert fit.starts[-1]["accuracy"] == "default"
+    # the optimiser ran at "fast" and refined by a defect correction; the reported
+    # rms is the model at the fitted parameters at the check accuracy ("default"),
+    # recomputed here from scratch (no trained state kept from the fit)
+    composed._STATES.clear()
+    vals = {k: p.value for k, p in fit.parameters.items()}
+    again = relaxation_prediction(
+        ep.EPPLY.from_params("power_law", nu=vals["nu"], eps=vals["eps"],
+                             l0=vals["l0"]),
+        probe, t, kind="stress",
+        scaling=Scaling(tau0=vals["tau0"], stress_scale=vals["stress_scale"]),
+        accuracy="default",
+    )  # fmt: skip
+    rms = math.sqrt(np.mean(np.log(again / noisy) ** 2))
+    assert rms == pytest.approx(fit.rms_log_residual, rel=1e-12)
+    fast = relaxation_prediction(
+        ep.EPPLY.from_params("power_law", nu=vals["nu"], eps=vals["eps"],
+                             l0=vals["l0"]),
+        probe, t, kind="stress",
+        scaling=Scaling(tau0=vals["tau0"], stress_scale=vals["stress_scale"]),
+        accuracy="fast",
+    )  # fmt: skip
+    assert math.sqrt(np.mean(np.log(fast / noisy) ** 2)) != fit.rms_log_residual
+
+
+def test_probe_keeps_trained_states_and_skips_a_training_that_relaxes(monkeypatch):
+    """The state at the step is computed once per material, probe and accuracy (a
+    fit asks again with another stress scale); a training long against the
+    slowest yield time (r_min t_train >= RELAXED) is the rest state, the limit
+    the time-stepped training converges to."""
+    m = ep.EPPLY.from_params("power_law", nu=2.0, eps=0.9, l0=0.8)
+    p = ResidualStressProbe(rate=0.5, t_train=100.0, step=0.2, t_read=50.0)
+    t = np.geomspace(0.01, 50.0, 20)
+    composed._STATES.clear()
+    first = p.reading_stress(m, t, accuracy="default")
+    assert len(composed._STATES) == 1
+    assert np.array_equal(p.reading_stress(m, t, accuracy="default"), first)
+    assert len(composed._STATES) == 1
+    p.reading_modulus(m, t, accuracy="default")  # another protocol: its own state
+    assert len(composed._STATES) == 2
+    monkeypatch.setattr(composed, "RELAXED", math.inf)  # time-step the training
+    composed._STATES.clear()
+    stepped = p.reading_stress(m, t, accuracy="default")
+    composed._STATES.clear()
+    assert np.max(np.abs(stepped / first - 1)) < 1e-4
+    assert not np.array_equal(stepped, first)
 
 
 def test_joint_fit_determines_the_strain_scale():

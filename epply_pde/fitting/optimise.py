@@ -50,8 +50,9 @@ class FitOptions:
         accuracy: of the time-stepped probe inside the optimiser ("fast",
             "default", "accurate" or an :class:`~epply_pde.accuracy.Accuracy`)
         check_accuracy: of the final check, the errors and the rms; a conditioned
-            probe's best start is refined at it with at most
-            `refine_evaluations` evaluations
+            probe's best start is refined to it by a defect correction
+            (:func:`refine`: two evaluations at it, at most `refine_evaluations`
+            at `accuracy`)
         refine_evaluations: see `check_accuracy`
         points_per_decade: relaxation data are thinned to about this many
             log-spaced points for the fit (None: all); the rms uses all points
@@ -151,6 +152,39 @@ def polish(problem: Problem, x0, max_nfev: int = 60, ftol: float = 1e-7) -> dict
         "nfev": int(nfev),
         "njev": int(njev),
         "status": int(sol.status if nfev < max_nfev else 0),
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def refine(
+    check: Problem, fast: Problem, x0, max_nfev: int = 12, ftol: float = 1e-3
+) -> dict:
+    """Move `x0`, the optimum of `fast`, to that of `check` (the same problem at
+    the check accuracy) by a defect correction: `fast` with the difference
+    check - fast at `x0` added to its residuals is polished at the fast cost
+    (at most `max_nfev` evaluations), and the point it reaches is evaluated at
+    the check accuracy, once. The difference of two accuracies is smooth in the
+    parameters, so the corrected problem's optimum is the check optimum to the
+    change of that difference; the result is kept only if its check cost is lower
+    than at `x0` (else `x0` is returned). Two check evaluations in all (the one at
+    `x0` is the caller's too)."""
+    t0 = time.perf_counter()
+    x0 = np.clip(np.asarray(x0, float), check.lower, check.upper)
+    r0 = check.residuals(x0)
+    corrected = dataclasses.replace(fast, offset=r0 - fast.residuals(x0))
+    sol = polish(corrected, x0, max_nfev=max_nfev, ftol=ftol)
+    x1 = np.asarray(sol["x"], float)
+    r1 = check.residuals(x1)
+    cost0, cost1 = float(0.5 * r0 @ r0), float(0.5 * r1 @ r1)
+    better = cost1 < cost0
+    return {
+        "x": (x1 if better else x0).tolist(),
+        "x0": x0.tolist(),
+        "cost": cost1 if better else cost0,
+        "nfev": int(sol["nfev"]),
+        "njev": int(sol["njev"]),
+        "check_evaluations": 2,
+        "status": int(sol["status"]),
         "seconds": time.perf_counter() - t0,
     }
 

@@ -143,6 +143,9 @@ class Problem:
         curves: further measured curves (:mod:`.curves`: SAOS, start-up, creep,
             probe readings), each a residual block weighted by its ``weight``
         flow_weight: the weight of the flow block (residuals x sqrt(weight))
+        offset: None, or a constant added to the stacked residuals (a defect
+            correction: another accuracy's residuals minus these at one point,
+            :func:`~epply_pde.fitting.optimise.refine`); the Jacobian is unchanged
     """
 
     well: str
@@ -159,6 +162,7 @@ class Problem:
     nodes_per_decade: float = 3.0
     curves: tuple = ()
     flow_weight: float = 1.0
+    offset: object = None
 
     # -- parameters -------------------------------------------------------------
     def natural(self, x) -> dict[str, float]:
@@ -271,7 +275,8 @@ class Problem:
             blocks.append(parts["relax"])
         for c, r in zip(self.curves, parts.get("curves", ())):
             blocks.append(math.sqrt(c.weight) * r)
-        return np.concatenate(blocks)
+        out = np.concatenate(blocks)
+        return out if self.offset is None else out + self.offset
 
     def residuals(self, x, exact=False) -> np.ndarray:
         return self.stack(self.parts(x, exact))

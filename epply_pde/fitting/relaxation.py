@@ -8,8 +8,13 @@ reading's length; the data's last time if longer). It is converted to model unit
 with the fit's current scales at every evaluation
 (:func:`~epply_pde.fitting.readings.probe_in_model_units`). From rest the reading is
 an exact quadrature; after conditioning it is the probe's fast path at
-``options.accuracy``, and the best start is refined with a few evaluations at
-``options.check_accuracy``, where the errors and the rms are computed.
+``options.accuracy``, and the best start is refined to ``options.check_accuracy``
+by a defect correction (:func:`~epply_pde.fitting.optimise.refine`: the fast
+problem plus the check-minus-fast residuals at the fast optimum, polished at the
+fast cost, two evaluations at the check accuracy); the errors and the rms are
+computed at the check accuracy. The probe keeps the trained states it computed
+(one per material, probe and accuracy), so a stress scale, the screen's profiled
+candidates and the final check reuse them.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from ..wells import well_parameters
 from .optimise import (
     distinct_starts,
     multistart,
-    polish,
+    refine,
     resolve_options,
     run_many,
     screen_one,
@@ -200,7 +205,10 @@ def fit_relaxation(
         ratio = np.maximum(fast, 1e-300) / np.maximum(slow, 1e-300)
         dev = float(np.max(np.abs(np.log(ratio))))
         ftol = opts.ftol or 1e-3
-        ref = polish(check, x_fast, max_nfev=opts.refine_evaluations, ftol=ftol)
+        # a defect correction: the fast problem plus (check - fast) at the fast
+        # optimum, polished at the fast cost; two check evaluations
+        ref = refine(check, problem, x_fast, max_nfev=opts.refine_evaluations,
+                     ftol=ftol)  # fmt: skip
         ref["accuracy"] = check_name
         polished = [*polished, ref]
         opts.say(
@@ -212,8 +220,9 @@ def fit_relaxation(
             x, best = np.asarray(ref["x"]), len(polished) - 1
         refine_note = (
             f"accuracy {fast_name!r} vs {check_name!r} at the {fast_name!r} optimum: "
-            f"max |d ln| = {dev:.2g}; refined at {check_name!r} ({ref['nfev']} "
-            "evaluations)"
+            f"max |d ln| = {dev:.2g}; refined at {check_name!r} by a defect "
+            f"correction ({ref['nfev']} {fast_name!r} evaluations of the corrected "
+            f"problem, {ref['check_evaluations']} at {check_name!r})"
         )
     # final check at the check accuracy, on all the data
     r = check.residuals(x, exact=True)

@@ -18,6 +18,7 @@ of its fields are physical quantities (``quantities``), so that
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 from typing import ClassVar
@@ -38,6 +39,13 @@ def _positive(name, value, strict=True) -> float:
 
 
 # -------------------------------------------------------- residual stress probe
+
+#: the states at the step a probe keeps (see ResidualStressProbe._state_at_step)
+STATES_KEPT = 16
+_STATES: collections.OrderedDict = collections.OrderedDict()
+#: r_min * t_train above which the training has erased the conditioning (the
+#: survivors' weight is below exp(-RELAXED))
+RELAXED = 80.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,12 +128,43 @@ class ResidualStressProbe:
         return self.protocol.run(model, **options)
 
     def _state_at_step(self, model, proto, accuracy, grid):
-        """The exact lattice just before the step strain (conditioned, trained)."""
+        """The exact lattice just before the step strain (conditioned, trained).
+
+        Computed once per (material, probe, grid-defining protocol, accuracy): the
+        last :data:`STATES_KEPT` are kept (a fit asks again for the same state
+        with another stress scale, or at other times). The lattice returned is
+        shared: read it, do not change it.
+        """
+        key = None
+        if grid is None:
+            key = (model, self.rate, self.t_train, self.shortcut, repr(self.training),
+                   repr(proto.steps), repr(accuracy))  # fmt: skip
+            hit = _STATES.get(key)
+            if hit is not None:
+                _STATES.move_to_end(key)
+                return hit
         grid = grid if grid is not None else proto.grid_for(model, accuracy)
         before = self.before_step
-        if before:
-            return Protocol(before).run(model, accuracy=accuracy, grid=grid).final
-        return initial_lattice(model, "rest", grid)  # (0,+): the relaxed state
+        if not before or self._relaxed_by_training(model, grid):
+            lat = initial_lattice(model, "rest", grid)  # (0,+): the relaxed state
+        else:
+            lat = Protocol(before).run(model, accuracy=accuracy, grid=grid).final
+        if key is not None:
+            _STATES[key] = lat
+            while len(_STATES) > STATES_KEPT:
+                _STATES.popitem(last=False)
+        return lat
+
+    def _relaxed_by_training(self, model, grid) -> bool:
+        """Whether the training erases the conditioning to round-off: every element
+        yields at least at the smallest rate r_min on the grid, so whatever the
+        conditioning left survives the training with weight <= exp(-r_min
+        t_train), and the zero-stress hold has relaxed to the rest state (taken
+        only with `shortcut`, for r_min t_train >= :data:`RELAXED`)."""
+        if not (self.shortcut and self.t_train > 0):
+            return False
+        r_min = float(np.min(model.rate(grid.cell_coords[:, 0])))
+        return r_min * self.t_train >= RELAXED
 
     def reading_stress(
         self, model: EPPLY, times, *, steps=None, accuracy="default", grid=None
