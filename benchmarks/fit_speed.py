@@ -26,6 +26,8 @@ Run ``python benchmarks/fit_speed.py [--repeat 3] [--samples T_20 T_30 T_40]
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
 import sys
 import time
 from pathlib import Path
@@ -117,18 +119,52 @@ def relaxation_cases(repeat):
     probe = ResidualStressProbe(10.0, 100.0, None, float(t[-1]))
     tn, fn_, nn = timed(lambda: fit_relaxation(t, v, kind=d.kind, probe=probe), 1)
     out.append(row("new, after 10 1/s and 100 s training", tn, fn_, nn))
+    with todays_probe_path():
+        tt, ft, nt = timed(lambda: fit_relaxation(t, v, kind=d.kind, probe=probe), 1)
+    out.append(row("today's (99454be), the same training", tt, ft, nt))
     proto = old.RelaxationProtocol(rate=10.0, t_train=100.0)
     to, fo, no = timed(lambda: old.fit_relaxation(t, v, kind=d.kind, protocol=proto), 1)
     out.append(row("old, after 10 1/s and 100 s training", to, fo, no))
-    print("  the trained fits' parameters (new vs old, each +/- its own error):")
-    for name, p in fn_.parameters.items():
-        q = fo.parameters.get(name)
-        if p.fixed or q is None:
-            continue
-        z = abs(p.value - q.value) / min(p.error or np.inf, q.error or np.inf)
-        print(f"    {name:<13} new {p.value:.5g} +/- {p.error:.3g}   old {q.value:.5g} "
-              f"+/- {q.error:.3g}   |new - old| = {z:.2f} of the smaller")  # fmt: skip
+    print("  the trained fits' parameters, each +/- its own error (|new - x| in units "
+          "of the smaller error):")  # fmt: skip
+    for name in ("eps", "l0", "tau0", "stress_scale", "relaxation_time"):
+        line = f"    {name:<16}"
+        p = fn_.parameters.get(name) or fn_.derived.get(name)
+        for label, f in (("new", fn_), ("today", ft), ("old", fo)):
+            q = f.parameters.get(name) or f.derived.get(name)
+            if q is None:
+                continue
+            line += f" {label} {q.value:.5g} +/- {q.error:.3g}"
+            if f is not fn_:
+                z = abs(p.value - q.value) / min(p.error or np.inf, q.error or np.inf)
+                line += f" ({z:.2f})"
+            line += ";"
+        print(line)
     return out
+
+
+@contextlib.contextmanager
+def todays_probe_path():
+    """The conditioned relaxation fit as it was at 99454be: no trained state
+    reused, every training time-stepped, and the fast optimum refined by
+    polishing at the check accuracy (scipy least squares with differenced
+    Jacobians there)."""
+    import epply_pde.fitting.relaxation as relaxation
+    from epply_pde.fitting.optimise import polish
+
+    def refine_by_polish(check, fast, x0, max_nfev=None, ftol=1e-3):
+        # refine_evaluations was 12 then (now 6, of the cheaper evaluations)
+        out = polish(check, x0, max_nfev=12, ftol=ftol)
+        return {**out, "check_evaluations": out["nfev"]}
+
+    saved = (composed.STATES_KEPT, composed.RELAXED, relaxation.refine)
+    composed.STATES_KEPT, composed.RELAXED = 0, math.inf
+    relaxation.refine = refine_by_polish
+    try:
+        yield
+    finally:
+        composed.STATES_KEPT, composed.RELAXED, relaxation.refine = saved
+        composed._STATES.clear()
 
 
 def posterior_case(jobs=2):

@@ -73,7 +73,7 @@ class FitOptions:
     progress: Callable[[str], None] | None = None
     accuracy: object = "fast"
     check_accuracy: object = "default"
-    refine_evaluations: int = 12
+    refine_evaluations: int = 6
     points_per_decade: float | None = 30
     rtol: float | None = None
     nodes_per_decade: float = 3.0
