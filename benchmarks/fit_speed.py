@@ -11,9 +11,11 @@ Cases (examples/data/README.md):
   assumed conditioning at 10 1/s and 100 s training (unknown step).
 
 Besides the wall time it reports the process's CPU time (the fits run in one
-thread, so on a free core the two agree; on shared cores the CPU time is the one
-to read) and counts the steady-state rates evaluated (calls into
-``epply_pde.steady.flow_curve``), which does not depend on the machine at all.
+thread, and BLAS is held to one thread here, so on a free core the two agree; on
+shared cores the CPU time is the one to read) and counts the steady-state rates
+evaluated (calls into ``epply_pde.steady.flow_curve``; a conditioned probe calls
+it once per trained state it computes), which does not depend on the machine.
+The conditioned case also runs today's code path (99454be) in the same run.
 Timings are warm (each case runs once before it is timed).
 
 ``--posterior`` also times a posterior of 31 points of the T_20 curve (every
@@ -28,11 +30,17 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# the fits are serial: BLAS in one thread too, so that the CPU time is the fit's
+# (a second BLAS thread on the survivor sums only adds contention on 2 cores)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 DATA = HERE.parent / "examples" / "data"
