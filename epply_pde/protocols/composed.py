@@ -70,7 +70,10 @@ class ResidualStressProbe:
         t_read: the reading time
         reading: when to record during the reading (default: 20 per decade from 1e-3)
         shortcut: condition by jumping to the exact steady state (True) or by
-            time-stepping until steady (False); the results agree (tested)
+            time-stepping until steady (False); the results agree (tested). With
+            it, :meth:`reading_stress` and :meth:`reading_modulus` also take a
+            training of at least RELAXED (80) slowest yield times as the rest
+            state, the limit its time stepping converges to (tested)
         training: when to record during the training; the engine stops at these
             times, so fewer (``Record(times=())``) make the training several
             times cheaper, and change the trained state only at the step
