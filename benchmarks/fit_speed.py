@@ -11,9 +11,11 @@ Cases (examples/data/README.md):
   assumed conditioning at 10 1/s and 100 s training (unknown step).
 
 Besides the wall time it reports the process's CPU time (the fits run in one
-thread, so on a free core the two agree; on shared cores the CPU time is the one
-to read) and counts the steady-state rates evaluated (calls into
-``epply_pde.steady.flow_curve``), which does not depend on the machine at all.
+thread, and BLAS is held to one thread here, so on a free core the two agree; on
+shared cores the CPU time is the one to read) and counts the steady-state rates
+evaluated (calls into ``epply_pde.steady.flow_curve``; a conditioned probe calls
+it once per trained state it computes), which does not depend on the machine.
+The conditioned case also runs today's code path (99454be) in the same run.
 Timings are warm (each case runs once before it is timed).
 
 ``--posterior`` also times a posterior of 31 points of the T_20 curve (every
@@ -26,11 +28,19 @@ Run ``python benchmarks/fit_speed.py [--repeat 3] [--samples T_20 T_30 T_40]
 from __future__ import annotations
 
 import argparse
+import contextlib
+import math
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# the fits are serial: BLAS in one thread too, so that the CPU time is the fit's
+# (a second BLAS thread on the survivor sums only adds contention on 2 cores)
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 DATA = HERE.parent / "examples" / "data"
@@ -38,6 +48,7 @@ sys.path.insert(0, str(HERE))
 
 import fit_before as old  # noqa: E402
 
+import epply_pde.protocols.composed as composed  # noqa: E402
 import epply_pde.steady as steady  # noqa: E402
 from epply_pde.datafiles import read_flow_curve, read_relaxation  # noqa: E402
 from epply_pde.fitting import fit_flow_curve, fit_relaxation  # noqa: E402
@@ -60,10 +71,12 @@ CPU = {"last": 0.0}
 
 def timed(fn, repeat):
     """(best wall time [s], result, steady rates of one run), after a warm-up;
-    the best CPU time in CPU["last"]."""
+    the best CPU time in CPU["last"]. The probe's cache of trained states is
+    emptied before every timed run: each fit pays for its own states."""
     fn()
     best, cpu, out = np.inf, np.inf, None
     for _ in range(repeat):
+        composed._STATES.clear()
         RATES["n"] = 0
         t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
@@ -114,10 +127,52 @@ def relaxation_cases(repeat):
     probe = ResidualStressProbe(10.0, 100.0, None, float(t[-1]))
     tn, fn_, nn = timed(lambda: fit_relaxation(t, v, kind=d.kind, probe=probe), 1)
     out.append(row("new, after 10 1/s and 100 s training", tn, fn_, nn))
+    with todays_probe_path():
+        tt, ft, nt = timed(lambda: fit_relaxation(t, v, kind=d.kind, probe=probe), 1)
+    out.append(row("today's (99454be), the same training", tt, ft, nt))
     proto = old.RelaxationProtocol(rate=10.0, t_train=100.0)
     to, fo, no = timed(lambda: old.fit_relaxation(t, v, kind=d.kind, protocol=proto), 1)
     out.append(row("old, after 10 1/s and 100 s training", to, fo, no))
+    print("  the trained fits' parameters, each +/- its own error (|new - x| in units "
+          "of the smaller error):")  # fmt: skip
+    for name in ("eps", "l0", "tau0", "stress_scale", "relaxation_time"):
+        line = f"    {name:<16}"
+        p = fn_.parameters.get(name) or fn_.derived.get(name)
+        for label, f in (("new", fn_), ("today", ft), ("old", fo)):
+            q = f.parameters.get(name) or f.derived.get(name)
+            if q is None:
+                continue
+            line += f" {label} {q.value:.5g} +/- {q.error:.3g}"
+            if f is not fn_:
+                z = abs(p.value - q.value) / min(p.error or np.inf, q.error or np.inf)
+                line += f" ({z:.2f})"
+            line += ";"
+        print(line)
     return out
+
+
+@contextlib.contextmanager
+def todays_probe_path():
+    """The conditioned relaxation fit as it was at 99454be: no trained state
+    reused, every training time-stepped, and the fast optimum refined by
+    polishing at the check accuracy (scipy least squares with differenced
+    Jacobians there)."""
+    import epply_pde.fitting.relaxation as relaxation
+    from epply_pde.fitting.optimise import polish
+
+    def refine_by_polish(check, fast, x0, max_nfev=None, ftol=1e-3):
+        # refine_evaluations was 12 then (now 6, of the cheaper evaluations)
+        out = polish(check, x0, max_nfev=12, ftol=ftol)
+        return {**out, "check_evaluations": out["nfev"]}
+
+    saved = (composed.STATES_KEPT, composed.RELAXED, relaxation.refine)
+    composed.STATES_KEPT, composed.RELAXED = 0, math.inf
+    relaxation.refine = refine_by_polish
+    try:
+        yield
+    finally:
+        composed.STATES_KEPT, composed.RELAXED, relaxation.refine = saved
+        composed._STATES.clear()
 
 
 def posterior_case(jobs=2):
