@@ -436,9 +436,7 @@ def _barycentric(u, values):
     return res
 
 
-def panel_steady_state(
-    model: EPPLY, g: float, grid=None, *, rtol=1e-14
-) -> SteadyState:
+def panel_steady_state(model: EPPLY, g: float, grid=None, *, rtol=1e-14) -> SteadyState:
     """The exact steady state without noise (alpha = 0, l0 > 0) by the panels; the
     arguments and result are those of :func:`epply_pde.steady_state`, with the
     rate `g` already checked (:func:`epply_pde.steady.check_rate`)."""

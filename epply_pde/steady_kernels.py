@@ -274,8 +274,26 @@ def _many(kind, p, ly, l0, rates, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
           panels):  # fmt: skip  # pragma: no cover - compiled
     for i in range(rates.shape[0]):
         m0[i], m1[i], panels[i] = _one_rate(
-            kind, p, ly, l0, rates[i], breaks, u, w, S, cu, cd, cw, kappa, ratio,
-            flat, h_src, src, tail, slow, slow_ratio,
+            kind,
+            p,
+            ly,
+            l0,
+            rates[i],
+            breaks,
+            u,
+            w,
+            S,
+            cu,
+            cd,
+            cw,
+            kappa,
+            ratio,
+            flat,
+            h_src,
+            src,
+            tail,
+            slow,
+            slow_ratio,
         )
 
 
