@@ -73,7 +73,7 @@ def _gl_order(rtol: float) -> int:
     return max(GL_ORDERS)
 
 
-def _chebyshev(n: int):
+def lobatto(n: int):
     """Chebyshev-Lobatto points on [0, 1] (increasing), the differentiation matrix,
     Clenshaw-Curtis weights and barycentric weights."""
     j = np.arange(n)
@@ -98,7 +98,7 @@ def _chebyshev(n: int):
     return 0.5 * (t + 1), 2.0 * d, 0.5 * w, bary
 
 
-_CH_U, _CH_D, _CH_W, _CH_BARY = _chebyshev(N_CHEB)
+_CH_U, _CH_D, _CH_W, _CH_BARY = lobatto(N_CHEB)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -32,7 +32,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .characteristics import MAX_SERIES, _chebyshev
+from .characteristics import MAX_SERIES, lobatto
 from .wells.builtin import kernel_integral, kernel_rate
 
 SQRT2PI = math.sqrt(2.0 * math.pi)
@@ -102,7 +102,7 @@ _CHEB = {}
 def chebyshev(n: int):
     """Chebyshev-Lobatto nodes on [0, 1], d/du and Clenshaw-Curtis weights."""
     if n not in _CHEB:
-        cu, cd, cw, _ = _chebyshev(n)
+        cu, cd, cw, _ = lobatto(n)
         _CHEB[n] = tuple(np.ascontiguousarray(v) for v in (cu, cd, cw))
     return _CHEB[n]
 

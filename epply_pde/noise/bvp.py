@@ -37,6 +37,8 @@ import math
 import numpy as np
 from scipy.linalg import solve_banded
 
+from ..characteristics import lobatto
+
 SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond this * l0
 TAIL_DECAY = 42.0  # e-folds of decay beyond the outermost structure
 RATIO = 2.0  # largest rate ratio across a panel
@@ -56,25 +58,14 @@ def order_for(rtol: float) -> tuple[int, float]:
 
 def _chebyshev(n: int):
     """Lobatto points on [0, 1], d/du, Clenshaw-Curtis weights, barycentric weights
+    (those of the noise-free panels, :func:`epply_pde.characteristics.lobatto`)
     and the map from values to Chebyshev coefficients."""
+    u, d, w, bary = lobatto(n)
     j = np.arange(n)
-    t = -np.cos(np.pi * j / (n - 1))  # increasing on [-1, 1]
-    c = np.where((j == 0) | (j == n - 1), 2.0, 1.0) * (-1.0) ** j
-    dx = t[:, None] - t[None, :] + np.eye(n)
-    d = np.outer(c, 1.0 / c) / dx
-    d -= np.diag(d.sum(axis=1))
     theta = np.pi * j / (n - 1)
-    w = np.zeros(n)
-    for k in range(n):
-        s = 0.0
-        for m in range(1, (n - 1) // 2 + 1):
-            b = 1.0 if 2 * m == n - 1 else 2.0
-            s += b / (4 * m * m - 1) * math.cos(2 * m * theta[k])
-        w[k] = (1.0 if k in (0, n - 1) else 2.0) / (n - 1) * (1 - s)
-    bary = np.where((j == 0) | (j == n - 1), 0.5, 1.0) * (-1.0) ** j
     # values at t_j -> coefficients of T_k (t increasing: T_k(t_j) = (-1)^k cos(k th))
     vander = np.cos(np.outer(theta, j)) * (-1.0) ** j[None, :]
-    return 0.5 * (t + 1.0), 2.0 * d, 0.5 * w[::-1], bary, np.linalg.inv(vander)
+    return u, d, w, bary, np.linalg.inv(vander)
 
 
 _CHEB: dict[int, tuple] = {}
