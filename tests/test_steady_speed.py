@@ -106,3 +106,22 @@ def test_noise_dispatch_unchanged():
     a = ep.flow_curve(m, [0.1, 1.0], rtol=1e-8)
     b = [ep.steady_state(m, g, rtol=1e-8).stress for g in (0.1, 1.0)]
     np.testing.assert_allclose(a, b, rtol=1e-6)
+
+
+def test_a_few_rates_take_the_panels():
+    """'auto' marches from MARCH_MIN_RATES rates on: one or two steady states (a
+    probe's conditioning, a grid's tail) take the panels and never compile the
+    march in a fresh process; many rates take the march."""
+    from epply_pde.steady import MARCH_MIN_RATES
+
+    m = ep.EPPLY.from_params("power_law", nu=2.0, eps=0.007, l0=0.8)
+    few = [0.01, 1.0]
+    assert np.array_equal(
+        ep.flow_curve(m, few, rtol=1e-6),
+        ep.flow_curve(m, few, rtol=1e-6, method="panels"),
+    )
+    many = np.geomspace(1e-2, 1e2, MARCH_MIN_RATES)
+    assert np.array_equal(
+        ep.flow_curve(m, many, rtol=1e-6),
+        ep.flow_curve(m, many, rtol=1e-6, method="march"),
+    )
