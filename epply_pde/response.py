@@ -31,6 +31,7 @@ __all__ = [
     "relaxation_modulus",
     "rest_response",
     "saos",
+    "state_moduli",
     "survivor_moduli",
     "survivor_stress",
 ]
@@ -274,12 +275,24 @@ def saos(model: EPPLY, omegas, state="rest", *, strain=1e-6, grid=None):
         gstar = _rest_saos(model, w)
         return Moduli(w, gstar.real, gstar.imag)
     lat = _lattice_of(model, state, grid)
-    weights = lat.P * lat.dl
-    gstar = (
-        survivor_moduli(model, lat.x, weights, w, strain)
-        - survivor_moduli(model, lat.x, weights, w, -strain)
-    ) / (2 * strain)
+    gstar = state_moduli(model, lat.x, lat.P * lat.dl, w, strain=strain)
     return Moduli(w, gstar.real, gstar.imag)
+
+
+def state_moduli(model: EPPLY, x, weights, omegas, *, strain=1e-6) -> np.ndarray:
+    r"""The complex modulus :math:`G^*(\omega)` of a state given as nodes `x` with
+    `weights` (P dl): the central difference in the step of
+    :func:`survivor_moduli`, the transform of the state's exact step response.
+
+    A state that is not stationary ages while it is measured. At zero rate its
+    oscillatory response at time t is, to within the transient of a few
+    periods, the moduli of the state at t (not of the state when the
+    oscillation began); see :class:`~epply_pde.fitting.SAOSCurve`."""
+    w = np.asarray(omegas, float)
+    return (
+        survivor_moduli(model, x, weights, w, strain)
+        - survivor_moduli(model, x, weights, w, -strain)
+    ) / (2 * strain)
 
 
 def moduli_from_waveform(t, strain, stress, omega):

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..fitting import curves as fc
 from ..fitting import fit_joint, fit_probe
 from .common import CLIError, accuracy_from_args, add_accuracy_options
@@ -54,7 +56,20 @@ def _read(kind, path, args, sample=None):
         d = df.read_saos(path, sample=sample)
         w = d.omega
         text = f"{len(w)} frequencies, {w.min():.3g} to {w.max():.3g} rad/s"
-        return fc.curve_from(d), d, text
+        prior = saos_prior(args) if getattr(args, "kind", None) == "saos" else ()
+        times = None
+        if prior:
+            text += "; after " + "; ".join(fc.describe_prior(prior))
+            wait = getattr(args, "wait", None) or 0.0
+            if d.times is not None:
+                times = wait + d.times - float(d.times.min())
+                span = wait + float(np.ptp(d.times))
+                text += f", measured {wait:g} s to {span:g} s after"
+            elif wait:
+                times = wait + 0.0 * w
+                text += f", measured {wait:g} s after"
+        curve = fc.curve_from(d, prior=prior, times=times)
+        return curve, d, text
     if kind == "startup":
         d = df.read_startup(path, rate=args.rate, sample=sample)
         return fc.curve_from(d), d, f"{len(d.times)} points at {d.rate:g} 1/s"
@@ -62,6 +77,93 @@ def _read(kind, path, args, sample=None):
         d = df.read_creep(path, stress=args.stress, sample=sample)
         return fc.curve_from(d), d, f"{len(d.times)} points under {d.stress:g} Pa"
     raise CLIError(f"unknown data kind {kind!r}")  # pragma: no cover
+
+
+def saos_prior(args) -> tuple:
+    """The protocol before a frequency sweep, from ``--prior``, ``--rate`` with
+    ``--t-train``, or ``--scene`` (steps in SI units); () for the rest state."""
+    from ..protocols.grammar import parse_step
+    from ..units import Scaling
+
+    given = [f for f in ("prior", "rate", "scene") if getattr(args, f, None)]
+    if len(given) > 1:
+        flags = " and ".join(f"--{f}" for f in given)
+        raise CLIError(f"{flags}: state the prior protocol once")
+    if getattr(args, "t_train", None) is not None and not getattr(args, "rate", None):
+        raise CLIError("--t-train T needs --rate R (the conditioning before it)")
+    if getattr(args, "wait", None) is not None:
+        if not (math.isfinite(args.wait) and args.wait >= 0):
+            raise CLIError(f"--wait {args.wait!r} must be a time >= 0 [s]")
+        if not given:
+            raise CLIError(
+                "--wait W needs the prior protocol (--prior, --rate, --scene)"
+            )
+    if not given:
+        return ()
+    if args.rate:
+        from ..protocols import ResidualStressProbe
+
+        _finite(args, "rate", "t_train")
+        t_train = args.t_train or 0.0
+        if t_train < 0:
+            raise CLIError(f"--t-train {t_train:g} must be a time >= 0 [s]")
+        probe = ResidualStressProbe(args.rate, t_train, None, 1.0)
+        return tuple(probe.before_step)
+    if args.scene:
+        return _scene_steps(args.scene)
+    steps = []
+    for i, text in enumerate(t.strip() for t in args.prior.split(";")):
+        if not text:
+            continue
+        try:  # a unit scaling: the numbers stay in SI
+            steps.append(
+                parse_step(text, scaling=Scaling(), where=f"--prior step {i + 1}")
+            )
+        except ValueError as err:
+            raise CLIError(str(err)) from None
+    if not steps:
+        raise CLIError(
+            "--prior '' has no steps: give e.g. 'shear at 10 1/s until steady'"
+        )
+    return tuple(steps)
+
+
+def _scene(path):
+    from ..scenes import SceneError, load_scene
+
+    try:
+        return load_scene(path)
+    except (SceneError, OSError) as err:
+        raise CLIError(f"--scene {path}: {err}") from None
+
+
+def _scene_steps(path) -> tuple:
+    """A scene's protocol steps in SI units (its own scaling, converted once)."""
+    scene = _scene(path)
+    if scene.initial != "rest":
+        raise CLIError(f"--scene {path}: its protocol starts from {scene.initial!r}; "
+                       "a prior starts from rest")  # fmt: skip
+    return tuple(scene.scaling.si_units(s) for s in scene.steps)
+
+
+def scene_probe(path) -> dict:
+    """rate [1/s, magnitude], t_train [s] and step [strain] of a scene whose
+    protocol is a residual stress probe (``Scene.probe_parameters``)."""
+    scene = _scene(path)
+    params = scene.probe_parameters()
+    if "rate" not in params:
+        msg = (
+            f"--scene {path}: its protocol is not a conditioned residual stress "
+            "probe (shear until steady, [hold stress 0], step, relax); give "
+            "--rate and --t-train"
+        )
+        raise CLIError(msg)
+    out = {}
+    for name, (i, key, dim) in params.items():
+        out[name] = float(scene.scaling.to_si(getattr(scene.steps[i], key), dim))
+    out["rate"] = abs(out["rate"])
+    out.setdefault("t_train", 0.0)
+    return out
 
 
 def _announce(path, data, text):
@@ -107,6 +209,15 @@ def cmd_fit_probe(args) -> int:
 
     _check_outputs(args)
     _finite(args, "nu", "rate", "t_train")
+    if args.scene:
+        if args.rate is not None or args.t_train is not None:
+            raise CLIError("--scene and --rate/--t-train: state the probe once")
+        stated = scene_probe(args.scene)
+        args.rate, args.t_train = stated["rate"], stated["t_train"]
+        if args.step is None:
+            args.step = stated.get("step")
+        _print(f"{args.scene}: conditioning at {args.rate:g} 1/s, training "
+               f"{args.t_train:g} s, step {args.step}")  # fmt: skip
     if args.rate is None or args.rate <= 0:
         msg = (
             "--rate R (the conditioning rate magnitude [1/s], > 0) is needed: each "
@@ -174,8 +285,28 @@ def add_commands(sub, common) -> None:
         )
         add_accuracy_options(p, default="fast")
 
-    p = sub.add_parser("saos", help="fit G', G'' against omega or f (rest state)")
+    p = sub.add_parser(
+        "saos", help="fit G', G'' against omega or f (rest, or after a protocol)"
+    )
     common(p)
+    p.add_argument(
+        "--prior",
+        help="the protocol before the sweep, steps in SI units separated by ';', "
+        "e.g. 'shear at 10 1/s until steady; hold stress 0 Pa for 60 s'",
+    )
+    p.add_argument(
+        "--rate", type=float, help="before the sweep: conditioning at R [1/s] ..."
+    )
+    p.add_argument(
+        "--t-train", dest="t_train", type=float,
+        help="... then training at zero stress for T [s]",
+    )  # fmt: skip
+    p.add_argument("--scene", help="before the sweep: the protocol of this scene file")
+    p.add_argument(
+        "--wait", type=float,
+        help="seconds between the prior's end and the sweep (a time column in the "
+        "file is added to it: each point at its own time)",
+    )  # fmt: skip
     extra(p)
     p.set_defaults(func=cmd_fit_kind, kind="saos")
 
@@ -196,6 +327,11 @@ def add_commands(sub, common) -> None:
     p.add_argument("--rate", type=float, help="conditioning rate magnitude [1/s]")
     p.add_argument("--t-train", dest="t_train", type=float, help="training time [s]")
     p.add_argument("--step", type=float, help="the step strain, if the file lacks it")
+    p.add_argument(
+        "--scene",
+        help="a scene file whose protocol is the probe: its rate, training and step "
+        "(instead of --rate, --t-train, --step)",
+    )
     extra(p)
     p.set_defaults(func=cmd_fit_probe)
 

@@ -13,6 +13,7 @@ ROLES = (
     Role("storage", ("storage",)),
     Role("loss", ("loss",)),
     Role("strain", ("amplitude",), required=False),
+    Role("time", ("time",), required=False),
 )
 
 
@@ -26,6 +27,7 @@ class SAOSData(DataRecord):
         loss: loss modulus G'' [Pa]
         strain: the strain amplitude of each point (a fraction; 1 % = 0.01), or
             None if the file has no such column (nan where a cell is empty)
+        times: when each point was measured [s] (a time column), or None
 
     and the fields of :class:`~epply_pde.datafiles.read.DataRecord` (columns and
     units in the order frequency, G', G'', strain).
@@ -35,6 +37,7 @@ class SAOSData(DataRecord):
     storage: np.ndarray
     loss: np.ndarray
     strain: np.ndarray | None
+    times: np.ndarray | None = None
 
 
 def read_saos(
@@ -49,7 +52,7 @@ def read_saos(
     Args:
         path: the data file
         columns: {role: column name or 1-based number} for any of "frequency",
-            "storage", "loss", "strain" (default: detected)
+            "storage", "loss", "strain", "time" (default: detected)
         sample, sample_column, decimal: as for
             :func:`~epply_pde.datafiles.read_flow_curve`
 
@@ -70,5 +73,6 @@ def read_saos(
         sel.values["storage"],
         sel.values["loss"],
         sel.values.get("strain"),
-        **sel.record(("frequency", "storage", "loss", "strain")),
+        times=sel.values.get("time"),
+        **sel.record(("frequency", "storage", "loss", "strain", "time")),
     )

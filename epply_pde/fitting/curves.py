@@ -44,6 +44,7 @@ from .problem import check_curve
 from .readings import (
     creep_reading,
     model_flow_curve,
+    prior_in_model_units,
     relaxation_prediction,
     saos_reading,
     startup_reading,
@@ -150,13 +151,38 @@ class FlowCurve(Curve):
 
 @dataclasses.dataclass(frozen=True)
 class SAOSCurve(Curve):
-    """G'(omega), G''(omega) of the rest state [Pa] at omega [rad/s]; the
-    solvent adds eta_s*omega to G''."""
+    """G'(omega), G''(omega) [Pa] at omega [rad/s] of the rest state, or after a
+    stated `prior` protocol; the solvent adds eta_s*omega to G''.
+
+    Args:
+        omega, storage, loss: the sweep (rad/s, Pa, Pa)
+        weight: the curve's weight in a joint fit
+        prior: the steps before the sweep in SI units (1/s, s, Pa, strain), run
+            from rest: a :class:`~epply_pde.protocols.Protocol`, a sequence of
+            steps, a :class:`~epply_pde.protocols.ResidualStressProbe` (its
+            conditioning and training), or () for the rest state
+        times: when each point was measured, in seconds after the prior's end
+            (the sample rests at zero rate meanwhile); None: all at its end
+
+    After a prior the state is not stationary: at zero rate it relaxes toward
+    rest (its fast elements within a few tau0, the in-well ones at eps/tau0).
+    An oscillation measures, to within the transient of its first periods, the
+    moduli of the state *at the time of measurement*: the transform of that
+    state's exact step response (reborn elements carry no stress and do not see
+    a strain made before their birth). Time-stepped oscillations confirm it:
+    1e-5 strain after conditioning and 10 tau0 of training, read over cycles
+    2-6, agree with the moduli at mid-window to 1e-4 in G' and 1 % in G'',
+    where the moduli at the oscillation's start are 30 % off in G''
+    (``tests/test_saos_prior.py``). So give `times` when the sample ages
+    within the sweep.
+    """
 
     omega: np.ndarray
     storage: np.ndarray
     loss: np.ndarray
     weight: float = 1.0
+    prior: tuple = ()
+    times: np.ndarray | None = None
     label = "saos"
     sees = ("stress_scale", "tau0", "strain_scale", "eta_s")
 
@@ -167,15 +193,96 @@ class SAOSCurve(Curve):
         object.__setattr__(self, "storage", gp)
         object.__setattr__(self, "loss", gpp)
         object.__setattr__(self, "weight", _weight(self.weight))
+        object.__setattr__(self, "prior", prior_steps(self.prior))
+        if self.times is not None:
+            t = np.asarray(self.times, float)
+            if t.shape != w.shape:
+                msg = (
+                    f"times has shape {t.shape} for {w.size} frequencies: give one "
+                    "measurement time [s after the prior] per point"
+                )
+                raise ValueError(msg)
+            bad = np.nonzero(~(np.isfinite(t) & (t >= 0)))[0]
+            if bad.size:
+                msg = (
+                    f"times[{bad[0]}] = {t[bad[0]]:g} s: a measurement time is a "
+                    "finite number of seconds >= 0 after the prior's end"
+                )
+                raise ValueError(msg)
+            if not self.prior:
+                msg = (
+                    "times without a prior: the rest state does not age; give the "
+                    "prior protocol, or no times"
+                )
+                raise ValueError(msg)
+            object.__setattr__(self, "times", t)
+
+    @property
+    def time_stepped(self):
+        return bool(self.prior)
 
     @property
     def data(self):
         return np.concatenate([self.storage, self.loss])
 
     def predict(self, model, scaling, eta_s, accuracy):
-        gp, gpp = saos_reading(model, self.omega * scaling.tau0)  # omega tau0
+        prior = prior_in_model_units(self.prior, scaling)
+        t = None if self.times is None else scaling.time_model(self.times)
+        gp, gpp = saos_reading(model, self.omega * scaling.tau0, prior, accuracy, t)
         modulus = scaling.stress_scale / scaling.strain_scale
         return np.concatenate([modulus * gp, modulus * gpp + eta_s * self.omega])
+
+    def describe(self):
+        out = super().describe()
+        if self.prior:
+            out["prior"] = describe_prior(self.prior)
+            if self.times is not None:
+                out["measured_s_after_prior"] = [float(self.times.min()),
+                                                 float(self.times.max())]  # fmt: skip
+        return out
+
+
+def prior_steps(prior) -> tuple:
+    """The steps of a stated prior protocol (SI units) as a tuple, checked.
+
+    Raises:
+        TypeError: for anything but a Protocol, a ResidualStressProbe, steps or ()
+    """
+    from ..protocols import Protocol, ResidualStressProbe
+    from ..protocols.steps import Step
+
+    if prior is None:
+        return ()
+    if isinstance(prior, ResidualStressProbe):
+        return tuple(prior.before_step)
+    if isinstance(prior, Protocol):
+        if prior.initial != "rest":
+            msg = (
+                f"prior protocol starts from {prior.initial!r}: a prior starts from "
+                "rest; state the steps that prepare the sample"
+            )
+            raise ValueError(msg)
+        prior = prior.steps
+    if isinstance(prior, Step):
+        prior = (prior,)
+    steps = tuple(prior)
+    bad = [s for s in steps if not isinstance(s, Step)]
+    if bad:
+        msg = (
+            f"prior step {bad[0]!r} is not a protocol step: give Shear, Hold, "
+            "StepStrain, Relax or Oscillate steps in SI units (or parse a string "
+            "with protocols.grammar.parse_step(text, scaling=Scaling()))"
+        )
+        raise TypeError(msg)
+    return steps
+
+
+def describe_prior(steps) -> list[str]:
+    """The prior's steps in words, SI units."""
+    from ..protocols.grammar import describe
+    from ..units import Scaling
+
+    return [describe(s, Scaling()) for s in steps]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -332,7 +439,8 @@ def curve_from(record, *, weight: float = 1.0, **stated):
     if isinstance(record, df.FlowCurveData):
         return FlowCurve(record.rates, record.stress, weight)
     if isinstance(record, df.SAOSData):
-        return SAOSCurve(record.omega, record.storage, record.loss, weight)
+        return SAOSCurve(record.omega, record.storage, record.loss, weight,
+                         stated.get("prior", ()), stated.get("times"))  # fmt: skip
     if isinstance(record, df.StartUpData):
         keep = record.times > 0  # the start itself carries no information
         return StartUpCurve(record.times[keep], record.stress[keep], record.rate,

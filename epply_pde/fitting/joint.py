@@ -100,10 +100,31 @@ def _separates_strain(curves, flow) -> bool:
     for c in curves:
         if isinstance(c, (StartUpCurve, CreepCurve)):
             return True
+        if isinstance(c, SAOSCurve) and any(_strains(s) for s in c.prior):
+            return True  # a prior at a rate or a stress: tau0/s, S apart from S/s
         if isinstance(c, RelaxationCurve) and c.probe.step is not None:
             if c.kind == "stress" or c.probe.rate != 0:
                 return True
     return flow is not None and bool(curves)
+
+
+def _strains(step) -> bool:
+    """Whether a prior step strains the sample (a rate, a stress, a strain)."""
+    return any(
+        getattr(step, name, 0) not in (0, None)
+        for name in ("rate", "stress", "strain", "amplitude")
+    )
+
+
+def _time_span(c) -> tuple[float, float]:
+    """(shortest, longest) time [s] a time-stepped curve covers."""
+    if isinstance(c, SAOSCurve):
+        ends = [getattr(s, "duration", None) for s in c.prior]
+        lasting = [float(d) for d in ends if d is not None and math.isfinite(d)]
+        if c.times is not None:
+            lasting.append(float(c.times.max()))
+        return 1.0 / float(c.omega.max()), max([1.0 / float(c.omega.min()), *lasting])
+    return float(c.times[0]), float(c.times[-1])
 
 
 def _scale_guess(c):
@@ -214,8 +235,8 @@ def fit_joint(
         # a time-stepped run costs ~ its model duration: keep the data within
         # TIME_SPAN model times of one tau0 (the default, wide, tau0 bounds
         # would let a search wander into runs of 1e12 model times)
-        t_lo = min(float(c.times[0]) for c in stepped)
-        t_hi = max(float(c.times[-1]) for c in stepped)
+        t_lo = min(_time_span(c)[0] for c in stepped)
+        t_hi = max(_time_span(c)[1] for c in stepped)
         bounds["tau0"] = (t_hi / TIME_SPAN, t_lo * TIME_SPAN)
     names, fixedd, lo, hi = setup(well, free, {"strain_scale": 1.0, "eta_s": 0.0},
                                   bounds, fixed)  # fmt: skip
@@ -336,7 +357,11 @@ def _what(c) -> str:
     head = f"{d['curve']}: {d['points']} points, weight {d['weight']:g}"
     what = {
         "flow_curve": "determines S, tau0/s and the well's shape",
-        "saos": "determines G = S/s, tau0/eps and l0; not S and s apart",
+        "saos": (
+            f"after {'; '.join(d['prior'])}; determines G = S/s, tau0/eps, l0"
+            if d.get("prior")
+            else "determines G = S/s, tau0/eps and l0; not S and s apart"
+        ),
         "startup": f"at {d.get('rate_per_s', 0):g} 1/s; determines G = S/s and l0; "
         "S, s and tau0 along one valley",
         "creep": f"at {d.get('stress_pa', 0):g} Pa; determines G = S/s and, above "
@@ -346,11 +371,15 @@ def _what(c) -> str:
     return f"{head}; {what}"
 
 
-def fit_saos(omega, storage, loss, *, weight: float = 1.0, **kw):
-    """Fit the rest state's linear moduli to G'(omega), G''(omega) [Pa] at omega
-    [rad/s]. Determines G = S/s, tau0/eps (the in-well lifetime) and l0; nu is
-    held at 2 and s at 1 (SAOS sees only S/s). See :func:`fit_joint` for `kw`."""
-    return fit_joint([SAOSCurve(omega, storage, loss, weight)], **kw)
+def fit_saos(omega, storage, loss, *, weight: float = 1.0, prior=(), times=None, **kw):
+    """Fit the linear moduli to G'(omega), G''(omega) [Pa] at omega [rad/s], of
+    the rest state or after a stated `prior` protocol (SI units), each point
+    measured `times` [s] after it (see :class:`~.curves.SAOSCurve`). From rest
+    it determines G = S/s, tau0/eps (the in-well lifetime) and l0; nu is held
+    at 2 and s at 1 (SAOS of the rest state sees only S/s; a prior at a rate or
+    stress sees s too). See
+    :func:`fit_joint` for `kw`."""
+    return fit_joint([SAOSCurve(omega, storage, loss, weight, prior, times)], **kw)
 
 
 def fit_startup(times, stress, *, rate: float, **kw):

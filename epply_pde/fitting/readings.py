@@ -42,6 +42,7 @@ __all__ = [
     "creep_reading",
     "describe_probe",
     "model_flow_curve",
+    "prior_in_model_units",
     "probe_in_model_units",
     "relaxation_prediction",
     "rest_reading",
@@ -68,13 +69,55 @@ def rest_reading(model: EPPLY, times, step=None) -> np.ndarray:
     return rest_response(model, times, step)
 
 
-def saos_reading(model: EPPLY, omegas) -> tuple[np.ndarray, np.ndarray]:
-    """(G', G'') of the rest state at the model angular frequencies, in units of
-    the modulus (exact quadrature, ``response.saos``)."""
-    from ..response import saos
+def saos_reading(
+    model: EPPLY, omegas, prior=(), accuracy="fast", times=None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(G', G'') at the model angular frequencies, in units of the modulus.
 
-    moduli = saos(model, omegas)
-    return moduli.storage, moduli.loss
+    Without `prior`, of the rest state (exact quadrature, ``response.saos``).
+    With `prior` (steps in model units, run from rest at `accuracy`), each
+    frequency's moduli are those of the state at its measurement time, `times`
+    after the prior's end at zero rate (None: all at the end): the transform of
+    that state's exact step response (``response.state_moduli``), which is what
+    an oscillation measures there (see :class:`~.curves.SAOSCurve`).
+    """
+    from ..protocols import Protocol, Record, Relax
+    from ..response import saos, state_moduli
+
+    w = np.asarray(omegas, float)
+    if not prior:
+        moduli = saos(model, w)
+        return moduli.storage, moduli.loss
+    t = np.zeros(w.shape) if times is None else np.asarray(times, float)
+    at, which = np.unique(t, return_inverse=True)
+    waits = np.diff(np.concatenate([[0.0], at]))
+    rests = [Relax(float(d), record=Record(times=())) for d in waits if d > 0]
+    res = Protocol([*prior, *rests]).run(model, **run_settings(accuracy))
+    after = [s for s in res.snapshots if s.label.startswith("after")]
+    states = after[len(prior) - 1 :]  # the prior's end, then after each wait
+    if waits[0] > 0:
+        states = states[1:]
+    gstar = np.empty(w.shape, complex)
+    for k, snap in enumerate(states):
+        pick = which == k
+        dl = float(snap.x[1] - snap.x[0])
+        gstar[pick] = state_moduli(model, snap.x, snap.P * dl, w[pick])
+    return gstar.real, gstar.imag
+
+
+def prior_in_model_units(steps, scaling: Scaling) -> tuple:
+    """Steps in SI (1/s, s, Pa, strain) in model units for `scaling`, recording
+    nothing (a fit needs only the state they leave, and the engine then stops
+    only at each step's end)."""
+    from ..protocols import Record
+
+    out = []
+    for step in steps:
+        step = scaling.model_units(step)
+        if any(f.name == "record" for f in dataclasses.fields(step)):
+            step = dataclasses.replace(step, record=Record(times=()))
+        out.append(step)
+    return tuple(out)
 
 
 def startup_reading(model: EPPLY, rate: float, times, accuracy="fast") -> np.ndarray:
