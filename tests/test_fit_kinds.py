@@ -337,3 +337,44 @@ def test_cli_fit_probe_reads_step_and_direction_from_the_file(tmp_path, material
     assert d["rms_log_residual_by_curve"]["relaxation"] < 1.5 * NOISE
     m = d["derived"]["modulus"]
     assert abs(m["value"] - S / STRAIN) < 3 * m["uncertainty"]
+
+
+def test_cli_fit_probe_takes_the_protocol_from_a_scene(tmp_path, material):
+    """`epply fit probe FILE --scene S`: the scene's conditioning rate, training
+    and step (in its units) state the probe, as --rate/--t-train/--step do."""
+    from epply_pde.cli.fit_kinds import scene_probe
+
+    rate, t_train, step = 0.5, 20.0, 0.05  # 1/s, s, strain
+    t = np.geomspace(0.5, 2e3, 12)
+    probe = ResidualStressProbe(rate * TAU0 / STRAIN, t_train / TAU0, step / STRAIN,
+                                t[-1] / TAU0)  # fmt: skip
+    s = noisy(S * probe.reading_stress(material, t / TAU0, accuracy="accurate"), 8)
+    rows = "\n".join(f"{a:.8g}\t{b:.8g}" for a, b in zip(t, s))
+    f = tmp_path / "rsp.txt"
+    f.write_text(f"[reading]\nStep name\t(+,+)\nStep time\tStress\ns\tPa\n{rows}\n")
+    scene = tmp_path / "probe.toml"
+    scene.write_text(
+        '[material]\nwell = "power_law"\nnu = 2\neps = 0.01\nl0 = 0.6\ntau0 = 20\n'
+        "stress_scale = 50\nstrain_scale = 0.1\n[protocol]\nsteps = [\n"
+        '  "shear at -30 1/min until steady",\n  "hold stress 0 Pa for 20000 ms",\n'
+        '  "step 5 %",\n  "relax for 2000 s",\n]\n'
+    )
+    stated = scene_probe(scene)  # units converted by the scene, once
+    want = {"rate": rate, "t_train": t_train, "step": step, "t_read": 2000.0}
+    assert stated == pytest.approx(want)
+    out = tmp_path / "rsp.json"
+    code = main(["fit", "probe", str(f), "--scene", str(scene), "--json", str(out),
+                 "--starts", "1", "--screen", "4"])  # fmt: skip
+    assert code == 0
+    d = json.loads(out.read_text())
+    assert d["curves"][0]["probe"].startswith(
+        "conditioning at 0.5 1/s, training 20 s, step 0.05"
+    )
+    assert d["rms_log_residual_by_curve"]["relaxation"] < 1.5 * NOISE
+    not_probe = tmp_path / "startup.toml"
+    material_only = scene.read_text().split("[protocol]")[0]
+    not_probe.write_text(material_only + '[protocol]\nsteps = ["step 5 %"]\n')
+    assert main(["fit", "probe", str(f), "--scene", str(not_probe), "--json",
+                 str(out)]) == 2  # fmt: skip
+    assert main(["fit", "probe", str(f), "--scene", str(scene), "--rate", "1",
+                 "--json", str(out)]) == 2  # fmt: skip
