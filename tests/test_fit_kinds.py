@@ -378,3 +378,46 @@ def test_cli_fit_probe_takes_the_protocol_from_a_scene(tmp_path, material):
                  str(out)]) == 2  # fmt: skip
     assert main(["fit", "probe", str(f), "--scene", str(scene), "--rate", "1",
                  "--json", str(out)]) == 2  # fmt: skip
+
+
+def test_a_reading_through_zero_is_fitted():
+    """A (-,+) probe after a small step passes from positive down through
+    negative values [Owens 2025, Fig. 3b] (old foam: eps = 5e-4, l0 = 0.35).
+    Fitted with its (+,+) twin on asinh(value/floor), which is the log residual
+    far from zero: at the truth the residuals are the noise; with tau0 and s
+    known (a small step alone slides S, s and tau0 along a valley), the fit
+    reaches the noise and recovers eps, l0 and S."""
+    model = ep.EPPLY.from_params("power_law", nu=2.0, eps=5e-4, l0=0.35)
+    tau0, s_pa, strain = 22.0, 25.0, 1.0
+    rate, t_train, step = 0.01 * strain / tau0, tau0, 0.003 * strain  # 1/s, s
+    t = np.geomspace(0.01, 1363.0, 24) * tau0
+    readings = []
+    for sign in (-1, 1):
+        probe = ResidualStressProbe(sign * rate * tau0 / strain, t_train / tau0,
+                                    step / strain, t[-1] / tau0)  # fmt: skip
+        s = s_pa * probe.reading_stress(model, t / tau0, accuracy="accurate")
+        readings.append((t, noisy(s, 11 + sign), step, sign))
+    minus = readings[0][1]
+    assert minus[0] > 0 > minus[-6]  # through zero
+    probe = ResidualStressProbe(-rate, t_train, step, t[-1])
+    curve = RelaxationCurve(t, minus, probe)
+    assert curve.sign == 0 and curve.floor == pytest.approx(0.01 * np.abs(minus).max())
+    truth = ep.units.Scaling(tau0, s_pa, strain)
+    r = curve.residuals(model, truth, 0.0, "default")
+    assert np.sqrt(np.mean(r**2)) < 1.5 * NOISE
+    fit = fit_probe(readings, rate=rate, t_train=t_train,
+                    fixed={"tau0": tau0, "strain_scale": strain},
+                    options=QUICK.replace(screen=8, accuracy="default"))  # fmt: skip
+    for rms in fit.rms_by_curve.values():
+        assert rms < 1.5 * NOISE
+    within(fit, {"eps": 5e-4, "l0": 0.35, "stress_scale": s_pa})
+    d = fit.to_dict()
+    assert d["curves"][0]["through_zero"]["residual"] == "asinh(value/floor)"
+    from epply_pde.fitting.plot import plot_fit
+
+    fig = plot_fit(fit)  # two curves of one kind; the one through zero on symlog
+    assert [ax.get_yscale() for ax in fig.axes[:2]] == ["symlog", "log"]
+    with pytest.raises(ValueError, match="positive stress"):
+        RelaxationCurve(t, minus, probe, floor=-1.0)
+    with pytest.raises(ValueError, match="takes no floor"):
+        RelaxationCurve(t, readings[1][1], probe, floor=0.1)

@@ -74,12 +74,23 @@ def _weight(w) -> float:
     return w
 
 
-def _times(t, y, tname, yname, minimum=4):
-    """Times > 0, strictly increasing, and values of one sign (returned as sign)."""
+def _times(t, y, tname, yname, minimum=4, signed=False):
+    """Times > 0, strictly increasing, and values of one sign (returned as sign:
+    +1 or -1); with `signed`, values through zero too (sign 0)."""
     t = np.asarray(t, float)
     y = np.asarray(y, float)
-    sign = -1.0 if y.size and np.all(y < 0) else 1.0
-    t, ay = check_curve(t, sign * y, tname, yname, minimum)
+    through_zero = y.size and not (np.all(y > 0) or np.all(y < 0))
+    if signed and through_zero and np.all(np.isfinite(y)):
+        t, _ = check_curve(t, np.ones_like(t), tname, yname, minimum)
+        if y.shape != t.shape:  # pragma: no cover - check_curve saw ones_like(t)
+            raise ValueError(f"{tname} and {yname} must have equal lengths")
+        if not np.any(y):
+            raise ValueError(f"{yname} are all 0: there is nothing to fit")
+        sign, ay = 0.0, y
+    else:
+        sign = -1.0 if y.size and np.all(y < 0) else 1.0
+        t, ay = check_curve(t, sign * y, tname, yname, minimum)
+        ay = sign * ay
     bad = np.nonzero(np.diff(t) <= 0)[0]
     if bad.size:
         i = bad[0] + 1
@@ -88,7 +99,12 @@ def _times(t, y, tname, yname, minimum=4):
             "times must increase strictly"
         )
         raise ValueError(msg)
-    return t, sign * ay, sign
+    return t, ay, sign
+
+
+#: a reading through zero is fitted on asinh(value / floor), with the floor this
+#: fraction of its largest |value| (see :class:`RelaxationCurve`)
+SIGNED_FLOOR = 0.01
 
 
 class Curve:
@@ -99,6 +115,7 @@ class Curve:
     #: the scales it depends on apart from stress_scale and tau0
     sees = ("stress_scale", "tau0")
     sign = 1.0
+    floor = None
 
     @property
     def data(self) -> np.ndarray:  # pragma: no cover - every curve overrides
@@ -112,6 +129,10 @@ class Curve:
         raise NotImplementedError  # pragma: no cover
 
     def residuals(self, model, scaling, eta_s, accuracy) -> np.ndarray:
+        if self.sign == 0:  # through zero: asinh, the log residual far from 0
+            c = self.floor
+            pred = self.predict(model, scaling, eta_s, accuracy)
+            return np.arcsinh(pred / c) - np.arcsinh(self.data / c)
         pred = self.sign * self.predict(model, scaling, eta_s, accuracy)
         d = self.sign * self.data
         floor = 1e-12 * float(np.max(d))
@@ -380,14 +401,28 @@ class CreepCurve(Curve):
 @dataclasses.dataclass(frozen=True)
 class RelaxationCurve(Curve):
     """A reading after a ResidualStressProbe in SI units (rate [1/s], t_train [s],
-    step [strain] or None, t_read [s]): stress [Pa] or G(t) [Pa] at times [s];
-    one probe reading of a (-,+) test may be negative throughout."""
+    step [strain] or None, t_read [s]): stress [Pa] or G(t) [Pa] at times [s].
+
+    A reading of one sign is fitted on ln|value|. A reading through zero (a
+    (-,+) probe after a small step passes from positive down through negative
+    values [Owens 2025, Fig. 3]) is fitted on asinh(value/floor): that is
+    ln|value| + ln(2/floor) where |value| >> floor, so its residuals are the
+    log residuals there, and (value)/floor near zero, where a relative error
+    has no meaning; the noise model is relative, with an absolute floor.
+
+    Args:
+        floor: [Pa] for a reading through zero (default :data:`SIGNED_FLOOR`
+            of its largest |value|); the stress below which errors count
+            absolutely (about the rheometer's stress resolution / relative
+            noise)
+    """
 
     times: np.ndarray
     values: np.ndarray
     probe: object
     kind: str = "stress"
     weight: float = 1.0
+    floor: float | None = None
     label = "relaxation"
     sees = ("stress_scale", "tau0", "strain_scale")
 
@@ -396,7 +431,20 @@ class RelaxationCurve(Curve):
 
         if self.kind not in ("stress", "modulus"):
             raise ValueError(f"kind={self.kind!r}: use 'stress' or 'modulus'")
-        t, v, sign = _times(self.times, self.values, "times", "values")
+        t, v, sign = _times(self.times, self.values, "times", "values", signed=True)
+        floor = self.floor
+        if sign == 0:
+            floor = SIGNED_FLOOR * float(np.max(np.abs(v))) if floor is None else floor
+            floor = float(floor)
+            if not (math.isfinite(floor) and floor > 0):
+                msg = f"floor={self.floor!r} must be a positive stress [Pa]"
+                raise ValueError(msg)
+        elif floor is not None:
+            msg = (
+                f"floor={floor!r}: a reading of one sign is fitted in log space and "
+                "takes no floor; drop it"
+            )
+            raise ValueError(msg)
         probe = check_probe(self.probe)
         if probe.step is None and self.kind == "stress":
             msg = "stress readings need the step strain: give the probe's step"
@@ -406,6 +454,7 @@ class RelaxationCurve(Curve):
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "probe", probe)
         object.__setattr__(self, "sign", sign)
+        object.__setattr__(self, "floor", floor)
         object.__setattr__(self, "weight", _weight(self.weight))
 
     @property
@@ -425,8 +474,12 @@ class RelaxationCurve(Curve):
     def describe(self):
         from .readings import describe_probe
 
-        return {**super().describe(), "kind": self.kind,
-                "probe": describe_probe(self.probe)}  # fmt: skip
+        out = {**super().describe(), "kind": self.kind,
+               "probe": describe_probe(self.probe)}  # fmt: skip
+        if self.sign == 0:
+            out["through_zero"] = {"residual": "asinh(value/floor)",
+                                   "floor_pa": self.floor}  # fmt: skip
+        return out
 
 
 def curve_from(record, *, weight: float = 1.0, **stated):

@@ -35,15 +35,16 @@ def plot_fit(result, axes=None, title=None, band=True):
         axes = [axes] if single else axes
         fig = axes[0][0].figure
     post = result.posterior if band else None
+    keys = list(result.rms_by_curve)[len(result.rms_by_curve) - len(others) :]
+    n_other = 0  # by position: curves of one kind compare equal field by field
     for (ax, axr), panel in zip(axes, panels):
-        if panel == "flow_curve":
+        if isinstance(panel, str) and panel == "flow_curve":
             _plot_flow(result, ax, axr, post)
-        elif panel == "relaxation":
+        elif isinstance(panel, str) and panel == "relaxation":
             _plot_relax(result, ax, axr, post)
         else:
-            key = list(result.rms_by_curve)[len(result.rms_by_curve) - len(others)
-                                            + others.index(panel)]  # fmt: skip
-            _plot_curve(result, panel, key, ax, axr)
+            _plot_curve(result, panel, keys[n_other], ax, axr)
+            n_other += 1
     if title:
         fig.suptitle(title, fontsize=9)
     return fig
@@ -127,18 +128,27 @@ def _plot_curve(result, curve, key, ax, axr):
     """Data, fit and residuals of one curve of a fit_joint (log axes)."""
     x = curve.omega if curve.label == "saos" else curve.times
     xlabel, ylabels = AXES[curve.label]
-    d, m = curve.sign * curve.data, curve.sign * result.curve_prediction(curve)
+    through_zero = curve.sign == 0  # symlog axis, asinh residuals
+    sign = 1.0 if through_zero else curve.sign
+    d, m = sign * curve.data, sign * result.curve_prediction(curve)
     n = len(x)
     for k, ylabel in enumerate(ylabels):
         part = slice(k * n, (k + 1) * n)
         c = f"C{k}"
         ax.loglog(x, d[part], "o", ms=3, mfc="none", c=c, label=f"{ylabel} data")
         ax.loglog(x, m[part], "-", c=c, lw=1.2, label=f"{ylabel} EP-PLY")
-        axr.semilogx(x, np.log(m[part] / d[part]), ".-", ms=3, lw=0.8, c=c)
+        if through_zero:
+            f = curve.floor
+            res = np.arcsinh(m[part] / f) - np.arcsinh(d[part] / f)
+        else:
+            res = np.log(m[part] / d[part])
+        axr.semilogx(x, res, ".-", ms=3, lw=0.8, c=c)
+    if through_zero:
+        ax.set_yscale("symlog", linthresh=curve.floor)
     axr.axhline(0, c="k", lw=0.6)
     axr.set_xlabel(xlabel)
-    axr.set_ylabel("ln(model/data)")
-    ax.set_ylabel(" ".join(ylabels) if curve.sign > 0 else "-" + ylabels[0])
+    axr.set_ylabel("asinh residual" if through_zero else "ln(model/data)")
+    ax.set_ylabel(" ".join(ylabels) if sign > 0 else "-" + ylabels[0])
     ax.legend(fontsize=7)
     ax.set_title(f"{key}: rms ln {result.rms_by_curve[key]:.3f}", fontsize=8)
 
