@@ -199,19 +199,23 @@ class Reach:
             self.lo + strain, self.hi + strain, stress=self.stress + G * strain
         )
 
-    def sheared(self, rate: float, strain: float | None = None, resolve=True) -> Reach:
+    def sheared(
+        self, rate: float, strain: float | None = None, resolve=True, stress=None
+    ) -> Reach:
         """After shear at `rate` by `strain` (None: until steady). Elements move
         with the shear until they yield; the steady tail bounds how far they get.
-        `resolve`: the grid resolves the boundary layer of this rate."""
+        `resolve`: the grid resolves the boundary layer of this rate; `stress`: the
+        stress reached, if known (else estimated, from the flow curve for a long
+        shear)."""
         m = self.model
         tail = steady_tail(m, rate)
         c = core_extent(m)
         rates = (*self.rates, rate) if resolve else self.rates
-        if strain is None or abs(strain) > 2 * m.l_y:
+        if stress is None and (strain is None or abs(strain) > 2 * m.l_y):
             from .steady import flow_curve
 
             stress = float(flow_curve(m, [rate])[0])
-        else:
+        elif stress is None:
             stress = self.stress + m.modulus * strain
         if m.alpha > 0:  # noise carries P upstream beyond l_y too
             c = max(c, m.l_y + _noise_lengths(m, rate, TAIL_EFOLDS)[0])
@@ -245,17 +249,19 @@ class Reach:
         hi = min(max(self.hi, c) + 2 * amplitude, max(self.hi, tail))
         return self._moved(lo, hi, rates=(*self.rates, amplitude * omega))
 
-    def creep(self, stress: float, duration: float) -> Reach:
+    def creep(self, stress: float, duration: float, rate: float | None = None) -> Reach:
         """During a hold at `stress` for `duration`: the elastic jump to it, then
         the creep at the steady rate of that stress, if the flow curve reaches it
         (the boundary layer is resolved only for holds that flow far, see
-        :data:`FLOWS_FAR`)."""
+        :data:`FLOWS_FAR`). `rate`: that steady rate if already known
+        (:func:`steady_rate`), else computed."""
         G = self.model.modulus
         out = self.shifted((stress - self.stress) / G)
-        rate = steady_rate(self.model, stress)
+        if rate is None:
+            rate = steady_rate(self.model, stress)
         if rate != 0.0:
             far = abs(rate) * duration > FLOWS_FAR * self.model.l_y
-            out = out.sheared(rate, rate * duration, resolve=far)
+            out = out.sheared(rate, rate * duration, resolve=far, stress=stress)
         return dataclasses.replace(out, stress=stress)
 
     @property
@@ -271,20 +277,41 @@ this (in l_y); such holds are resolved like steady shear, and continued exactly
 once steady (:class:`~epply_pde.protocols.Hold`)."""
 
 
-def steady_rate(model: EPPLY, stress: float, rtol: float = 1e-6) -> float:
+def steady_rate(
+    model: EPPLY, stress: float, rtol: float = 1e-6, method: str = "panels"
+) -> float:
     """The steady shear rate whose stress is `stress`: the inverse of the
     (monotonic) flow curve, 0 below its low-rate end (the yield stress for eps = 0)
-    or for asymmetric wells at negative stress."""
+    or for asymmetric wells at negative stress.
+
+    `method`: how the steady stresses of the root search are computed, both to
+    1e-7: "panels" (:func:`~epply_pde.steady.steady_state`, ~5 ms a rate) or
+    "march" (the compiled march of :func:`~epply_pde.steady.flow_curve`, ~0.5 ms a
+    rate once loaded, for a built-in well without noise; others take the panels).
+    The march costs its compilation (or its cache's loading) once per process, so
+    it pays off for many inversions (a fit), not for one.
+    """
     from scipy.optimize import brentq
 
     from .characteristics import rate_range
-    from .steady import steady_state
+    from .steady import flow_curve, steady_state
 
+    if method not in ("panels", "march"):
+        raise ValueError(f"method={method!r}: use 'panels' or 'march'")
     if stress == 0 or (stress < 0 and not model.well.symmetric):
         return 0.0
     s = abs(stress)
+    march = (
+        method == "march"
+        and model.well.kernel_id is not None
+        and model.alpha == 0
+        and model.l0 > 0
+    )
 
     def gap(lg):
+        if march:
+            f = flow_curve(model, [math.exp(lg)], rtol=1e-7, method="march")
+            return float(f[0]) - s
         return steady_state(model, math.exp(lg), rtol=1e-7).stress - s
 
     lo, hi = math.log(max(1e-12, rate_range(model)[0])), math.log(1e6)
