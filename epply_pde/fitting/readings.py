@@ -26,6 +26,7 @@ d\\sigma/d\\gamma` at zero step (``kind="modulus"`` only).
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 
@@ -49,6 +50,10 @@ __all__ = [
     "saos_reading",
     "startup_reading",
 ]
+
+#: creep readings kept (see :func:`creep_reading`)
+CREEP_KEPT = 8
+_CREEP: collections.OrderedDict = collections.OrderedDict()
 
 
 def model_flow_curve(model: EPPLY, rates, rtol: float | None = None) -> np.ndarray:
@@ -93,15 +98,40 @@ def startup_reading(model: EPPLY, rate: float, times, accuracy="fast") -> np.nda
 def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.ndarray:
     """The strain of a creep from rest under the model `stress`, at the model
     `times` since the load: the elastic jump stress/G included (time-stepped,
-    ``Creep``)."""
+    ``Creep``).
+
+    The run is the protocol's own (``Protocol([Hold(...)]).run``) on the grid
+    ``Protocol.grid_for`` would choose, with the steady rate that sizes it found
+    by the compiled march (:func:`~epply_pde.grid.steady_rate`, ``method=
+    "march"``: the same rate to ~1e-9, at a tenth of the panels' cost, which was
+    most of a fast-accuracy creep). The last :data:`CREEP_KEPT` readings are
+    kept: a fit asks again for the same run (a strain_scale difference, the
+    final check's residuals, Jacobian and rms), and it costs nothing then.
+    """
+    from ..accuracy import resolve as resolve_accuracy
+    from ..grid import Reach, scene_grid, steady_rate
     from ..protocols import Hold, Protocol, Record
 
     t = np.asarray(times, float)
-    step = Hold(stress, float(t[-1]), record=Record(times=tuple(t)))
-    res = Protocol([step]).run(model, **run_settings(accuracy))
+    acc = resolve_accuracy(accuracy)
+    key = (model, float(stress), t.tobytes(), repr(acc))
+    hit = _CREEP.get(key)
+    if hit is not None:
+        _CREEP.move_to_end(key)
+        return hit.copy()
+    duration = float(t[-1])
+    step = Hold(stress, duration, record=Record(times=tuple(t)))
+    rate = steady_rate(model, stress, method="march")
+    reach = Reach.start(model).creep(stress, duration, rate=rate)
+    grid = scene_grid(model, reach=reach, accuracy=acc)
+    res = Protocol([step]).run(model, accuracy=acc, grid=grid)
     tab = res.step_table("hold")
     # the rest state carries no strain: the recorded strain is the creep strain
-    return np.interp(t, tab["step_time"], tab["strain"])
+    out = np.interp(t, tab["step_time"], tab["strain"])
+    _CREEP[key] = out.copy()
+    while len(_CREEP) > CREEP_KEPT:
+        _CREEP.popitem(last=False)
+    return out
 
 
 def run_settings(spec) -> dict:
