@@ -53,6 +53,11 @@ __all__ = [
 
 #: creep readings kept (see :func:`creep_reading`)
 CREEP_KEPT = 8
+#: a creep's steady-flow test (``Hold.steady_tol``): the Hold default, or this
+#: fraction of the accuracy's step tolerance if larger (1e-4 at "fast"; the
+#: "default" and "accurate" levels keep 1e-6)
+STEADY_TOL = 1e-6
+STEADY_PER_RTOL = 0.1
 _CREEP: collections.OrderedDict = collections.OrderedDict()
 
 
@@ -104,9 +109,13 @@ def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.nda
     ``Protocol.grid_for`` would choose, with the steady rate that sizes it found
     by the compiled march (:func:`~epply_pde.grid.steady_rate`, ``method=
     "march"``: the same rate to ~1e-9, at a tenth of the panels' cost, which was
-    most of a fast-accuracy creep). The last :data:`CREEP_KEPT` readings are
-    kept: a fit asks again for the same run (a strain_scale difference, the
-    final check's residuals, Jacobian and rms), and it costs nothing then.
+    most of a fast-accuracy creep). A hold that flows far is continued as steady
+    flow once steady to :data:`STEADY_PER_RTOL` times the accuracy's step
+    tolerance (1e-4 at "fast", 1e-6 otherwise, the Hold default): a change of
+    ~1e-4 in ln strain at "fast", well inside its own error. The last
+    :data:`CREEP_KEPT` readings are kept: a fit asks again for the same run (a
+    strain_scale difference, the final check's residuals, Jacobian and rms), and
+    it costs nothing then.
     """
     from ..accuracy import resolve as resolve_accuracy
     from ..grid import Reach, scene_grid, steady_rate
@@ -120,7 +129,11 @@ def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.nda
         _CREEP.move_to_end(key)
         return hit.copy()
     duration = float(t[-1])
-    step = Hold(stress, duration, record=Record(times=tuple(t)))
+    # the steady-flow test of a long hold at the accuracy's own noise floor: a
+    # fast run's rate jitters by ~1e-4, so the default 1e-6 is seldom met and the
+    # hold is time-stepped in restarted chunks (slower than in one run)
+    tol = max(STEADY_TOL, STEADY_PER_RTOL * acc.rtol)
+    step = Hold(stress, duration, record=Record(times=tuple(t)), steady_tol=tol)
     rate = steady_rate(model, stress, method="march")
     reach = Reach.start(model).creep(stress, duration, rate=rate)
     grid = scene_grid(model, reach=reach, accuracy=acc)
