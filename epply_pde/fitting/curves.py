@@ -42,6 +42,7 @@ import numpy as np
 
 from .problem import check_curve
 from .readings import (
+    creep_log_slope,
     creep_reading,
     model_flow_curve,
     relaxation_prediction,
@@ -97,6 +98,8 @@ class Curve:
     time_stepped = False
     #: the scales it depends on apart from stress_scale and tau0
     sees = ("stress_scale", "tau0")
+    #: the parameters whose Jacobian columns :meth:`exact_columns` gives
+    exact: tuple[str, ...] = ()
     sign = 1.0
 
     @property
@@ -109,6 +112,11 @@ class Curve:
 
     def predict(self, model, scaling, eta_s: float, accuracy) -> np.ndarray:
         raise NotImplementedError  # pragma: no cover
+
+    def exact_columns(self, model, scaling, eta_s, accuracy) -> dict:
+        """{name: d residuals/d x_name} for the names in :attr:`exact`, in the
+        fit's transformed coordinates, without a further run."""
+        return {}
 
     def residuals(self, model, scaling, eta_s, accuracy) -> np.ndarray:
         pred = self.sign * self.predict(model, scaling, eta_s, accuracy)
@@ -265,6 +273,16 @@ class CreepCurve(Curve):
             accuracy,
         )  # fmt: skip
         return scaling.strain(gamma)
+
+    #: s gamma(t/tau0): s is a factor, tau0 only scales the time
+    exact = ("tau0", "strain_scale")
+
+    def exact_columns(self, model, scaling, eta_s, accuracy):
+        slope = creep_log_slope(
+            model, scaling.stress_model(self.stress), scaling.time_model(self.times),
+            accuracy,
+        )  # fmt: skip
+        return {"tau0": -slope, "strain_scale": np.ones_like(slope)}
 
     def describe(self):
         return {**super().describe(), "stress_pa": self.stress}

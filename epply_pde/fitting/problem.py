@@ -250,6 +250,13 @@ class Problem:
         return curve.residuals(self.model(vals), self.scaling(vals),
                                vals["eta_s"], acc)  # fmt: skip
 
+    def curve_columns(self, curve, vals, accuracy=None) -> dict:
+        """The Jacobian columns one of :attr:`curves` gives exactly (unweighted;
+        ``Curve.exact_columns``)."""
+        acc = self.accuracy if accuracy is None else accuracy
+        return curve.exact_columns(self.model(vals), self.scaling(vals),
+                                   vals["eta_s"], acc)  # fmt: skip
+
     def relax_residuals(self, vals):
         pred = self.relax_model(vals)
         floor = 1e-12 * np.max(np.abs(self.relax[1]))
@@ -305,13 +312,16 @@ class Problem:
             if self.relax is not None and n != "eta_s":
                 alone = n == "stress_scale" and "strain_scale" not in self.names
                 out[j] |= not alone
-            out[j] |= any(n in c.sees or n not in SCALES for c in self.curves)
+            out[j] |= any(
+                (n in c.sees or n not in SCALES) and n not in c.exact
+                for c in self.curves
+            )
         return out
 
     def jacobian(self, x, exact=False, central=False, parts=None, skip=None):
-        """d r / d x: analytic for the flow-curve scales, differences otherwise
-        (`parts`: the blocks at `x` if already computed; `skip`: columns not to
-        difference, left zero)."""
+        """d r / d x: analytic for the flow-curve scales and a curve's
+        ``exact`` columns, differences otherwise (`parts`: the blocks at `x` if
+        already computed; `skip`: columns not to difference, left zero)."""
         x = np.asarray(x, float)
         if parts is None:
             parts = self.parts(x, exact)
@@ -368,7 +378,11 @@ class Problem:
             r = parts["curves"][k]
             J = np.zeros((len(r), len(x)))
             hc = c.fd_step
+            exact = self.curve_columns(c, self.natural(x)) if c.exact else {}
             for j, n in enumerate(self.names):
+                if n in exact:
+                    J[:, j] = exact[n]
+                    continue
                 if (n in SCALES and n not in c.sees) or (skip is not None and skip[j]):
                     continue
                 up = self.curve_residuals(c, self.natural(shifted(j, hc)))

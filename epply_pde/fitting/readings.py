@@ -17,7 +17,8 @@ on this one:
 * :func:`relaxation_prediction`: the model's reading after the probe, in pascals;
 * :func:`saos_reading`, :func:`startup_reading`, :func:`creep_reading`: the
   rest state's moduli (exact), a start-up's stress and a creep's strain
-  (time-stepped), all in model units.
+  (time-stepped), all in model units; :func:`creep_log_slope`: the creep's
+  d ln(strain)/d ln(t) from the same run.
 
 The unknown step: a probe with ``step=None`` stands for relaxation-modulus data
 whose step was not reported; they are read as linear response, :math:`G(t) =
@@ -40,6 +41,7 @@ from ..wells import check_parameter
 
 __all__ = [
     "check_probe",
+    "creep_log_slope",
     "creep_reading",
     "describe_probe",
     "model_flow_curve",
@@ -113,10 +115,25 @@ def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.nda
     flow once steady to :data:`STEADY_PER_RTOL` times the accuracy's step
     tolerance (1e-4 at "fast", 1e-6 otherwise, the Hold default): a change of
     ~1e-4 in ln strain at "fast", well inside its own error. The last
-    :data:`CREEP_KEPT` readings are kept: a fit asks again for the same run (a
-    strain_scale difference, the final check's residuals, Jacobian and rms), and
+    :data:`CREEP_KEPT` runs are kept: a fit asks again for the same run (its
+    :func:`creep_log_slope`, the final check's residuals, Jacobian and rms), and
     it costs nothing then.
     """
+    return _creep_run(model, stress, times, accuracy)[0].copy()
+
+
+def creep_log_slope(model: EPPLY, stress: float, times, accuracy="fast") -> np.ndarray:
+    """d ln(strain)/d ln(t) of :func:`creep_reading` at the same `times`: t times
+    the shear rate the run records (the exact control law's, the trajectory's own
+    derivative to the step tolerance) over the strain. The model time enters a
+    creep's prediction only as t/tau0, so this is -d ln(prediction)/d ln(tau0),
+    without a further run (the reading's run is kept)."""
+    strain, rate = _creep_run(model, stress, times, accuracy)
+    return np.asarray(times, float) * rate / strain
+
+
+def _creep_run(model, stress, times, accuracy):
+    """(strain, shear rate) of the creep at `times` (see :func:`creep_reading`)."""
     from ..accuracy import resolve as resolve_accuracy
     from ..grid import Reach, scene_grid, steady_rate
     from ..protocols import Hold, Protocol, Record
@@ -127,7 +144,7 @@ def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.nda
     hit = _CREEP.get(key)
     if hit is not None:
         _CREEP.move_to_end(key)
-        return hit.copy()
+        return hit
     duration = float(t[-1])
     # the steady-flow test of a long hold at the accuracy's own noise floor: a
     # fast run's rate jitters by ~1e-4, so the default 1e-6 is seldom met and the
@@ -140,8 +157,13 @@ def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.nda
     res = Protocol([step]).run(model, accuracy=acc, grid=grid)
     tab = res.step_table("hold")
     # the rest state carries no strain: the recorded strain is the creep strain
-    out = np.interp(t, tab["step_time"], tab["strain"])
-    _CREEP[key] = out.copy()
+    out = (
+        np.interp(t, tab["step_time"], tab["strain"]),
+        np.interp(t, tab["step_time"], tab["shear_rate"]),
+    )
+    for a in out:
+        a.setflags(write=False)
+    _CREEP[key] = out
     while len(_CREEP) > CREEP_KEPT:
         _CREEP.popitem(last=False)
     return out
