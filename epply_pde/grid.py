@@ -284,42 +284,83 @@ def steady_rate(
     (monotonic) flow curve, 0 below its low-rate end (the yield stress for eps = 0)
     or for asymmetric wells at negative stress.
 
-    `method`: how the steady stresses of the root search are computed, both to
-    1e-7: "panels" (:func:`~epply_pde.steady.steady_state`, ~5 ms a rate) or
-    "march" (the compiled march of :func:`~epply_pde.steady.flow_curve`, ~0.5 ms a
-    rate once loaded, for a built-in well without noise; others take the panels).
-    The march costs its compilation (or its cache's loading) once per process, so
-    it pays off for many inversions (a fit), not for one.
+    `method`: how the root is found, the steady stresses both to 1e-7:
+
+    * "panels": bisection-secant (Brent) over the whole rate range, each stress by
+      :func:`~epply_pde.steady.steady_state` (~5 ms a rate);
+    * "march": Brent on ln(stress) against ln(rate), in a decade bracket found
+      outward from a unit rate, each stress by the compiled march of
+      :func:`~epply_pde.steady.flow_curve` (~0.7 ms a rate once loaded; a
+      built-in well without noise, others take "panels"). It asks for the range's
+      low end (where the march hands over to the panels) only when the bracket
+      reaches it. The rate is the same to ~1e-6 (the root's `rtol`; the two
+      searches take different paths). The march costs its compilation (or its
+      cache's loading) once per process, so it pays off for many inversions (a
+      fit), not for one.
     """
     from scipy.optimize import brentq
 
     from .characteristics import rate_range
-    from .steady import flow_curve, steady_state
+    from .steady import steady_state
 
     if method not in ("panels", "march"):
         raise ValueError(f"method={method!r}: use 'panels' or 'march'")
     if stress == 0 or (stress < 0 and not model.well.symmetric):
         return 0.0
     s = abs(stress)
+    lo, hi = math.log(max(1e-12, rate_range(model)[0])), math.log(1e6)
     march = (
         method == "march"
         and model.well.kernel_id is not None
         and model.alpha == 0
         and model.l0 > 0
     )
+    if march:
+        return _march_rate(model, s, lo, hi, rtol, stress)
+
+    seen = {}  # brentq evaluates the ends again: they cost the most
 
     def gap(lg):
-        if march:
-            f = flow_curve(model, [math.exp(lg)], rtol=1e-7, method="march")
-            return float(f[0]) - s
-        return steady_state(model, math.exp(lg), rtol=1e-7).stress - s
+        if lg not in seen:
+            seen[lg] = steady_state(model, math.exp(lg), rtol=1e-7).stress - s
+        return seen[lg]
 
-    lo, hi = math.log(max(1e-12, rate_range(model)[0])), math.log(1e6)
     if gap(lo) >= 0:
         return 0.0
     if gap(hi) < 0:
         return math.copysign(1e6, stress)
     return math.copysign(math.exp(brentq(gap, lo, hi, rtol=rtol)), stress)
+
+
+def _march_rate(model, s, lo, hi, rtol, stress) -> float:
+    """:func:`steady_rate` by the march (see there)."""
+    from scipy.optimize import brentq
+
+    from .steady import flow_curve
+
+    seen = {}
+
+    def gap(lg):  # ln sigma(rate) - ln s: smooth and nearly straight
+        if lg not in seen:
+            f = flow_curve(model, [math.exp(lg)], rtol=1e-7, method="march")
+            seen[lg] = math.log(max(float(f[0]), 1e-300) / s)
+        return seen[lg]
+
+    decade = math.log(10.0)
+    a = min(max(0.0, lo), hi)
+    ga = gap(a)
+    b = a
+    while True:  # one decade at a time, towards the root
+        b = max(lo, b - decade) if ga >= 0 else min(hi, b + decade)
+        if (gap(b) >= 0) != (ga >= 0):
+            break
+        if b <= lo:  # the low end still above s: no flow
+            return 0.0
+        if b >= hi:
+            return math.copysign(1e6, stress)
+        a, ga = b, gap(b)
+    lg = brentq(gap, min(a, b), max(a, b), rtol=rtol)
+    return math.copysign(math.exp(lg), stress)
 
 
 def scene_grid(
