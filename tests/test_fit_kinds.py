@@ -159,6 +159,94 @@ def test_creep_above_yield_recovers_every_parameter(material):
                  "strain_scale": STRAIN, "modulus": S / STRAIN})  # fmt: skip
 
 
+@pytest.fixture(scope="module")
+def creep_data(material):
+    """22 strains from 0.1 s to 2000 s under 25 Pa, 1 % noise (fit_kinds.py's)."""
+    stress = 25.0
+    t = np.geomspace(0.1, 2000.0, 22)
+    run = Creep(stress / S, t[-1] / TAU0, record=Record(times=tuple(t / TAU0))).run(
+        material, accuracy="default"
+    )
+    tab = run.step_table("hold")
+    strain = STRAIN * np.interp(t / TAU0, tab["step_time"], tab["strain"])
+    return t, noisy(strain, 3), stress
+
+
+@pytest.mark.parametrize("duration", [100.0, 1e4])  # 1e4: flows far, continued
+def test_creep_reading_is_the_protocols_own_run(material, duration):
+    """creep_reading sizes the grid with the march's steady rate: the same rate
+    to ~1e-6 and the grid Protocol.grid_for chooses; at "default" the strain is
+    the plain protocol run's, at "fast" within 3e-4 in ln (its steady-flow test
+    at 1e-4 instead of 1e-6)."""
+    from epply_pde.fitting import readings
+    from epply_pde.grid import Reach, scene_grid, steady_rate
+    from epply_pde.protocols import Hold, Protocol
+
+    stress = 0.5
+    panels = steady_rate(material, stress)
+    march = steady_rate(material, stress, method="march")
+    assert march == pytest.approx(panels, rel=1e-5)
+    t = np.geomspace(duration / 1e4, duration, 12)
+    for acc in ("fast", "default"):
+        proto = Protocol([Hold(stress, duration, record=Record(times=tuple(t)))])
+        grid = scene_grid(material, accuracy=acc,
+                          reach=Reach.start(material).creep(stress, duration,
+                                                            rate=march))  # fmt: skip
+        assert grid.axes_bounds == proto.grid_for(material, acc).axes_bounds
+        assert grid.shape == proto.grid_for(material, acc).shape
+        tab = proto.run(material, accuracy=acc).step_table("hold")
+        plain = np.interp(t, tab["step_time"], tab["strain"])
+        readings._CREEP.clear()
+        got = readings.creep_reading(material, stress, t, acc)
+        dev = np.max(np.abs(np.log(got / plain)))
+        assert dev < (3e-4 if acc == "fast" else 1e-12), (acc, dev)
+
+
+def test_creep_log_slope_is_the_strain_s_time_derivative(material):
+    """The creep's exact tau0 column: d ln(strain)/d ln(t) from the recorded
+    shear rate equals the centred difference of the strain recorded at t e^-h
+    and t e^h in the same run."""
+    from epply_pde.fitting.readings import creep_log_slope, creep_reading
+
+    t = np.geomspace(0.01, 150.0, 9)
+    h = 1e-3
+    both = np.sort(np.concatenate([t * math.exp(-h), t * math.exp(h)]))
+    g = creep_reading(material, 0.5, both, "default")
+    fd = (np.log(g[1::2]) - np.log(g[::2])) / (2 * h)
+    slope = creep_log_slope(material, 0.5, both, "default")
+    mid = creep_log_slope(material, 0.5, t, "default")
+    assert np.all(slope > 0) and np.max(fd) > 0.1  # the creep accelerates
+    np.testing.assert_allclose(0.5 * (slope[::2] + slope[1::2]), fd, atol=1e-4)
+    np.testing.assert_allclose(mid, fd, atol=1e-4)
+
+
+def test_creep_fit_fast_path_agrees_with_the_check_accuracy_path(creep_data):
+    """The optimiser at "fast" (the default) and at the check accuracy
+    "default" reach the same parameters within a tenth of their errors, and the
+    reported rms is the model recomputed at the check accuracy from scratch."""
+    from epply_pde.fitting import CreepCurve, readings
+
+    t, strain, stress = creep_data
+    fast = fit_creep(t, strain, stress=stress, options=QUICK)
+    slow = fit_creep(t, strain, stress=stress,
+                     options=QUICK.replace(accuracy="default"))  # fmt: skip
+    names = ("eps", "l0", "tau0", "stress_scale", "strain_scale")
+    for k in names:
+        p, q = fast.parameters[k], slow.parameters[k]
+        assert abs(p.value - q.value) < 0.1 * p.error, (k, p, q)
+        assert q.error == pytest.approx(p.error, rel=0.2), k
+    v = {k: fast.parameters[k].value for k in names}
+    model = ep.EPPLY.from_params("power_law", nu=2.0, eps=v["eps"], l0=v["l0"])
+    scaling = ep.units.Scaling(tau0=v["tau0"], stress_scale=v["stress_scale"],
+                               strain_scale=v["strain_scale"])  # fmt: skip
+    readings._CREEP.clear()
+    r = CreepCurve(t, strain, stress).residuals(model, scaling, 0.0, "default")
+    rms = float(np.sqrt(np.mean(r**2)))
+    assert fast.rms_by_curve["creep"] == pytest.approx(rms, rel=1e-9)
+    assert fast.rms_log_residual == pytest.approx(rms, rel=1e-9)
+    at_noise(rms, t.size, 5)
+
+
 # --------------------------------------------------- probe readings, joint
 
 
