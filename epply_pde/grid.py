@@ -40,14 +40,19 @@ def _decay_length(model: EPPLY, gdot: float, efolds: float) -> float:
         if model.rate_integral(start, start + width) / abs(gdot) >= efolds:
             break
         width *= 2.0
+    from scipy.optimize import brentq
+
+    def gap(w):
+        return model.rate_integral(start, start + w) / abs(gdot) - efolds
+
+    # the crossing in [width/2, width] to round-off: Brent takes ~10 integrals
+    # where bisection took 60 (the same length to ~1e-15)
     lo, hi = width / 2, width
-    for _ in range(60):  # bisect for the crossing
-        mid = 0.5 * (lo + hi)
-        if model.rate_integral(start, start + mid) / abs(gdot) >= efolds:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    if gap(lo) >= 0:  # crossed within the first width already
+        return lo
+    if gap(hi) < 0:  # not crossed in 200 doublings
+        return hi
+    return brentq(gap, lo, hi, xtol=1e-15 * hi, rtol=4 * np.finfo(float).eps)
 
 
 STIFF_RATE = 1e13
