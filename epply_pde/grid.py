@@ -40,14 +40,19 @@ def _decay_length(model: EPPLY, gdot: float, efolds: float) -> float:
         if model.rate_integral(start, start + width) / abs(gdot) >= efolds:
             break
         width *= 2.0
+    from scipy.optimize import brentq
+
+    def gap(w):
+        return model.rate_integral(start, start + w) / abs(gdot) - efolds
+
+    # the crossing in [width/2, width] to round-off: Brent takes ~10 integrals
+    # where bisection took 60 (the same length to ~1e-15)
     lo, hi = width / 2, width
-    for _ in range(60):  # bisect for the crossing
-        mid = 0.5 * (lo + hi)
-        if model.rate_integral(start, start + mid) / abs(gdot) >= efolds:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    if gap(lo) >= 0:  # crossed within the first width already
+        return lo
+    if gap(hi) < 0:  # not crossed in 200 doublings
+        return hi
+    return brentq(gap, lo, hi, xtol=1e-15 * hi, rtol=4 * np.finfo(float).eps)
 
 
 STIFF_RATE = 1e13
@@ -199,19 +204,23 @@ class Reach:
             self.lo + strain, self.hi + strain, stress=self.stress + G * strain
         )
 
-    def sheared(self, rate: float, strain: float | None = None, resolve=True) -> Reach:
+    def sheared(
+        self, rate: float, strain: float | None = None, resolve=True, stress=None
+    ) -> Reach:
         """After shear at `rate` by `strain` (None: until steady). Elements move
         with the shear until they yield; the steady tail bounds how far they get.
-        `resolve`: the grid resolves the boundary layer of this rate."""
+        `resolve`: the grid resolves the boundary layer of this rate; `stress`: the
+        stress reached, if known (else estimated, from the flow curve for a long
+        shear)."""
         m = self.model
         tail = steady_tail(m, rate)
         c = core_extent(m)
         rates = (*self.rates, rate) if resolve else self.rates
-        if strain is None or abs(strain) > 2 * m.l_y:
+        if stress is None and (strain is None or abs(strain) > 2 * m.l_y):
             from .steady import flow_curve
 
             stress = float(flow_curve(m, [rate])[0])
-        else:
+        elif stress is None:
             stress = self.stress + m.modulus * strain
         if m.alpha > 0:  # noise carries P upstream beyond l_y too
             c = max(c, m.l_y + _noise_lengths(m, rate, TAIL_EFOLDS)[0])
@@ -245,17 +254,19 @@ class Reach:
         hi = min(max(self.hi, c) + 2 * amplitude, max(self.hi, tail))
         return self._moved(lo, hi, rates=(*self.rates, amplitude * omega))
 
-    def creep(self, stress: float, duration: float) -> Reach:
+    def creep(self, stress: float, duration: float, rate: float | None = None) -> Reach:
         """During a hold at `stress` for `duration`: the elastic jump to it, then
         the creep at the steady rate of that stress, if the flow curve reaches it
         (the boundary layer is resolved only for holds that flow far, see
-        :data:`FLOWS_FAR`)."""
+        :data:`FLOWS_FAR`). `rate`: that steady rate if already known
+        (:func:`steady_rate`), else computed."""
         G = self.model.modulus
         out = self.shifted((stress - self.stress) / G)
-        rate = steady_rate(self.model, stress)
+        if rate is None:
+            rate = steady_rate(self.model, stress)
         if rate != 0.0:
             far = abs(rate) * duration > FLOWS_FAR * self.model.l_y
-            out = out.sheared(rate, rate * duration, resolve=far)
+            out = out.sheared(rate, rate * duration, resolve=far, stress=stress)
         return dataclasses.replace(out, stress=stress)
 
     @property
@@ -271,28 +282,90 @@ this (in l_y); such holds are resolved like steady shear, and continued exactly
 once steady (:class:`~epply_pde.protocols.Hold`)."""
 
 
-def steady_rate(model: EPPLY, stress: float, rtol: float = 1e-6) -> float:
+def steady_rate(
+    model: EPPLY, stress: float, rtol: float = 1e-6, method: str = "panels"
+) -> float:
     """The steady shear rate whose stress is `stress`: the inverse of the
     (monotonic) flow curve, 0 below its low-rate end (the yield stress for eps = 0)
-    or for asymmetric wells at negative stress."""
+    or for asymmetric wells at negative stress.
+
+    `method`: how the root is found, the steady stresses both to 1e-7:
+
+    * "panels": bisection-secant (Brent) over the whole rate range, each stress by
+      :func:`~epply_pde.steady.steady_state` (~5 ms a rate);
+    * "march": Brent on ln(stress) against ln(rate), in a decade bracket found
+      outward from a unit rate, each stress by the compiled march of
+      :func:`~epply_pde.steady.flow_curve` (~0.7 ms a rate once loaded; a
+      built-in well without noise, others take "panels"). It asks for the range's
+      low end (where the march hands over to the panels) only when the bracket
+      reaches it. The rate is the same to ~1e-6 (the root's `rtol`; the two
+      searches take different paths). The march costs its compilation (or its
+      cache's loading) once per process, so it pays off for many inversions (a
+      fit), not for one.
+    """
     from scipy.optimize import brentq
 
     from .characteristics import rate_range
     from .steady import steady_state
 
+    if method not in ("panels", "march"):
+        raise ValueError(f"method={method!r}: use 'panels' or 'march'")
     if stress == 0 or (stress < 0 and not model.well.symmetric):
         return 0.0
     s = abs(stress)
+    lo, hi = math.log(max(1e-12, rate_range(model)[0])), math.log(1e6)
+    march = (
+        method == "march"
+        and model.well.kernel_id is not None
+        and model.alpha == 0
+        and model.l0 > 0
+    )
+    if march:
+        return _march_rate(model, s, lo, hi, rtol, stress)
+
+    seen = {}  # brentq evaluates the ends again: they cost the most
 
     def gap(lg):
-        return steady_state(model, math.exp(lg), rtol=1e-7).stress - s
+        if lg not in seen:
+            seen[lg] = steady_state(model, math.exp(lg), rtol=1e-7).stress - s
+        return seen[lg]
 
-    lo, hi = math.log(max(1e-12, rate_range(model)[0])), math.log(1e6)
     if gap(lo) >= 0:
         return 0.0
     if gap(hi) < 0:
         return math.copysign(1e6, stress)
     return math.copysign(math.exp(brentq(gap, lo, hi, rtol=rtol)), stress)
+
+
+def _march_rate(model, s, lo, hi, rtol, stress) -> float:
+    """:func:`steady_rate` by the march (see there)."""
+    from scipy.optimize import brentq
+
+    from .steady import flow_curve
+
+    seen = {}
+
+    def gap(lg):  # ln sigma(rate) - ln s: smooth and nearly straight
+        if lg not in seen:
+            f = flow_curve(model, [math.exp(lg)], rtol=1e-7, method="march")
+            seen[lg] = math.log(max(float(f[0]), 1e-300) / s)
+        return seen[lg]
+
+    decade = math.log(10.0)
+    a = min(max(0.0, lo), hi)
+    ga = gap(a)
+    b = a
+    while True:  # one decade at a time, towards the root
+        b = max(lo, b - decade) if ga >= 0 else min(hi, b + decade)
+        if (gap(b) >= 0) != (ga >= 0):
+            break
+        if b <= lo:  # the low end still above s: no flow
+            return 0.0
+        if b >= hi:
+            return math.copysign(1e6, stress)
+        a, ga = b, gap(b)
+    lg = brentq(gap, min(a, b), max(a, b), rtol=rtol)
+    return math.copysign(math.exp(lg), stress)
 
 
 def scene_grid(

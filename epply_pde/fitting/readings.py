@@ -17,7 +17,8 @@ on this one:
 * :func:`relaxation_prediction`: the model's reading after the probe, in pascals;
 * :func:`saos_reading`, :func:`startup_reading`, :func:`creep_reading`: the
   rest state's moduli (exact), a start-up's stress and a creep's strain
-  (time-stepped), all in model units.
+  (time-stepped), all in model units; :func:`creep_log_slope`: the creep's
+  d ln(strain)/d ln(t) from the same run.
 
 The unknown step: a probe with ``step=None`` stands for relaxation-modulus data
 whose step was not reported; they are read as linear response, :math:`G(t) =
@@ -26,6 +27,7 @@ d\\sigma/d\\gamma` at zero step (``kind="modulus"`` only).
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 
@@ -39,6 +41,7 @@ from ..wells import check_parameter
 
 __all__ = [
     "check_probe",
+    "creep_log_slope",
     "creep_reading",
     "describe_probe",
     "model_flow_curve",
@@ -50,6 +53,15 @@ __all__ = [
     "saos_reading",
     "startup_reading",
 ]
+
+#: creep readings kept (see :func:`creep_reading`)
+CREEP_KEPT = 8
+#: a creep's steady-flow test (``Hold.steady_tol``): the Hold default, or this
+#: fraction of the accuracy's step tolerance if larger (1e-4 at "fast"; the
+#: "default" and "accurate" levels keep 1e-6)
+STEADY_TOL = 1e-6
+STEADY_PER_RTOL = 0.1
+_CREEP: collections.OrderedDict = collections.OrderedDict()
 
 
 def model_flow_curve(model: EPPLY, rates, rtol: float | None = None) -> np.ndarray:
@@ -136,15 +148,68 @@ def startup_reading(model: EPPLY, rate: float, times, accuracy="fast") -> np.nda
 def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.ndarray:
     """The strain of a creep from rest under the model `stress`, at the model
     `times` since the load: the elastic jump stress/G included (time-stepped,
-    ``Creep``)."""
+    ``Creep``).
+
+    The run is the protocol's own (``Protocol([Hold(...)]).run``) on the grid
+    ``Protocol.grid_for`` would choose, with the steady rate that sizes it found
+    by the compiled march (:func:`~epply_pde.grid.steady_rate`, ``method=
+    "march"``: the same rate to ~1e-9, at a tenth of the panels' cost, which was
+    most of a fast-accuracy creep). A hold that flows far is continued as steady
+    flow once steady to :data:`STEADY_PER_RTOL` times the accuracy's step
+    tolerance (1e-4 at "fast", 1e-6 otherwise, the Hold default): a change of
+    ~1e-4 in ln strain at "fast", well inside its own error. The last
+    :data:`CREEP_KEPT` runs are kept: a fit asks again for the same run (its
+    :func:`creep_log_slope`, the final check's residuals, Jacobian and rms), and
+    it costs nothing then.
+    """
+    return _creep_run(model, stress, times, accuracy)[0].copy()
+
+
+def creep_log_slope(model: EPPLY, stress: float, times, accuracy="fast") -> np.ndarray:
+    """d ln(strain)/d ln(t) of :func:`creep_reading` at the same `times`: t times
+    the shear rate the run records (the exact control law's, the trajectory's own
+    derivative to the step tolerance) over the strain. The model time enters a
+    creep's prediction only as t/tau0, so this is -d ln(prediction)/d ln(tau0),
+    without a further run (the reading's run is kept)."""
+    strain, rate = _creep_run(model, stress, times, accuracy)
+    return np.asarray(times, float) * rate / strain
+
+
+def _creep_run(model, stress, times, accuracy):
+    """(strain, shear rate) of the creep at `times` (see :func:`creep_reading`)."""
+    from ..accuracy import resolve as resolve_accuracy
+    from ..grid import Reach, scene_grid, steady_rate
     from ..protocols import Hold, Protocol, Record
 
     t = np.asarray(times, float)
-    step = Hold(stress, float(t[-1]), record=Record(times=tuple(t)))
-    res = Protocol([step]).run(model, **run_settings(accuracy))
+    acc = resolve_accuracy(accuracy)
+    key = (model, float(stress), t.tobytes(), repr(acc))
+    hit = _CREEP.get(key)
+    if hit is not None:
+        _CREEP.move_to_end(key)
+        return hit
+    duration = float(t[-1])
+    # the steady-flow test of a long hold at the accuracy's own noise floor: a
+    # fast run's rate jitters by ~1e-4, so the default 1e-6 is seldom met and the
+    # hold is time-stepped in restarted chunks (slower than in one run)
+    tol = max(STEADY_TOL, STEADY_PER_RTOL * acc.rtol)
+    step = Hold(stress, duration, record=Record(times=tuple(t)), steady_tol=tol)
+    rate = steady_rate(model, stress, method="march")
+    reach = Reach.start(model).creep(stress, duration, rate=rate)
+    grid = scene_grid(model, reach=reach, accuracy=acc)
+    res = Protocol([step]).run(model, accuracy=acc, grid=grid)
     tab = res.step_table("hold")
     # the rest state carries no strain: the recorded strain is the creep strain
-    return np.interp(t, tab["step_time"], tab["strain"])
+    out = (
+        np.interp(t, tab["step_time"], tab["strain"]),
+        np.interp(t, tab["step_time"], tab["shear_rate"]),
+    )
+    for a in out:
+        a.setflags(write=False)
+    _CREEP[key] = out
+    while len(_CREEP) > CREEP_KEPT:
+        _CREEP.popitem(last=False)
+    return out
 
 
 def run_settings(spec) -> dict:
