@@ -667,3 +667,33 @@ def test_cli_posterior_writes_samples_corner_and_band(tmp_path, capsys):
         and "credible_95" in (fit["derived"]["relaxation_time"])
     )
     assert "posterior:" in stdout
+
+
+def test_flow_posterior_walkers_start_along_the_plateaus():
+    """A flow curve (the flow case of benchmarks/fit_coverage.py, seed 13: nu = 1,
+    l0 = 0.5, eps = 0.01, 2 % noise) whose least-squares optimum sits on the
+    plateau of small l0 (the curve hardly changes below l0 ~ 0.3; nu ~ 1.025
+    there) while a narrower mode near l0 ~ 0.8 has nu ~ 1.00 and a plateau of eps
+    below the data has nu ~ 1.04. A brute-force grid of the posterior (nu x eps x
+    l0 x tau0, S and sigma marginalised exactly) gives nu in [0.997, 1.058], P(l0
+    > 0.5) ~ 0.18, P(eps < 3e-3) ~ 0.12. Walkers started in a small ball at the
+    optimum stayed there (600 steps: nu [1.007, 1.051], l0 < 0.33, the truth
+    missed); they now start along the profiles of the weak parameters, so even the
+    first steps span both ends of l0 and the eps plateau."""
+    pytest.importorskip("emcee")
+    from epply_pde.fitting import PosteriorOptions
+
+    m = ep.EPPLY.from_params("power_law", nu=1.0, eps=0.01, l0=0.5)
+    g = np.geomspace(1e-3, 1e2, 16)
+    clean = 20.0 * ep.flow_curve(m, g * 25.0)
+    data = clean * np.exp(0.02 * np.random.default_rng(2013).standard_normal(g.size))
+    fit = fit_flow_curve(
+        g, data, solvent=False, options=FitOptions(starts=1, screen=6, seed=13),
+        posterior=PosteriorOptions(steps=20, burn=0, seed=13),
+    )  # fmt: skip
+    post = fit.posterior
+    assert post.best["l0"] < 0.2  # the optimum is on the plateau (the hard case)
+    l0, nu, eps = (post.samples_of(k) for k in ("l0", "nu", "eps"))
+    assert l0.min() < 0.1 and l0.max() > 0.6
+    assert nu[l0 > 0.6].min() < 1.01  # the second mode, nu ~ 1.00
+    assert eps.min() < 1e-3  # the plateau of eps below the data

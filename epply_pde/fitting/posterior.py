@@ -12,9 +12,13 @@ eta_s (eta_s >= 0, no upper bound: improper but the likelihood bounds it).
 
 Sampler. emcee's affine-invariant ensemble (stretch move), which handles the long
 linear valleys of these fits (l0-tau0-stress_scale at |rho| ~ 0.999) without
-tuning; the walkers start in a small ball around the least-squares optimum drawn
-from its covariance. The model curve is the optimiser's (Chebyshev nodes at the
-optimiser's rtol; well below the noise). Diagnostics: the integrated
+tuning. The walkers start in small balls (from the covariance) around the
+least-squares optimum and around points along the profile of each weakly
+determined parameter (:func:`ridge_points`): on a flow curve l0 and eps run into
+plateaus that hold much of the posterior, which walkers started at the optimum
+alone did not reach in a few hundred steps (nu's intervals too narrow). The model
+curve is the optimiser's (Chebyshev nodes at the optimiser's rtol; well below the
+noise: ln L changes by < 5e-6 against rtol 3e-10). Diagnostics: the integrated
 autocorrelation time per parameter (emcee's estimator), the effective sample size
 ``walkers * kept steps / tau``, and the mean acceptance fraction; emcee advises a
 chain longer than 50 tau, and the result says whether it is.
@@ -34,6 +38,8 @@ from .uncertainty import derived_values, max_rate
 __all__ = ["Posterior", "PosteriorOptions", "attach_posterior"]
 
 NOISE_PRIOR = (1e-4, 1.0)
+RIDGE_POINTS = 8
+RIDGE_REACH = 4.0  # ln likelihood below the optimum
 
 
 @dataclasses.dataclass(frozen=True)
@@ -221,9 +227,77 @@ def resolve_posterior_options(spec) -> PosteriorOptions:
     raise TypeError(f"posterior={spec!r}: give True or a PosteriorOptions(...)")
 
 
+def ridge_parameters(sd, span) -> list[int]:
+    """The weakly determined parameters: a linearised standard deviation (in
+    transformed coordinates) wider than a twentieth of the prior span, or none."""
+    return [j for j in range(len(sd)) if not (0 < sd[j] <= 0.05 * span[j])]
+
+
+def ridge_points(problem: Problem, x_best, weak, s_hat, points: int = RIDGE_POINTS,
+                 reach: float = RIDGE_REACH) -> list[np.ndarray]:  # fmt: skip
+    """Points along the profile of each weakly determined parameter: the parameter
+    stepped across its bounds (`points` values, outward from the optimum, each
+    start warm from the last), the others re-fitted by least squares; those within
+    `reach` of the optimum's ln likelihood (at the noise `s_hat`) are kept.
+
+    Why: on a flow curve l0 and eps run into plateaus (the curve hardly changes
+    below l0 ~ 0.3 or eps below the lowest rate) whose prior volume holds much of
+    the posterior, with nu shifted along them; walkers started in a small ball at
+    the optimum do not reach them in a few hundred steps, and the intervals of nu
+    came out too narrow (fit_coverage.py --flow: 16/20). The walkers start spread
+    over these points and the optimum instead.
+    """
+    lo, hi = np.array(problem.lower), np.array(problem.upper)
+    r0 = problem.residuals(x_best)
+    base = float(r0 @ r0)
+    s2 = max(s_hat, NOISE_PRIOR[0]) ** 2
+    out = []
+    for j in weak:
+        if len(x_best) < 2 or not (np.isfinite(lo[j]) and np.isfinite(hi[j])):
+            continue
+        pad = 1e-3 * (hi[j] - lo[j])
+        grid = np.linspace(lo[j] + pad, hi[j] - pad, points)
+        for side in (grid[grid > x_best[j]], grid[grid < x_best[j]][::-1]):
+            x = np.array(x_best, float)
+            for v in side:
+                x = _refit(problem, x, j, v)
+                if x is None:
+                    break
+                r = problem.residuals(x)
+                if (float(r @ r) - base) / (2 * s2) > reach:
+                    break  # beyond the plateau: stop going this way
+                out.append(x)
+    return out
+
+
+def _refit(problem: Problem, x, j: int, v: float):
+    """`x` with parameter j at `v` and the others re-fitted by least squares from
+    `x` (a few dozen evaluations; None if the model fails)."""
+    from scipy.optimize import least_squares
+
+    lo, hi = np.array(problem.lower), np.array(problem.upper)
+    others = [i for i in range(len(x)) if i != j]
+    z = np.array(x, float)
+    z[j] = v
+
+    def res(y):
+        z[others] = y
+        return problem.residuals(z)
+
+    try:
+        y0 = np.clip(z[others], lo[others] + 1e-9, hi[others] - 1e-9)
+        sol = least_squares(res, y0, bounds=(lo[others], hi[others]),
+                            diff_step=1e-3, max_nfev=60)  # fmt: skip
+    except (ValueError, ArithmeticError):
+        return None
+    z[others] = sol.x
+    return z if np.isfinite(sol.cost) else None
+
+
 def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=None,
            kind: str = "flow_curve") -> Posterior:  # fmt: skip
-    """Run emcee from a ball around `x_best` drawn from `cov` (see the module)."""
+    """Run emcee from balls drawn from `cov` around `x_best` and the ridge points of
+    its weak parameters (see the module)."""
     try:
         import emcee
     except ImportError:  # pragma: no cover - the extra is installed in the tests
@@ -245,8 +319,11 @@ def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=No
     lo, hi = np.array(problem.lower), np.array(problem.upper)
     span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
     sd = np.sqrt(np.clip(np.nan_to_num(np.diag(cov), nan=0.0, posinf=0.0), 0, None))
+    weak = ridge_parameters(sd, span)
     sd = np.where(sd > 0, np.minimum(sd, 0.05 * span), 1e-3 * span)
-    start = x_best + 0.1 * sd * rng.standard_normal((walkers, p))
+    seeds = [x_best, *ridge_points(problem, x_best, weak, s_hat)]
+    base = np.array([seeds[i % len(seeds)] for i in range(walkers)])
+    start = base + 0.1 * sd * rng.standard_normal((walkers, p))
     start = np.clip(start, lo + 1e-6 * span, hi - 1e-6 * span)
     if fit_noise:
         ln_s = math.log(max(s_hat, 2 * NOISE_PRIOR[0]))
