@@ -183,3 +183,17 @@ def test_cli_states_the_prior_by_flags_steps_or_scene(tmp_path, sweep, capsys):
     report = json.loads(out.read_text())
     assert "measured 0 s to 600 s after" in capsys.readouterr().out
     assert report["rms_log_residual"] < 0.03
+
+
+def test_a_too_coarse_optimiser_accuracy_is_corrected_and_said(sweep):
+    """At 'fast' the trained state's moduli are off by more than the noise: the
+    fast optimum is moved to the check accuracy's by a defect correction, and a
+    difference too large to trust is a WARNING in the notes and the summary."""
+    w, gp, gpp, times = sweep
+    options = FitOptions(starts=1, screen=4, accuracy="fast")
+    fit = fit_saos(w, gp, gpp, prior=SI_PRIOR, times=times, options=options)
+    note = next(n for n in fit.notes if "defect correction" in n)
+    dev = float(note.split("|d ln| = ")[1].split(";")[0])
+    assert ("WARNING" in note) == (dev > 0.05)
+    assert ("WARNING" in fit.summary()) == (dev > 0.05)
+    assert any(p.get("accuracy") == "default" for p in fit.starts)

@@ -277,13 +277,13 @@ def cmd_fit_joint(args) -> int:
 def add_commands(sub, common) -> None:
     """Register saos, startup, creep, probe and joint under ``epply fit``."""
 
-    def extra(p):
+    def extra(p, accuracy="fast"):
         p.add_argument(
             "--nu",
             type=float,
             help="well incline (default: 2, or fitted with a flow curve)",
         )
-        add_accuracy_options(p, default="fast")
+        add_accuracy_options(p, default=accuracy)
 
     p = sub.add_parser(
         "saos", help="fit G', G'' against omega or f (rest, or after a protocol)"
@@ -307,7 +307,9 @@ def add_commands(sub, common) -> None:
         help="seconds between the prior's end and the sweep (a time column in the "
         "file is added to it: each point at its own time)",
     )  # fmt: skip
-    extra(p)
+    # the rest state is exact at any level; after a prior 'fast' is off by more
+    # than a 1 % noise (docs/fitting.md)
+    extra(p, accuracy="default")
     p.set_defaults(func=cmd_fit_kind, kind="saos")
 
     p = sub.add_parser("startup", help="fit a start-up from rest at a stated rate")

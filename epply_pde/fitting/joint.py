@@ -37,7 +37,7 @@ from .curves import (
     StartUpCurve,
     curve_from,
 )
-from .optimise import distinct_starts, multistart, resolve_options, run_many
+from .optimise import distinct_starts, multistart, refine, resolve_options, run_many
 from .optimise import screen_one as _profiled
 from .problem import Problem, setup
 from .readings import accuracy_name
@@ -46,6 +46,9 @@ from .uncertainty import assemble
 __all__ = ["fit_creep", "fit_joint", "fit_probe", "fit_saos", "fit_startup"]
 
 NU_DEFAULT = 2.0  # [Owens 2025]: the paper's well incline
+#: the largest difference of ln model between the optimiser's accuracy and the
+#: check accuracy at the optimum that a defect correction is trusted with
+COARSE = 0.05
 TIME_SPAN = 1e5  # time-stepped data: t/tau0 within [1/TIME_SPAN, TIME_SPAN]
 
 
@@ -298,6 +301,34 @@ def fit_joint(
     x, polished, best = multistart(problem, chosen, opts)
     stepped = bool(stepped)
     check = dataclasses.replace(problem, accuracy=opts.check_accuracy)
+    refine_note = None
+    fast_name = accuracy_name(opts.accuracy)
+    check_name = accuracy_name(opts.check_accuracy)
+    if stepped and fast_name != check_name:
+        # time-stepped curves: the optimum at the optimiser's accuracy moves to
+        # the check accuracy's by a defect correction (two check evaluations)
+        x_fast = np.asarray(x, float)
+        r_check = check.residuals(x_fast)
+        dev = float(np.max(np.abs(r_check - problem.residuals(x_fast))))
+        ref = refine(check, problem, x_fast, max_nfev=opts.refine_evaluations,
+                     ftol=opts.ftol or 1e-3)  # fmt: skip
+        ref["accuracy"] = check_name
+        polished = [*polished, ref]
+        if ref["cost"] <= 0.5 * float(r_check @ r_check):
+            x, best = np.asarray(ref["x"], float), len(polished) - 1
+        opts.say(f"refined at accuracy {check_name!r} in {ref['seconds']:.1f} s")
+        refine_note = (
+            f"accuracy {fast_name!r} vs {check_name!r} at the {fast_name!r} optimum: "
+            f"max weighted |d ln| = {dev:.2g}; refined at {check_name!r} by a defect "
+            f"correction ({ref['nfev']} {fast_name!r} evaluations of the corrected "
+            f"problem, {ref['check_evaluations']} at {check_name!r})"
+        )
+        if dev > COARSE:
+            refine_note += (
+                f"; WARNING: {fast_name!r} is too coarse for these curves (the "
+                "correction is reliable only for small differences): fit with "
+                f"accuracy={check_name!r}"
+            )
     r = check.residuals(x, exact=True)
     J = check.jacobian(x, exact=True, central=not stepped)
     vals = problem.natural(x)
@@ -323,6 +354,8 @@ def fit_joint(
             f"time-stepped curves fitted at accuracy {accuracy_name(opts.accuracy)!r}"
             f", errors and rms at {accuracy_name(opts.check_accuracy)!r}"
         )
+    if refine_note:
+        notes.append(refine_note)
     kinds = {c.label for c in curves}
     kind = next(iter(kinds)) if len(curves) == 1 else "joint"
     result = assemble(
@@ -379,7 +412,14 @@ def fit_saos(omega, storage, loss, *, weight: float = 1.0, prior=(), times=None,
     at 2 and s at 1 (SAOS of the rest state sees only S/s; a prior at a rate or
     stress sees s too). See
     :func:`fit_joint` for `kw`."""
-    return fit_joint([SAOSCurve(omega, storage, loss, weight, prior, times)], **kw)
+    curve = SAOSCurve(omega, storage, loss, weight, prior, times)
+    if curve.prior and kw.get("options") is None:
+        from .optimise import FitOptions
+
+        # after a prior the state is time-stepped: 'fast' is off by more than a
+        # 1 % noise there (docs/fitting.md), so the optimiser runs at 'default'
+        kw["options"] = FitOptions(accuracy="default")
+    return fit_joint([curve], **kw)
 
 
 def fit_startup(times, stress, *, rate: float, **kw):

@@ -310,6 +310,7 @@ class FitResult:
             )
         for name, why in self.poorly_determined.items():
             lines.append(f"  poorly determined: {name}: {why}")
+        lines += [f"  {n}" for n in self.notes if "WARNING" in n]
         if self.posterior is not None:
             lines.append(f"  {self.posterior.summary()}")
         return "\n".join(lines)
