@@ -143,7 +143,7 @@ def _write_sweep(path, sweep):
 
 def test_cli_states_the_prior_by_flags_steps_or_scene(tmp_path, sweep, capsys):
     from epply_pde.cli import build_parser
-    from epply_pde.cli.fit_kinds import saos_prior
+    from epply_pde.cli.fit_kinds import _prior_flags, saos_prior
 
     data = tmp_path / "sweep.csv"
     _write_sweep(data, sweep)
@@ -167,6 +167,14 @@ def test_cli_states_the_prior_by_flags_steps_or_scene(tmp_path, sweep, capsys):
         assert [s.kind for s in steps] == ["shear", "hold"]
         assert steps[0].rate == pytest.approx(0.05)
         assert steps[1].duration == pytest.approx(200.0)
+    # in `epply fit joint` --rate is the start-up's: the prior is --saos-prior
+    args = parser.parse_args(["fit", "joint", "--saos", str(data), "--rate", "0.05",
+                              "--saos-prior", forms[1][1], "--json", "x"])  # fmt: skip
+    steps = saos_prior(_prior_flags(args))
+    assert [s.kind for s in steps] == ["shear", "hold"]
+    args = parser.parse_args(["fit", "joint", "--saos", str(data), "--rate", "0.05",
+                              "--json", "x"])  # fmt: skip
+    assert saos_prior(_prior_flags(args)) == ()
     for bad, msg in (
         (["--rate", "0.05", "--prior", "step 1 %"], "state the prior protocol once"),
         (["--t-train", "200"], "needs --rate"),

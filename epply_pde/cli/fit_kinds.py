@@ -56,11 +56,12 @@ def _read(kind, path, args, sample=None):
         d = df.read_saos(path, sample=sample)
         w = d.omega
         text = f"{len(w)} frequencies, {w.min():.3g} to {w.max():.3g} rad/s"
-        prior = saos_prior(args) if getattr(args, "kind", None) == "saos" else ()
+        pargs = _prior_flags(args)
+        prior = saos_prior(pargs)
         times = None
         if prior:
             text += "; after " + "; ".join(fc.describe_prior(prior))
-            wait = getattr(args, "wait", None) or 0.0
+            wait = pargs.wait or 0.0
             if d.times is not None:
                 times = wait + d.times - float(d.times.min())
                 span = wait + float(np.ptp(d.times))
@@ -77,6 +78,18 @@ def _read(kind, path, args, sample=None):
         d = df.read_creep(path, stress=args.stress, sample=sample)
         return fc.curve_from(d), d, f"{len(d.times)} points under {d.stress:g} Pa"
     raise CLIError(f"unknown data kind {kind!r}")  # pragma: no cover
+
+
+def _prior_flags(args):
+    """The SAOS prior's flags: those of ``epply fit saos``, or ``--saos-prior``
+    and ``--saos-wait`` of ``epply fit joint`` (whose --rate is the start-up's)."""
+    from types import SimpleNamespace
+
+    if getattr(args, "kind", None) == "saos":
+        return args
+    return SimpleNamespace(prior=getattr(args, "saos_prior", None), rate=None,
+                           t_train=None, scene=None,
+                           wait=getattr(args, "saos_wait", None))  # fmt: skip
 
 
 def saos_prior(args) -> tuple:
@@ -341,6 +354,13 @@ def add_commands(sub, common) -> None:
     common(p, data=False)
     p.add_argument("--flow-curve", help="a steady flow curve file")
     p.add_argument("--saos", help="a frequency sweep file (G', G'')")
+    p.add_argument(
+        "--saos-prior",
+        help="the protocol before the sweep (as `epply fit saos --prior`)",
+    )
+    p.add_argument(
+        "--saos-wait", type=float, help="seconds between that protocol and the sweep"
+    )
     p.add_argument("--startup", help="a start-up file (with --rate)")
     p.add_argument("--rate", type=float, help="the start-up's shear rate [1/s]")
     p.add_argument("--creep", help="a creep file (with --stress)")
