@@ -141,24 +141,6 @@ def test_startup_with_a_flow_curve_recovers_every_parameter(material):
 # ------------------------------------------------------------------ creep
 
 
-def test_creep_above_yield_recovers_every_parameter(material):
-    """Creep from rest above the yield stress (S sigma_y(l0) = 19 Pa): the
-    elastic jump gives G = S/s, the delayed yielding and the flow give S, tau0,
-    l0 and eps."""
-    stress = 25.0
-    t = np.geomspace(0.1, 2000.0, 22)
-    run = Creep(stress / S, t[-1] / TAU0, record=Record(times=tuple(t / TAU0))).run(
-        material, accuracy="default"
-    )
-    tab = run.step_table("hold")
-    strain = STRAIN * np.interp(t / TAU0, tab["step_time"], tab["strain"])
-    fit = fit_creep(t, noisy(strain, 3), stress=stress,
-                    options=QUICK.replace(check_accuracy="fast"))  # fmt: skip
-    at_noise(fit.rms_log_residual, t.size, 5)
-    within(fit, {"eps": 0.01, "l0": 0.6, "tau0": TAU0, "stress_scale": S,
-                 "strain_scale": STRAIN, "modulus": S / STRAIN})  # fmt: skip
-
-
 @pytest.fixture(scope="module")
 def creep_data(material):
     """22 strains from 0.1 s to 2000 s under 25 Pa, 1 % noise (fit_kinds.py's)."""
@@ -170,6 +152,18 @@ def creep_data(material):
     tab = run.step_table("hold")
     strain = STRAIN * np.interp(t / TAU0, tab["step_time"], tab["strain"])
     return t, noisy(strain, 3), stress
+
+
+def test_creep_above_yield_recovers_every_parameter(creep_data):
+    """Creep from rest above the yield stress (S sigma_y(l0) = 19 Pa): the
+    elastic jump gives G = S/s, the delayed yielding and the flow give S, tau0,
+    l0 and eps."""
+    t, strain, stress = creep_data
+    fit = fit_creep(t, strain, stress=stress,
+                    options=QUICK.replace(check_accuracy="fast"))  # fmt: skip
+    at_noise(fit.rms_log_residual, t.size, 5)
+    within(fit, {"eps": 0.01, "l0": 0.6, "tau0": TAU0, "stress_scale": S,
+                 "strain_scale": STRAIN, "modulus": S / STRAIN})  # fmt: skip
 
 
 @pytest.mark.parametrize("duration", [100.0, 1e4])  # 1e4: flows far, continued
