@@ -205,3 +205,16 @@ def test_a_too_coarse_optimiser_accuracy_is_corrected_and_said(sweep):
     assert ("WARNING" in note) == (dev > 0.05)
     assert ("WARNING" in fit.summary()) == (dev > 0.05)
     assert any(p.get("accuracy") == "default" for p in fit.starts)
+
+
+@pytest.mark.parametrize("well", ["power_law", "top_hat", "smoothed"])
+def test_moduli_are_even_in_the_direction_of_the_prior(well):
+    """G' and G'' are even under l -> -l: after conditioning at -rate they equal
+    those after +rate (the lattice is mirrored, so to round-off)."""
+    kw = {"nu": 2.0} if well == "power_law" else {}
+    m = ep.EPPLY.from_params(well, eps=0.01, l0=0.5, **kw)
+    w, at = np.logspace(-3, 1, 7), np.full(7, 3.0)
+    sign = [[Shear(r, until_steady=True), Hold(0.0, 10.0)] for r in (0.05, -0.05)]
+    up = saos_reading(m, w, sign[0], "default", at)
+    down = saos_reading(m, w, sign[1], "default", at)
+    np.testing.assert_allclose(up, down, rtol=1e-8)
