@@ -88,39 +88,22 @@ def fitted_decay(P, r, q, dl):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _weights(lamh, lam1, b):  # pragma: no cover - compiled
-    """A node's collocation weights for its decays lamh, lam1 (to theta = 1/2, 1)
-    and the yield's fitted decay b over the step: (wh0, whh, wh1, ch1, e^-lamh)
-    for the half step, (w10, w1h, w11, c1h, e^-lam1) for the full one, (t0, t1)
-    for its trapezoidal companion; ch1 and c1h are the ratios of the node's exact
-    decay to the linear one. With b > 0 each weight carries the factor
-    exp(-b (u - u_k)) of its interpolation node u_k, so the unknowns stay Y."""
-    fit = b > 0.0
-    m0, m1, m2, eh = _moments(lamh - 0.5 * b) if fit else _moments(lamh)
-    if fit:
-        gh = math.exp(0.5 * b)
-        eh = math.exp(-lamh)
-        f0, f1, f2 = _fitted_moments(lamh, 0.5 * b)
-        wh0 = 0.5 * (f0 - 1.5 * f1 + 0.5 * f2)
-        wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2) * gh
-    else:
-        gh = 1.0
-        wh0 = 0.5 * (m0 - 1.5 * m1 + 0.5 * m2)
-        wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2)
+def _combine(mh, fh, eh, m1s, f1s, e1, gh, lamh, lam1):  # pragma: no cover - compiled
+    """The collocation weights from a node's moments (see :func:`_weights`): mh, m1s
+    the moments of its decays lamh, lam1 against the yield's, fh, f1s those the
+    start node's weights take, gh the factor exp(b / 2) of the half node."""
+    m1, m2 = mh[1], mh[2]
+    f0, f1, f2 = fh[0], fh[1], fh[2]
+    wh0 = 0.5 * (f0 - 1.5 * f1 + 0.5 * f2)
+    wh1 = 0.5 * (-0.5 * m1 + 0.5 * m2) * gh
     whh = 0.5 * (2.0 * m1 - m2)
     z = lam1 - 2.0 * lamh
     ch1 = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
-    m0, m1, m2, e1 = _moments(lam1 - b) if fit else _moments(lam1)
-    if fit:
-        e1 = math.exp(-lam1)
-        f0, f1, f2 = _fitted_moments(lam1, b)
-        w10 = f0 - 3.0 * f1 + 2.0 * f2
-        w1h = (4.0 * f1 - 4.0 * f2) * gh
-        t0 = f0 - f1
-    else:
-        w10 = m0 - 3.0 * m1 + 2.0 * m2
-        w1h = 4.0 * m1 - 4.0 * m2
-        t0 = m0 - m1
+    m1, m2 = m1s[1], m1s[2]
+    f0, f1, f2 = f1s[0], f1s[1], f1s[2]
+    w10 = f0 - 3.0 * f1 + 2.0 * f2
+    w1h = (4.0 * f1 - 4.0 * f2) * gh
+    t0 = f0 - f1
     w11 = -m1 + 2.0 * m2
     z = lamh - 0.5 * lam1
     c1h = math.exp(30.0 if z > 30.0 else (-30.0 if z < -30.0 else z))
@@ -128,7 +111,33 @@ def _weights(lamh, lam1, b):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kappa=0.0):
+def _weights(lamh, lam1):  # pragma: no cover - compiled
+    """A node's collocation weights for its decays lamh, lam1 (to theta = 1/2, 1):
+    (wh0, whh, wh1, ch1, e^-lamh) for the half step, (w10, w1h, w11, c1h, e^-lam1)
+    for the full one, (t0, t1) for its trapezoidal companion; ch1 and c1h are the
+    ratios of the node's exact decay to the linear one."""
+    mh = _moments(lamh)
+    m1 = _moments(lam1)
+    return _combine(mh, mh, mh[3], m1, m1, m1[3], 1.0, lamh, lam1)
+
+
+@nb.njit(cache=True)
+def _fitted_weights(lamh, lam1, b):  # pragma: no cover - compiled
+    """The weights of :func:`_weights` against the yield's fitted decay b over the
+    step: with b > 0 each weight carries the factor exp(-b (u - u_k)) of its
+    interpolation node u_k, so the unknowns stay Y (b = 0: :func:`_weights`)."""
+    if not b > 0.0:
+        return _weights(lamh, lam1)
+    mh = _moments(lamh - 0.5 * b)
+    fh = _fitted_moments(lamh, 0.5 * b)
+    m1 = _moments(lam1 - b)
+    f1 = _fitted_moments(lam1, b)
+    gh = math.exp(0.5 * b)
+    return _combine(mh, fh, math.exp(-lamh), m1, f1, math.exp(-lam1), gh, lamh, lam1)
+
+
+@nb.njit(cache=True)
+def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kappa=None):
     """One exponential-collocation step; the node paths are fixed by the caller.
 
     Args:
@@ -142,7 +151,8 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
         out: receives the distribution at the end
         kappa: the fitted decay rate of the yield (:func:`fitted_decay`): the
             rebirth source is interpolated as exp(-kappa t) times a quadratic;
-            0 (the default) interpolates Y itself
+            0 interpolates Y itself, and None (the default) too, compiling only
+            that (numba prunes the fitted branch: the common, cold path)
 
     Returns:
         (Y_half, Y_end, error): the collocation yield rates and the L1 difference
@@ -166,7 +176,7 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
     e1s = np.empty(n)
     # the fitted yield: each column of the quadratic interpolant carries the
     # factor exp(-b (u - u_k)) of its node u_k, so the unknowns stay Y_half, Y_end
-    b = min(kappa * h, FIT_MAX)
+    b = 0.0 if kappa is None else min(kappa * h, FIT_MAX)
     # the weights depend on the node only through its decays: nodes in a row with
     # the same decays (the top hat's flat parts) share them
     last_h = -1.0
@@ -174,7 +184,10 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
     for i in range(n):
         if lamh[i] != last_h or lam1[i] != last_1:
             last_h, last_1 = lamh[i], lam1[i]
-            w = _weights(last_h, last_1, b)
+            if kappa is None:
+                w = _weights(last_h, last_1)
+            else:
+                w = _fitted_weights(last_h, last_1, b)
             wh0, whh, wh1, ch1, eh, w10, w1h, w11, c1h, e1, t0, t1 = w
         wr_h = rh[i] * dl
         wr_1 = r1[i] * dl

@@ -235,7 +235,7 @@ class Engine:
         alpha = model.alpha
         scale = model.l0 if model.l0 > 0 else model.l_y  # judges a hold's path
         fitted = ctl.fit_yield and crossing and not alpha
-        kappa = 0.0
+        kappa = None  # the plain step unless fitted (compiles less)
         while lat.t < t_end and self.steps < max_steps:
             x = lat.x
             r0, q0 = node_arrays(model, x + side, dl)
