@@ -174,7 +174,7 @@ class EPPLY:
         if kid is None or l.size < 64:
             return self.well.rate(l / self.l_y)
         out = np.empty(l.size)
-        kernel_rate_array(kid, self.well.params, self.l_y, l.ravel(), out)
+        kernel_rate_array[kid](self.well.params, self.l_y, l.ravel(), out)
         return out.reshape(l.shape)
 
     def rate_integral(self, a, b):
@@ -189,7 +189,7 @@ class EPPLY:
         if kid is None or a.size < 64:
             return ly * self.well.integral(a / ly, b / ly)
         out = np.empty(a.size)
-        kernel_integral_array(kid, self.well.params, ly, a.ravel(), b.ravel(), out)
+        kernel_integral_array[kid](self.well.params, ly, a.ravel(), b.ravel(), out)
         return out.reshape(a.shape)
 
     def rate_derivative(self, l):

@@ -300,41 +300,64 @@ def _lncosh(z):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def _scaled(la, lb, ly):  # pragma: no cover - compiled
+    """The bounds in units of l_y, ordered, and the sign of the integral."""
+    a, b = la / ly, lb / ly
+    if b < a:
+        return b, a, -1.0
+    return a, b, 1.0
+
+
+@nb.njit(cache=True)
+def _power_law_integral(p, ly, la, lb):  # pragma: no cover - compiled
+    a, b, sign = _scaled(la, lb, ly)
+    nu, eps = p[0], p[1]
+    m = nu + 1.0
+    tot = eps * (b - a)
+    tot += _power_piece(max(a - 1.0, 0.0), max(b - 1.0, 0.0), m)
+    tot += _power_piece(max(-b - 1.0, 0.0), max(-a - 1.0, 0.0), m)
+    return sign * ly * tot
+
+
+@nb.njit(cache=True)
+def _top_hat_integral(p, ly, la, lb):  # pragma: no cover - compiled
+    a, b, sign = _scaled(la, lb, ly)
+    tau, eps = p[0], p[1]
+    outer = max(0.0, b - max(a, 1.0)) + max(0.0, min(b, -1.0) - a)
+    tot = eps * (b - a) + outer / tau
+    return sign * ly * tot
+
+
+@nb.njit(cache=True)
+def _smoothed_integral(p, ly, la, lb):  # pragma: no cover - compiled
+    a, b, sign = _scaled(la, lb, ly)
+    w, tau, eps = p[0], p[1], p[2]
+    if b - a < 1e-2 * w:  # Gauss-Legendre (3 points) on the smooth rate
+        c, h = 0.5 * (a + b), 0.5 * (b - a)
+        g = 0.7745966692414834 * h
+        s = 5.0 * (_smoothed_kernel(c - g, p) + _smoothed_kernel(c + g, p))
+        s += 8.0 * _smoothed_kernel(c, p)
+        tot = s * h / 9.0
+    else:
+        base = _lncosh(-1.0 / w)
+        hb = abs(b) + w * (_lncosh((abs(b) - 1.0) / w) - base)
+        ha = abs(a) + w * (_lncosh((abs(a) - 1.0) / w) - base)
+        if b < 0:
+            hb = -hb
+        if a < 0:
+            ha = -ha
+        tot = eps * (b - a) + (hb - ha) / (2.0 * tau)
+    return sign * ly * tot
+
+
+@nb.njit(cache=True)
 def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
     """The integral of r(l) dl from la to lb."""
-    a, b = la / ly, lb / ly
-    sign = 1.0
-    if b < a:
-        a, b = b, a
-        sign = -1.0
     if kind == KERNEL_POWER_LAW:
-        nu, eps = p[0], p[1]
-        m = nu + 1.0
-        tot = eps * (b - a)
-        tot += _power_piece(max(a - 1.0, 0.0), max(b - 1.0, 0.0), m)
-        tot += _power_piece(max(-b - 1.0, 0.0), max(-a - 1.0, 0.0), m)
-    elif kind == KERNEL_TOP_HAT:
-        tau, eps = p[0], p[1]
-        outer = max(0.0, b - max(a, 1.0)) + max(0.0, min(b, -1.0) - a)
-        tot = eps * (b - a) + outer / tau
-    else:
-        w, tau, eps = p[0], p[1], p[2]
-        if b - a < 1e-2 * w:  # Gauss-Legendre (3 points) on the smooth rate
-            c, h = 0.5 * (a + b), 0.5 * (b - a)
-            g = 0.7745966692414834 * h
-            s = 5.0 * (_smoothed_kernel(c - g, p) + _smoothed_kernel(c + g, p))
-            s += 8.0 * _smoothed_kernel(c, p)
-            tot = s * h / 9.0
-        else:
-            base = _lncosh(-1.0 / w)
-            hb = abs(b) + w * (_lncosh((abs(b) - 1.0) / w) - base)
-            ha = abs(a) + w * (_lncosh((abs(a) - 1.0) / w) - base)
-            if b < 0:
-                hb = -hb
-            if a < 0:
-                ha = -ha
-            tot = eps * (b - a) + (hb - ha) / (2.0 * tau)
-    return sign * ly * tot
+        return _power_law_integral(p, ly, la, lb)
+    if kind == KERNEL_TOP_HAT:
+        return _top_hat_integral(p, ly, la, lb)
+    return _smoothed_integral(p, ly, la, lb)
 
 
 PowerLaw.kernel_id = KERNEL_POWER_LAW
@@ -342,15 +365,53 @@ TopHat.kernel_id = KERNEL_TOP_HAT
 Smoothed.kernel_id = KERNEL_SMOOTHED
 
 
+# Over flat arrays, one function per well (a cold start compiles only its well's):
+# kernel_rate_array[kind](p, ly, l, out), kernel_integral_array[kind](p, ly, a, b, out)
+
+
 @nb.njit(cache=True)
-def kernel_rate_array(kind, p, ly, l, out):  # pragma: no cover - compiled
-    """kernel_rate over a flat array."""
+def _power_law_rate_array(p, ly, l, out):  # pragma: no cover - compiled
     for i in range(l.shape[0]):
-        out[i] = kernel_rate(kind, p, ly, l[i])
+        out[i] = _power_law_kernel(l[i] / ly, p)
 
 
 @nb.njit(cache=True)
-def kernel_integral_array(kind, p, ly, a, b, out):  # pragma: no cover - compiled
-    """kernel_integral over flat arrays."""
+def _top_hat_rate_array(p, ly, l, out):  # pragma: no cover - compiled
+    for i in range(l.shape[0]):
+        out[i] = _top_hat_kernel(l[i] / ly, p)
+
+
+@nb.njit(cache=True)
+def _smoothed_rate_array(p, ly, l, out):  # pragma: no cover - compiled
+    for i in range(l.shape[0]):
+        out[i] = _smoothed_kernel(l[i] / ly, p)
+
+
+@nb.njit(cache=True)
+def _power_law_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
     for i in range(a.shape[0]):
-        out[i] = kernel_integral(kind, p, ly, a[i], b[i])
+        out[i] = _power_law_integral(p, ly, a[i], b[i])
+
+
+@nb.njit(cache=True)
+def _top_hat_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
+    for i in range(a.shape[0]):
+        out[i] = _top_hat_integral(p, ly, a[i], b[i])
+
+
+@nb.njit(cache=True)
+def _smoothed_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
+    for i in range(a.shape[0]):
+        out[i] = _smoothed_integral(p, ly, a[i], b[i])
+
+
+kernel_rate_array = {
+    KERNEL_POWER_LAW: _power_law_rate_array,
+    KERNEL_TOP_HAT: _top_hat_rate_array,
+    KERNEL_SMOOTHED: _smoothed_rate_array,
+}
+kernel_integral_array = {
+    KERNEL_POWER_LAW: _power_law_integral_array,
+    KERNEL_TOP_HAT: _top_hat_integral_array,
+    KERNEL_SMOOTHED: _smoothed_integral_array,
+}
