@@ -227,3 +227,21 @@ def test_a_misbehaving_plugin_well_is_named_at_first_use(name, rate, words):
         with pytest.raises(ValueError, match=f"well '{name}': r\\(l=") as err:
             use()
         assert words in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("well", WELLS, ids=lambda w: w.describe())
+def test_per_well_array_kernels_match_numpy(well):
+    """The compiled array kernels of each well (one per kernel_id, so a cold
+    start compiles only its own) agree with the numpy methods, rate and exact
+    integral, with l_y folded in; model.rate uses them from 64 points on."""
+    from epply_pde.wells.builtin import kernel_integral_array, kernel_rate_array
+
+    ly = 0.7
+    x = np.linspace(-4, 4, 801) * ly
+    out = np.empty(x.size)
+    kernel_rate_array[well.kernel_id](well.params, ly, x, out)
+    assert np.allclose(out, well.rate(x / ly), rtol=1e-14, atol=4e-16)
+    a, b = x[:-1], x[1:] + 0.3 * ly
+    kernel_integral_array[well.kernel_id](well.params, ly, a, b, out[:-1])
+    exact = ly * well.integral(a / ly, b / ly)
+    assert np.allclose(out[:-1], exact, rtol=1e-12, atol=1e-15)
