@@ -82,9 +82,13 @@ def _times(t, y, tname, yname, minimum=4, signed=False):
     y = np.asarray(y, float)
     through_zero = y.size and not (np.all(y > 0) or np.all(y < 0))
     if signed and through_zero and np.all(np.isfinite(y)):
+        if y.shape != t.shape:
+            msg = (
+                f"{tname} and {yname} must be 1-D arrays of equal length, got shapes "
+                f"{t.shape} and {y.shape}"
+            )
+            raise ValueError(msg)
         t, _ = check_curve(t, np.ones_like(t), tname, yname, minimum)
-        if y.shape != t.shape:  # pragma: no cover - check_curve saw ones_like(t)
-            raise ValueError(f"{tname} and {yname} must have equal lengths")
         if not np.any(y):
             raise ValueError(f"{yname} are all 0: there is nothing to fit")
         sign, ay = 0.0, y
@@ -314,6 +318,24 @@ def describe_prior(steps) -> list[str]:
     return [describe(s, Scaling()) for s in steps]
 
 
+def _held_at(curve, values: str, control: str, missing: str, opposite: str):
+    """Check and set the fields of a curve run from rest at one held control (a
+    start-up's rate, a creep's stress): times, `values` of one sign, the control
+    finite, non-zero and of the values' sign (`missing`, `opposite`: the
+    messages, formatted with the given `raw` and the number `c`)."""
+    t, v, sign = _times(curve.times, getattr(curve, values), "times", values)
+    raw = getattr(curve, control)
+    c = float(raw)
+    if not (math.isfinite(c) and c != 0):
+        raise ValueError(missing.format(raw=raw))
+    if sign * c < 0:
+        raise ValueError(opposite.format(c=c))
+    fields = {"times": t, values: v, control: c, "sign": sign,
+              "weight": _weight(curve.weight)}  # fmt: skip
+    for name, value in fields.items():
+        object.__setattr__(curve, name, value)
+
+
 @dataclasses.dataclass(frozen=True)
 class StartUpCurve(Curve):
     """Start-up from rest at `rate` [1/s]: stress [Pa] at times [s] since the
@@ -328,22 +350,12 @@ class StartUpCurve(Curve):
     sees = ("stress_scale", "tau0", "strain_scale", "eta_s")
 
     def __post_init__(self):
-        t, s, sign = _times(self.times, self.stress, "times", "stress")
-        rate = float(self.rate)
-        if not (math.isfinite(rate) and rate != 0):
-            msg = f"rate={self.rate!r}: give the start-up's non-zero shear rate [1/s]"
-            raise ValueError(msg)
-        if sign * rate < 0:
-            msg = (
-                f"rate={rate:g} 1/s and the stress have opposite signs; a start-up "
-                "from rest has the sign of its rate: check the sign of --rate"
-            )
-            raise ValueError(msg)
-        object.__setattr__(self, "times", t)
-        object.__setattr__(self, "stress", s)
-        object.__setattr__(self, "rate", rate)
-        object.__setattr__(self, "sign", sign)
-        object.__setattr__(self, "weight", _weight(self.weight))
+        _held_at(
+            self, "stress", "rate",
+            "rate={raw!r}: give the start-up's non-zero shear rate [1/s]",
+            "rate={c:g} 1/s and the stress have opposite signs; a start-up from rest "
+            "has the sign of its rate: check the sign of --rate",
+        )  # fmt: skip
 
     @property
     def data(self):
@@ -374,22 +386,12 @@ class CreepCurve(Curve):
     sees = ("stress_scale", "tau0", "strain_scale")
 
     def __post_init__(self):
-        t, g, sign = _times(self.times, self.strain, "times", "strain")
-        stress = float(self.stress)
-        if not (math.isfinite(stress) and stress != 0):
-            msg = f"stress={self.stress!r}: give the creep's non-zero stress [Pa]"
-            raise ValueError(msg)
-        if sign * stress < 0:
-            msg = (
-                f"stress={stress:g} Pa and the strain have opposite signs; check "
-                "the sign of --stress"
-            )
-            raise ValueError(msg)
-        object.__setattr__(self, "times", t)
-        object.__setattr__(self, "strain", g)
-        object.__setattr__(self, "stress", stress)
-        object.__setattr__(self, "sign", sign)
-        object.__setattr__(self, "weight", _weight(self.weight))
+        _held_at(
+            self, "strain", "stress",
+            "stress={raw!r}: give the creep's non-zero stress [Pa]",
+            "stress={c:g} Pa and the strain have opposite signs; check the sign of "
+            "--stress",
+        )  # fmt: skip
 
     @property
     def data(self):

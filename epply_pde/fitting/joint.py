@@ -37,7 +37,13 @@ from .curves import (
     StartUpCurve,
     curve_from,
 )
-from .optimise import distinct_starts, multistart, refine, resolve_options, run_many
+from .optimise import (
+    distinct_starts,
+    multistart,
+    refine_to_check,
+    resolve_options,
+    run_many,
+)
 from .optimise import screen_one as _profiled
 from .problem import Problem, setup
 from .readings import accuracy_name
@@ -302,33 +308,12 @@ def fit_joint(
     stepped = bool(stepped)
     check = dataclasses.replace(problem, accuracy=opts.check_accuracy)
     refine_note = None
-    fast_name = accuracy_name(opts.accuracy)
-    check_name = accuracy_name(opts.check_accuracy)
-    if stepped and fast_name != check_name:
+    if stepped and accuracy_name(opts.accuracy) != accuracy_name(opts.check_accuracy):
         # time-stepped curves: the optimum at the optimiser's accuracy moves to
         # the check accuracy's by a defect correction (two check evaluations)
-        x_fast = np.asarray(x, float)
-        r_check = check.residuals(x_fast)
-        dev = float(np.max(np.abs(r_check - problem.residuals(x_fast))))
-        ref = refine(check, problem, x_fast, max_nfev=opts.refine_evaluations,
-                     ftol=opts.ftol or 1e-3)  # fmt: skip
-        ref["accuracy"] = check_name
-        polished = [*polished, ref]
-        if ref["cost"] <= 0.5 * float(r_check @ r_check):
-            x, best = np.asarray(ref["x"], float), len(polished) - 1
-        opts.say(f"refined at accuracy {check_name!r} in {ref['seconds']:.1f} s")
-        refine_note = (
-            f"accuracy {fast_name!r} vs {check_name!r} at the {fast_name!r} optimum: "
-            f"max weighted |d ln| = {dev:.2g}; refined at {check_name!r} by a defect "
-            f"correction ({ref['nfev']} {fast_name!r} evaluations of the corrected "
-            f"problem, {ref['check_evaluations']} at {check_name!r})"
+        x, polished, best, refine_note = refine_to_check(
+            check, problem, x, polished, opts, warn_above=COARSE
         )
-        if dev > COARSE:
-            refine_note += (
-                f"; WARNING: {fast_name!r} is too coarse for these curves (the "
-                "correction is reliable only for small differences): fit with "
-                f"accuracy={check_name!r}"
-            )
     r = check.residuals(x, exact=True)
     J = check.jacobian(x, exact=True, central=not stepped)
     vals = problem.natural(x)

@@ -171,7 +171,8 @@ def refine(
     t0 = time.perf_counter()
     x0 = np.clip(np.asarray(x0, float), check.lower, check.upper)
     r0 = check.residuals(x0)
-    corrected = dataclasses.replace(fast, offset=r0 - fast.residuals(x0))
+    defect = r0 - fast.residuals(x0)
+    corrected = dataclasses.replace(fast, offset=defect)
     sol = polish(corrected, x0, max_nfev=max_nfev, ftol=ftol)
     x1 = np.asarray(sol["x"], float)
     r1 = check.residuals(x1)
@@ -184,9 +185,46 @@ def refine(
         "nfev": int(sol["nfev"]),
         "njev": int(sol["njev"]),
         "check_evaluations": 2,
+        "difference": float(np.max(np.abs(defect))) if defect.size else 0.0,
         "status": int(sol["status"]),
         "seconds": time.perf_counter() - t0,
     }
+
+
+def refine_to_check(check: Problem, fast: Problem, x, polished, opts, warn_above=None):
+    """The fast optimum `x` moved to the check accuracy's by :func:`refine`, with
+    the note that says so; with `warn_above`, a difference of ln model between
+    the two accuracies larger than it adds a WARNING to fit at the check
+    accuracy (the correction is trusted only for small differences).
+
+    Returns:
+        (x, polished with the refinement appended, its index, the note)
+    """
+    from .readings import accuracy_name
+
+    fast_name = accuracy_name(opts.accuracy)
+    check_name = accuracy_name(opts.check_accuracy)
+    ref = refine(check, fast, x, max_nfev=opts.refine_evaluations,
+                 ftol=opts.ftol or 1e-3)  # fmt: skip
+    ref["accuracy"] = check_name
+    polished = [*polished, ref]
+    rms = math.sqrt(2 * ref["cost"] / max(check.n_residuals, 1))
+    opts.say(f"refined at accuracy {check_name!r}: rms log residual {rms:.4g} in "
+             f"{ref['seconds']:.1f} s")  # fmt: skip
+    dev = ref["difference"]
+    note = (
+        f"accuracy {fast_name!r} vs {check_name!r} at the {fast_name!r} optimum: "
+        f"max |d ln| = {dev:.2g}; refined at {check_name!r} by a defect "
+        f"correction ({ref['nfev']} {fast_name!r} evaluations of the corrected "
+        f"problem, {ref['check_evaluations']} at {check_name!r})"
+    )
+    if warn_above is not None and dev > warn_above:
+        note += (
+            f"; WARNING: {fast_name!r} is too coarse for these curves (the "
+            f"correction is reliable only for small differences): fit with "
+            f"accuracy={check_name!r}"
+        )
+    return np.asarray(ref["x"], float), polished, len(polished) - 1, note
 
 
 def _least_squares(problem: Problem, x0, max_nfev, ftol, refresh):

@@ -30,7 +30,7 @@ from ..wells import well_parameters
 from .optimise import (
     distinct_starts,
     multistart,
-    refine,
+    refine_to_check,
     resolve_options,
     run_many,
     screen_one,
@@ -191,38 +191,14 @@ def fit_relaxation(
              f"{time.perf_counter() - ts:.1f} s; polishing {len(chosen)}")  # fmt: skip
     x, polished, best = multistart(problem, chosen, opts)
     check = dataclasses.replace(problem, accuracy=opts.check_accuracy)
-    fast_name, check_name = (
-        accuracy_name(opts.accuracy),
-        accuracy_name(opts.check_accuracy),
-    )
     refine_note = None
-    if conditioned and check_name != fast_name:
+    if conditioned and accuracy_name(opts.accuracy) != accuracy_name(
+        opts.check_accuracy
+    ):
         # the conditioned probe runs on a grid: the fast optimum is refined with a
         # few steps at the check accuracy, which the errors and the rms use
-        x_fast = x
-        fast = problem.relax_model(problem.natural(x_fast))
-        slow = check.relax_model(problem.natural(x_fast))
-        ratio = np.maximum(fast, 1e-300) / np.maximum(slow, 1e-300)
-        dev = float(np.max(np.abs(np.log(ratio))))
-        ftol = opts.ftol or 1e-3
-        # a defect correction: the fast problem plus (check - fast) at the fast
-        # optimum, polished at the fast cost; two check evaluations
-        ref = refine(check, problem, x_fast, max_nfev=opts.refine_evaluations,
-                     ftol=ftol)  # fmt: skip
-        ref["accuracy"] = check_name
-        polished = [*polished, ref]
-        opts.say(
-            f"refined at accuracy {check_name!r}: rms log residual "
-            f"{math.sqrt(2 * ref['cost'] / len(t)):.4g} in {ref['seconds']:.1f} s"
-        )
-        r_fast = check.residuals(x_fast)
-        if ref["cost"] <= 0.5 * float(r_fast @ r_fast):
-            x, best = np.asarray(ref["x"]), len(polished) - 1
-        refine_note = (
-            f"accuracy {fast_name!r} vs {check_name!r} at the {fast_name!r} optimum: "
-            f"max |d ln| = {dev:.2g}; refined at {check_name!r} by a defect "
-            f"correction ({ref['nfev']} {fast_name!r} evaluations of the corrected "
-            f"problem, {ref['check_evaluations']} at {check_name!r})"
+        x, polished, best, refine_note = refine_to_check(
+            check, problem, x, polished, opts
         )
     # final check at the check accuracy, on all the data
     r = check.residuals(x, exact=True)
