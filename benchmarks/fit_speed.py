@@ -157,21 +157,23 @@ def todays_probe_path():
     reused, every training time-stepped, and the fast optimum refined by
     polishing at the check accuracy (scipy least squares with differenced
     Jacobians there)."""
-    import epply_pde.fitting.relaxation as relaxation
-    from epply_pde.fitting.optimise import polish
+    import epply_pde.fitting.optimise as optimise
 
     def refine_by_polish(check, fast, x0, max_nfev=None, ftol=1e-3):
         # refine_evaluations was 12 then (now 6, of the cheaper evaluations)
-        out = polish(check, x0, max_nfev=12, ftol=ftol)
-        return {**out, "check_evaluations": out["nfev"]}
+        x0 = np.asarray(x0, float)
+        diff = np.max(np.abs(check.residuals(x0) - fast.residuals(x0)))
+        out = optimise.polish(check, x0, max_nfev=12, ftol=ftol)
+        return {**out, "check_evaluations": out["nfev"], "difference": float(diff)}
 
-    saved = (composed.STATES_KEPT, composed.RELAXED, relaxation.refine)
+    # refine_to_check (used by fit_relaxation) calls optimise.refine
+    saved = (composed.STATES_KEPT, composed.RELAXED, optimise.refine)
     composed.STATES_KEPT, composed.RELAXED = 0, math.inf
-    relaxation.refine = refine_by_polish
+    optimise.refine = refine_by_polish
     try:
         yield
     finally:
-        composed.STATES_KEPT, composed.RELAXED, relaxation.refine = saved
+        composed.STATES_KEPT, composed.RELAXED, optimise.refine = saved
         composed._STATES.clear()
 
 
