@@ -36,6 +36,11 @@ class Accuracy:
         max_cells: the largest grid a scene may take; a scene that needs more is
             refused before anything is allocated
         name: the level this came from (for records and messages)
+        interpreted_steps: how the engine runs, not what it computes: the steps of
+            each time-stepped run taken in the numpy loop before the compiled one
+            (None: the engine's default, which spares a one-off run the
+            compilation; 0: compiled from the start, for the many runs of a fit).
+            The two loops agree to round-off
     """
 
     rtol: float = 1e-5
@@ -43,6 +48,7 @@ class Accuracy:
     cells_per_ly: float = 60.0
     max_cells: int = MAX_CELLS
     name: str = dataclasses.field(default="custom", compare=False)
+    interpreted_steps: int | None = dataclasses.field(default=None, compare=False)
 
     def __post_init__(self):
         for key in ("rtol", "cells_per_l0", "cells_per_ly"):
@@ -69,6 +75,10 @@ class Accuracy:
             msg = f"max_cells={m!r} must be a whole number of at least 8"
             raise ValueError(msg)
         object.__setattr__(self, "max_cells", int(m))
+        k = self.interpreted_steps
+        if k is not None and (isinstance(k, bool) or not isinstance(k, int) or k < 0):
+            msg = f"interpreted_steps={k!r} must be None or a whole number >= 0"
+            raise ValueError(msg)
 
     def replace(self, **changes) -> Accuracy:
         """A copy with some settings changed (``None`` values are ignored)."""

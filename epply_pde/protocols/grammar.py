@@ -383,7 +383,7 @@ def step_table(step: Step, scaling=None) -> dict:
             table[key] = value
         out["record"] = table
     for key in ("shortcut", "steady_tol"):
-        if hasattr(step, key):
+        if getattr(step, key, None) is not None:
             out[key] = getattr(step, key)
     return out
 

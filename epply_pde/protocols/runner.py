@@ -261,27 +261,17 @@ class Run:
 
     def hold_stress(self, stress, duration, record, steady_tol=None) -> None:
         """Hold the stress for `duration`; with `steady_tol`, stop time-stepping once
-        the flow is steady and continue it exactly.
+        the flow is steady and continue it exactly (:meth:`_until_steady_flow`).
 
-        The hold is time-stepped in chunks, each at least as long as the time
-        already held and at least a unit strain at the present rate. When two
-        successive chunk ends give a shear rate and a yield rate equal to
-        `steady_tol` (relative), P is stationary to that tolerance, and the rest
-        of the hold is steady flow: the stress stays on the target, the rate and Y
-        stay where they are, and the strain grows linearly.
-        A creep far above the yield stress then costs what its transient costs, not
-        a time-stepped flow of thousands of strain units. Only holds whose steady
-        flow would strain the material by more than FLOWS_FAR are chunked (the
-        chunks restart the step-size control, a change at the step tolerance);
-        the others, the zero-stress training and creep below or near the yield
-        stress among them, are one time-stepped run exactly as with
-        ``steady_tol=None``. With a kymograph the hold is always time-stepped in
-        full (the frames need it).
+        Only holds whose steady flow would strain the material by more than
+        FLOWS_FAR are chunked (the chunks restart the step-size control, a change
+        at the step tolerance); the others, the zero-stress training and creep
+        below or near the yield stress among them, are one time-stepped run
+        exactly as with ``steady_tol=None``. With a kymograph the hold is always
+        time-stepped in full (the frames need it).
         """
         drive = HoldStress(stress)
-        t0 = self.lat.t
-        t_end = t0 + duration
-        times = t0 + record.offsets(duration)
+        times = self.lat.t + record.offsets(duration)
         if (
             not steady_tol
             or self.kymograph is not None
@@ -289,11 +279,52 @@ class Run:
         ):
             self._evolve_at(drive, duration, times)
             return
+
+        def state():
+            gdot = hold_rate(self.model, self.lat)
+            return gdot, np.array([gdot, self.observables()["yield_rate"]])
+
+        self._until_steady_flow(drive, duration, times, steady_tol, state)
+
+    def shear_for(self, rate, duration, record, steady_tol=None) -> None:
+        """Shear at `rate` for `duration`; with `steady_tol`, stop time-stepping
+        once the flow is steady (the stress and the yield rate settled) and
+        continue it exactly, as :meth:`hold_stress` does. Only a shear that
+        strains the material by more than FLOWS_FAR is chunked; with a kymograph
+        it is time-stepped in full."""
+        drive = ShearRate(rate)
+        times = self.lat.t + record.offsets(duration)
+        far = abs(rate) * duration > FLOWS_FAR * self.model.l_y
+        if not steady_tol or self.kymograph is not None or not far:
+            self._evolve_at(drive, duration, times)
+            return
+
+        def state():
+            obs = self.observables()
+            return rate, np.array([obs["stress"], obs["yield_rate"]])
+
+        self._until_steady_flow(drive, duration, times, steady_tol, state)
+
+    def _until_steady_flow(self, drive, duration, times, steady_tol, state) -> None:
+        """Time-step `drive` in chunks until steady, then continue exactly.
+
+        Each chunk is at least as long as the time already run and at least a
+        unit strain at the present rate. When two successive chunk ends give the
+        same `state()` measures (relative `steady_tol`), P is stationary to that
+        tolerance, and the rest is steady flow: the stress stays where it is, the
+        rate and Y too, and the strain grows linearly. A long flow then costs what
+        its transient costs, not a time-stepped flow of thousands of strain units.
+
+        Args:
+            state: () -> (shear rate now, the array of measures compared)
+        """
         ly = self.model.l_y
+        t0 = self.lat.t
+        t_end = t0 + duration
         prev = None
         t = t0
         while t < t_end:
-            gdot = hold_rate(self.model, self.lat)
+            gdot, _ = state()
             chunk = max(t - t0, ly / abs(gdot) if gdot != 0 else math.inf)
             stop = t_end if chunk >= t_end - t else t + chunk
             inside = times[(times > t) & (times < stop)]
@@ -302,12 +333,10 @@ class Run:
                 drive, stop - t, np.concatenate([[t], inside, [stop]]), keep=wanted
             )
             t = self.lat.t
-            now = np.array(
-                [hold_rate(self.model, self.lat), self.observables()["yield_rate"]]
-            )
+            gdot, now = state()
             if prev is not None and t < t_end:
                 if np.all(np.abs(now - prev) <= steady_tol * np.abs(now)):
-                    self._continue_steady_flow(now[0], t_end, times[times > t])
+                    self._continue_steady_flow(gdot, t_end, times[times > t])
                     return
             prev = now
 
@@ -383,6 +412,7 @@ class Run:
         lat.anchor = lat.x0  # report on the nodes' own grid during the step
         self._drive = drive
         engine = Engine(self.model, drive, Controls(rtol=self.accuracy.rtol))
+        engine.interpreted_steps = self.accuracy.interpreted_steps
         frame_grid = self.node_grid()
         frames = self._start_frames(frame_grid)
         t_end = t0 + duration

@@ -135,7 +135,11 @@ class Shear(Step):
         shortcut: with `until_steady`, jump straight to the exact steady state
             (:func:`~epply_pde.steady_state`); otherwise time-step until the stress
             and yield rate change by less than `steady_tol` over a unit strain
-        steady_tol: relative change that counts as steady (time-stepped)
+        steady_tol: the relative change of the stress and the yield rate that
+            counts as steady flow. With `until_steady` (time-stepped) where to stop
+            (None: 1e-9). With a `duration`, where to stop time-stepping and
+            continue the flow exactly, as :class:`Hold` does (None, the default:
+            time-step it all); only a shear straining more than 50 l_y is tested
         record: when to record
     """
 
@@ -143,7 +147,7 @@ class Shear(Step):
     duration: float | None = None
     until_steady: bool = False
     shortcut: bool = True
-    steady_tol: float = 1e-9
+    steady_tol: float | None = None
     record: Record = Record(spacing="linear", points=100)
 
     kind = "shear"
@@ -160,16 +164,17 @@ class Shear(Step):
         if self.until_steady and self.rate == 0:
             msg = "Shear(rate=0, until_steady=True): the rest state is rest_state()"
             raise ValueError(msg)
-        check_parameter("steady_tol", self.steady_tol, strict=True)
+        if self.steady_tol is not None:
+            check_parameter("steady_tol", self.steady_tol, strict=True)
 
     def apply(self, run) -> None:
         if self.until_steady:
             if self.shortcut:
                 run.jump_to_steady_state(self.rate)
             else:
-                run.shear_until_steady(self.rate, self.steady_tol)
+                run.shear_until_steady(self.rate, self.steady_tol or 1e-9)
         else:
-            run.evolve(ShearRate(self.rate), self.duration, self.record)
+            run.shear_for(self.rate, self.duration, self.record, self.steady_tol)
 
     def reach(self, reach):
         strain = None if self.until_steady else self.rate * self.duration
