@@ -28,6 +28,8 @@ __all__ = [
     "Relaxation",
     "graded_nodes",
     "moduli_from_waveform",
+    "nodes_moduli",
+    "nodes_response",
     "relaxation_modulus",
     "rest_response",
     "saos",
@@ -177,17 +179,27 @@ def rest_response(model: EPPLY, times, step=None) -> np.ndarray:
         g = 0.0 if step is None else float(step)
         r = float(model.rate(np.array([g]))[0])
         return model.modulus * (1.0 if step is None else g) * np.exp(-r * t)
+    return nodes_response(model, lambda g: _rest_nodes(model, g), t, step,
+                          _rest_jumps(model))  # fmt: skip
+
+
+def nodes_response(model: EPPLY, nodes, times, step, jumps) -> np.ndarray:
+    """The reading after a step from a symmetric state given by quadrature:
+    `nodes(step)` gives (nodes, weights, density) graded for that step, `jumps`
+    the (b, P(b-), r(b-), r(b+)) of the top hat's edges; the formulas of
+    :func:`rest_response`, written once for the rest and the aged state."""
+    t = np.asarray(times, float)
     if step is not None:
-        x, w, p = _rest_nodes(model, step)
+        x, w, p = nodes(step)
         return survivor_stress(model, x, p * w, t, float(step))
-    x, w, p = _rest_nodes(model)
+    x, w, p = nodes(0.0)
     r, xdr = model.rate(x), x * model.rate_derivative(x)
 
     def part(tc):
         return np.exp(-np.outer(tc, r)) * (1.0 - np.outer(tc, xdr)) @ (p * w)
 
     out = _chunked(t, part)
-    for b, pb, rm, rp in _rest_jumps(model):
+    for b, pb, rm, rp in jumps:
         out = out + b * pb * (np.exp(-rp * t) - np.exp(-rm * t))
     return model.modulus * out
 
@@ -196,11 +208,18 @@ def _rest_saos(model, w):
     model.check_supported("the rest-state moduli", delta=False)
     if model.l0 == 0:  # the delta at 0: one Maxwell mode of rate r(0)
         return model.modulus * 1j * w / (float(model.rate(np.array([0.0]))[0]) + 1j * w)
-    x, wq, p = _rest_nodes(model)
+    return nodes_moduli(model, _rest_nodes(model), w, _rest_jumps(model))
+
+
+def nodes_moduli(model: EPPLY, nodes, w, jumps) -> np.ndarray:
+    """G* of a symmetric state given by quadrature (nodes, weights, density):
+    the transform of :func:`nodes_response`'s G(t), each e^{-rt} to
+    i w/(r + i w) and t e^{-rt} to i w/(r + i w)^2."""
+    x, wq, p = nodes
     r, dr = model.rate(x), model.rate_derivative(x)
     iw = 1j * w[:, None]
     smooth = (iw / (r + iw) - x * dr * iw / (r + iw) ** 2) @ (p * wq)
-    for b, pb, rm, rp in _rest_jumps(model):
+    for b, pb, rm, rp in jumps:
         smooth = smooth + b * pb * (1j * w / (rp + 1j * w) - 1j * w / (rm + 1j * w))
     return model.modulus * smooth
 
