@@ -91,8 +91,10 @@ def test_saos_fits_the_noise_and_recovers_modulus_lifetime_and_l0(material):
     within(fit, {"l0": 0.6, "modulus": S / STRAIN,
                  "relaxation_time": TAU0 / 0.01})  # fmt: skip
     assert fit.parameters["strain_scale"].fixed
-    assert "sigma_y" not in fit.derived
-    assert any("sigma_y is not determined" in n for n in fit.notes)
+    # the yield stress is printed and written as undetermined, with the reason
+    sy = fit.derived["sigma_y"]
+    assert not sy.determined and "S/s" in sy.why
+    assert fit.to_dict()["derived"]["sigma_y"]["value"] is None
 
 
 # --------------------------------------------------------------- start-up
@@ -190,7 +192,6 @@ def test_creep_reading_is_the_protocols_own_run(material, duration):
         assert grid.shape == proto.grid_for(material, acc).shape
         tab = proto.run(material, accuracy=acc).step_table("hold")
         plain = np.interp(t, tab["step_time"], tab["strain"])
-        readings._CREEP.clear()
         got = readings.creep_reading(material, stress, t, acc)
         dev = np.max(np.abs(np.log(got / plain)))
         assert dev < (3e-4 if acc == "fast" else 1e-12), (acc, dev)
@@ -233,7 +234,6 @@ def test_creep_fit_fast_path_agrees_with_the_check_accuracy_path(creep_data):
     model = ep.EPPLY.from_params("power_law", nu=2.0, eps=v["eps"], l0=v["l0"])
     scaling = ep.units.Scaling(tau0=v["tau0"], stress_scale=v["stress_scale"],
                                strain_scale=v["strain_scale"])  # fmt: skip
-    readings._CREEP.clear()
     r = CreepCurve(t, strain, stress).residuals(model, scaling, 0.0, "default")
     rms = float(np.sqrt(np.mean(r**2)))
     assert fast.rms_by_curve["creep"] == pytest.approx(rms, rel=1e-9)
@@ -333,8 +333,10 @@ def test_cli_fit_saos_from_hz_and_joint_with_a_flow_curve(tmp_path, material, ca
     assert np.allclose(df.read_saos(f).omega, w, rtol=1e-7)  # Hz x 2 pi
     out = tmp_path / "saos.json"
     png = str(tmp_path / "saos.png")
+    # two starts: one from a random screen of four can settle in the degenerate
+    # Maxwell basin (l0 -> 0: every element in the well at one rate)
     code = main(["fit", "saos", str(f), "--json", str(out), "--plot", png,
-                 "--starts", "1", "--screen", "4"])  # fmt: skip
+                 "--starts", "2", "--screen", "4"])  # fmt: skip
     assert code == 0, capsys.readouterr().err
     d = json.loads(out.read_text())
     assert d["fit"] == "saos" and d["rms_log_residual_by_curve"]["saos"] < 0.015

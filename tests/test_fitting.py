@@ -17,6 +17,7 @@ import pytest
 from scipy.integrate import quad
 
 import epply_pde as ep
+from epply_pde.cache import ResultCache
 from epply_pde.cli import main
 from epply_pde.datafiles import read_flow_curve, read_relaxation
 from epply_pde.fitting import (
@@ -180,18 +181,18 @@ def test_relaxation_after_conditioning_recovers_truth():
         options=QUICK.replace(progress=lines.append, refine_evaluations=6),
     )  # fmt: skip
     within(fit, {"eps": 0.007, "l0": 0.8, "tau0": 22.0, "stress_scale": 30.0})
-    assert any("refined at accuracy 'default'" in ln for ln in lines)
+    assert any("refined to accuracy 'default'" in ln for ln in lines)
     assert fit.starts[-1]["accuracy"] == "default"
     # the optimiser ran at "fast" and refined by a defect correction; the reported
     # rms is the model at the fitted parameters at the check accuracy ("default"),
     # recomputed here from scratch (no trained state kept from the fit)
-    composed._STATES.clear()
     vals = {k: p.value for k, p in fit.parameters.items()}
     again = relaxation_prediction(
         ep.EPPLY.from_params("power_law", nu=vals["nu"], eps=vals["eps"],
                              l0=vals["l0"]),
         probe, t, kind="stress",
-        scaling=Scaling(tau0=vals["tau0"], stress_scale=vals["stress_scale"]),
+        scaling=Scaling(tau0=vals["tau0"], stress_scale=vals["stress_scale"],
+                        strain_scale=vals["strain_scale"]),
         accuracy="default",
     )  # fmt: skip
     rms = math.sqrt(np.mean(np.log(again / noisy) ** 2))
@@ -200,7 +201,8 @@ def test_relaxation_after_conditioning_recovers_truth():
         ep.EPPLY.from_params("power_law", nu=vals["nu"], eps=vals["eps"],
                              l0=vals["l0"]),
         probe, t, kind="stress",
-        scaling=Scaling(tau0=vals["tau0"], stress_scale=vals["stress_scale"]),
+        scaling=Scaling(tau0=vals["tau0"], stress_scale=vals["stress_scale"],
+                        strain_scale=vals["strain_scale"]),
         accuracy="fast",
     )  # fmt: skip
     assert math.sqrt(np.mean(np.log(fast / noisy) ** 2)) != fit.rms_log_residual
@@ -214,17 +216,17 @@ def test_probe_keeps_trained_states_and_skips_a_training_that_relaxes(monkeypatc
     m = ep.EPPLY.from_params("power_law", nu=2.0, eps=0.9, l0=0.8)
     p = ResidualStressProbe(rate=0.5, t_train=100.0, step=0.2, t_read=50.0)
     t = np.geomspace(0.01, 50.0, 20)
-    composed._STATES.clear()
-    first = p.reading_stress(m, t, accuracy="default")
-    assert len(composed._STATES) == 1
+    cache = ResultCache()  # the caller's: a fit makes one per call
+    first = p.reading_stress(m, t, accuracy="default", cache=cache)
+    assert len(cache) == 1
+    again = p.reading_stress(m, t, accuracy="default", cache=cache)
+    assert np.array_equal(again, first) and cache.hits == 1 and len(cache) == 1
+    p.reading_modulus(m, t, accuracy="default", cache=cache)  # its own state
+    assert len(cache) == 2
+    # without a cache nothing is kept, and the answer is the same
     assert np.array_equal(p.reading_stress(m, t, accuracy="default"), first)
-    assert len(composed._STATES) == 1
-    p.reading_modulus(m, t, accuracy="default")  # another protocol: its own state
-    assert len(composed._STATES) == 2
     monkeypatch.setattr(composed, "RELAXED", math.inf)  # time-step the training
-    composed._STATES.clear()
     stepped = p.reading_stress(m, t, accuracy="default")
-    composed._STATES.clear()
     assert np.max(np.abs(stepped / first - 1)) < 1e-4
     assert not np.array_equal(stepped, first)
 
@@ -367,7 +369,10 @@ def test_cli_fit_flow_curve_json_and_plot(tmp_path, capsys, small_flow_csv):
     assert fit["parameters"]["stress_scale"]["unit"] == "Pa"
     assert fit["data"]["units"] == ["1/s", "kPa"]
     # the rms recomputed from the JSON parameters with the exact flow curve
-    v = {k: p["value"] for k, p in fit["parameters"].items()}
+    # an undetermined parameter is written as null, with the optimum the model
+    # curves were computed at
+    v = {k: p["value"] if p["value"] is not None else p["optimum"]
+         for k, p in fit["parameters"].items()}  # fmt: skip
     model = ep.EPPLY.from_params("power_law", nu=v["nu"], eps=v["eps"], l0=v["l0"])
     pred = v["stress_scale"] * ep.flow_curve(model, g * v["tau0"]) + v["eta_s"] * g
     data = np.array([float(f"{b / 1000:.8g}") * 1000 for b in s])

@@ -36,11 +36,33 @@ _NEGATIVE_NUMBER = re.compile(
 )
 
 
+class DefaultsFormatter(argparse.HelpFormatter):
+    """Help that states every default: "(default: X)" after each option that has
+    one and does not say it already (flags that are off by default, and options
+    whose absence means "not given", stay as they are)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        if (
+            "(default" in text
+            or d is None
+            or d is False
+            or d == []
+            or d is argparse.SUPPRESS
+            or not action.option_strings
+        ):
+            return text
+        return f"{text} (default: {d})"
+
+
 class Parser(argparse.ArgumentParser):
     """One-line errors, and negative numbers read as values in every notation
-    (argparse itself only recognises -1 and -0.01, so '--rate -1e-2' would fail)."""
+    (argparse itself only recognises -1 and -0.01, so '--rate -1e-2' would fail);
+    every default stated in the help (:class:`DefaultsFormatter`)."""
 
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", DefaultsFormatter)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_NUMBER
 

@@ -56,10 +56,23 @@ def _check_outputs(args) -> None:
         raise CLIError("--samples and --corner need --posterior")
 
 
+def command_record(args) -> dict:
+    """The command's own options as parsed (defaults included), for the JSON."""
+    out = {}
+    for k, v in sorted(vars(args).items()):
+        if callable(v):
+            continue
+        out[k] = v if isinstance(v, (str, int, float, bool, type(None))) else str(v)
+    return out
+
+
 def _write_outputs(args, result, title):
     import dataclasses
 
     from ..plotting import _pyplot
+
+    options = {**(result.options or {}), "command": command_record(args)}
+    result = dataclasses.replace(result, options=options)
 
     paths = _posterior_paths(args)
     figures = []
@@ -97,22 +110,37 @@ def _source(data) -> dict:
     }
 
 
-def _options(args, **more) -> FitOptions:
-    """The FitOptions of the search flags."""
+def fit_options(args) -> FitOptions:
+    """The one FitOptions of a fit command's flags (every ``epply fit`` command
+    takes the same names with the same meanings; what a flag leaves out is the
+    FitOptions default, which the help states)."""
+    more = {}
+    if hasattr(args, "accuracy"):
+        from ..accuracy import resolve
+
+        level, rtol = accuracy_from_args(args)
+        more["accuracy"] = resolve(level, rtol=rtol) if rtol else level
+    if getattr(args, "compare_nu", None) is not None:
+        more["compare_nu"] = args.compare_nu
+    nu = getattr(args, "nu", None)
     try:
-        return FitOptions(starts=args.starts, screen=args.screen, seed=args.seed,
-                          progress=_print, **more)  # fmt: skip
+        return FitOptions(
+            well=args.well, fixed=_parse_fix(args.fix), solvent=_solvent(args),
+            nu="auto" if nu is None else nu, starts=args.starts, screen=args.screen,
+            seed=args.seed, progress=_print, **more,
+        )  # fmt: skip
     except ValueError as err:
         raise CLIError(str(err)) from None
 
 
 def _solvent(args):
-    """None (compare), True or False from --solvent (and the old --eta-s)."""
+    """ "compare", True or False from --solvent (and the old --eta-s): the one
+    meaning of FitOptions.solvent, for every kind."""
     if args.eta_s:
         note("--eta-s is now --solvent yes (the default compares both); the old "
              "spelling goes in 0.3")  # fmt: skip
         return True
-    return {"compare": None, "yes": True, "no": False}[args.solvent]
+    return {"compare": "compare", "yes": True, "no": False}[args.solvent]
 
 
 def _posterior(args):
@@ -147,9 +175,7 @@ def cmd_fit_flow_curve(args) -> int:
     from ..datafiles import read_flow_curve
 
     _check_outputs(args)
-    fixed = _parse_fix(args.fix)
-    solvent = _solvent(args)
-    options = _options(args)
+    options = fit_options(args)
     data = read_flow_curve(
         args.data,
         rate_column=args.rate_column,
@@ -170,10 +196,6 @@ def cmd_fit_flow_curve(args) -> int:
         result = fit_flow_curve(
             data.rates,
             data.stress,
-            well=args.well,
-            fixed=fixed,
-            solvent=solvent,
-            compare_nu=args.compare_nu,
             options=options,
             posterior=post,
             source=_source(data),
@@ -205,15 +227,9 @@ def cmd_fit_relaxation(args) -> int:
     if args.kind == "stress" and args.step is None:
         msg = "--kind stress needs --step (the step strain; 0.01 = 1 %)"
         raise CLIError(msg)
-    fixed = _parse_fix(args.fix)
-    level, rtol = accuracy_from_args(args)
-    from ..accuracy import resolve as accuracy
     from ..protocols import ResidualStressProbe
 
-    options = _options(args, accuracy=accuracy(level, rtol=rtol))
-    solvent = _solvent(args)
-    if solvent is None:
-        solvent = False  # a joint fit compares no variants yet
+    options = fit_options(args)
     data = read_relaxation(
         args.data,
         time_column=args.time_column,
@@ -238,7 +254,6 @@ def cmd_fit_relaxation(args) -> int:
         )
         flow = (fc.rates, fc.stress)
         source["flow_curve"] = _source(fc)
-    nu = args.nu if (args.nu is not None or flow is not None) else 2.0
     probe = ResidualStressProbe(
         args.rate or 0.0, args.t_train or 0.0, args.step, float(data.times[-1])
     )
@@ -260,11 +275,7 @@ def cmd_fit_relaxation(args) -> int:
             data.values,
             kind=data.kind,
             probe=probe,
-            nu=nu,
-            well=args.well,
             flow_curve=flow,
-            solvent=solvent,
-            fixed=fixed,
             options=options,
             posterior=post,
             source=source,
@@ -297,19 +308,31 @@ def add_commands(subparsers):
             )
         p.add_argument("--json", required=True, help="output JSON of the fit")
         p.add_argument("--plot", help="optional PNG: data, fit and residuals")
-        p.add_argument("--well", default="power_law", help="the well (power_law)")
+        p.add_argument("--well", default="power_law", help="the well")
         p.add_argument(
             "--fix", action="append", metavar="NAME=VALUE",
             help="hold a parameter fixed, e.g. --fix nu=2 (repeatable)",
         )  # fmt: skip
+        p.add_argument(
+            "--nu", type=float,
+            help="the well's power-law incline (default: auto: fitted where a flow "
+            "curve is among the curves, its shape fixes it; else held at 2, the "
+            "paper's value)",
+        )  # fmt: skip
         p.add_argument("--starts", type=int, default=3, help="starting points polished")
-        p.add_argument("--screen", type=int, help="candidates screened for the starts")
+        p.add_argument(
+            "--screen", type=int,
+            help="candidates screened for the starts (default: 12 with a flow "
+            "curve, 8 for a conditioned probe, 16 for other time-stepped curves, "
+            "24 for the others)",
+        )  # fmt: skip
         p.add_argument("--seed", type=int, default=0, help="seed of the candidates")
         p.add_argument(
             "--solvent", choices=("compare", "yes", "no"), default="compare",
-            help="the solvent term eta_s*rate: compare fits without and with it "
-            "and keep the lower BIC (default), or force it (--fix eta_s=V holds "
-            "a known viscosity)",
+            help="the solvent term eta_s*rate (a flow curve, a start-up; "
+            "eta_s*omega in G''): compare fits without and with it where a curve "
+            "sees it and keep the lower BIC, yes: fit it, no: eta_s = 0 (--fix "
+            "eta_s=V holds a known viscosity)",
         )  # fmt: skip
         p.add_argument("--eta-s", action="store_true", help=argparse.SUPPRESS)
         p.add_argument("--force", action="store_true", help="overwrite outputs")
@@ -319,7 +342,10 @@ def add_commands(subparsers):
                        "priors)")  # fmt: skip
         g.add_argument("--samples", help="CSV of the samples (default: beside --json)")
         g.add_argument("--corner", help="corner plot PNG (default: beside --json)")
-        g.add_argument("--walkers", type=int, help="emcee walkers (default 24+)")
+        g.add_argument(
+            "--walkers", type=int,
+            help="emcee walkers (default: max(24, 4 x the free parameters))",
+        )  # fmt: skip
         g.add_argument("--steps", type=int, default=400, help="steps per walker")
         g.add_argument(
             "--noise",
@@ -327,7 +353,7 @@ def add_commands(subparsers):
             help="the data's log-normal sigma if known (default: fitted)",
         )
         g.add_argument("--jobs", type=int, default=1,
-                       help="processes for the walkers (default 1)")  # fmt: skip
+                       help="processes for the walkers")  # fmt: skip
 
     p = sub.add_parser(
         "flow-curve", help="fit a steady flow curve (and Herschel-Bulkley)"
@@ -352,9 +378,6 @@ def add_commands(subparsers):
     )
     p.add_argument("--rate", type=float, help="conditioning rate [1/s]; default: none")
     p.add_argument("--t-train", dest="t_train", type=float, help="training time [s]")
-    p.add_argument(
-        "--nu", type=float, help="well incline (default 2; free with --flow-curve)"
-    )
     p.add_argument("--flow-curve", help="a flow curve of the same material: joint fit")
     p.add_argument("--flow-sample", help="the curve to use in the --flow-curve file")
     p.add_argument("--rate-column", help="shear-rate column of --flow-curve")

@@ -10,16 +10,16 @@ import numpy as np
 
 from ..fitting import curves as fc
 from ..fitting import fit_joint, fit_probe
-from .common import CLIError, accuracy_from_args, add_accuracy_options
+from .common import CLIError, add_accuracy_options
 from .fit import (
     _check_outputs,
     _close,
-    _options,
     _parse_fix,
     _posterior,
     _print,
     _source,
     _write_outputs,
+    fit_options,
 )
 
 
@@ -28,12 +28,6 @@ def _finite(args, *flags):
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
             raise CLIError(f"--{flag.replace('_', '-')} {v!r} must be a finite number")
-
-
-def _solvent(args) -> bool:
-    if args.solvent == "compare":
-        return False  # these fits compare no variants: the solvent is asked for
-    return args.solvent == "yes"
 
 
 def _weights(items) -> dict:
@@ -188,18 +182,10 @@ def _announce(path, data, text):
 
 
 def _fit(args, curves, source, title, fit=fit_joint, **kw):
-    fixed = _parse_fix(args.fix)
-    level, rtol = accuracy_from_args(args)
-    from ..accuracy import resolve
-
-    options = _options(args, accuracy=resolve(level, rtol=rtol))
-    nu = "auto" if args.nu is None else args.nu
+    options = fit_options(args)
     post = _posterior(args)
     try:
-        result = fit(
-            curves, nu=nu, well=args.well, solvent=_solvent(args), fixed=fixed,
-            options=options, posterior=post, source=source, **kw,
-        )  # fmt: skip
+        result = fit(curves, options=options, posterior=post, source=source, **kw)
     finally:
         _close(post)
     _write_outputs(args, result, title)
@@ -291,11 +277,6 @@ def add_commands(sub, common) -> None:
     """Register saos, startup, creep, probe and joint under ``epply fit``."""
 
     def extra(p, accuracy="fast"):
-        p.add_argument(
-            "--nu",
-            type=float,
-            help="well incline (default: 2, or fitted with a flow curve)",
-        )
         add_accuracy_options(p, default=accuracy)
 
     p = sub.add_parser(

@@ -37,19 +37,22 @@ quantities), :mod:`.result` (FitResult, JSON), :mod:`.plot`, :mod:`.flow`,
 :mod:`.relaxation`, :mod:`.posterior`.
 """
 
+from .choice import information_criteria
 from .curves import (
     CreepCurve,
+    Curve,
     FlowCurve,
     RelaxationCurve,
     SAOSCurve,
     StartUpCurve,
     curve_from,
 )
-from .flow import fit_flow_curve, information_criteria
+from .flow import fit_flow_curve
 from .joint import fit_creep, fit_joint, fit_probe, fit_saos, fit_startup
-from .optimise import FitOptions
+from .options import FitOptions
+from .parameters import PARAMETERS
+from .pipeline import fit
 from .posterior import Posterior, PosteriorOptions
-from .problem import PARAMETERS
 from .readings import probe_in_model_units, relaxation_prediction
 from .relaxation import fit_relaxation
 from .result import FitParameter, FitResult, ModelChoice, Variant
@@ -57,6 +60,7 @@ from .result import FitParameter, FitResult, ModelChoice, Variant
 __all__ = [
     "PARAMETERS",
     "CreepCurve",
+    "Curve",
     "FitOptions",
     "FitParameter",
     "FitResult",
@@ -69,6 +73,7 @@ __all__ = [
     "StartUpCurve",
     "Variant",
     "curve_from",
+    "fit",
     "fit_creep",
     "fit_flow_curve",
     "fit_joint",

@@ -1,8 +1,7 @@
-"""The search: options, a seeded screen of candidates, multi-start polish by
-bounded least squares, and the executors they run on.
+"""The search: multi-start polish by bounded least squares, the defect correction
+to the check accuracy, and the executors they run on.
 
-Starting points come from a seeded screen of random candidates with the cheap
-scales profiled out; the best ``starts`` distinct candidates are polished by
+The best ``starts`` distinct screened candidates (:mod:`.start`) are polished by
 scipy's bounded trust-region solver, serially or through a
 :class:`concurrent.futures.Executor` (the result is the same either way).
 
@@ -17,112 +16,18 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable
 
 import numpy as np
 
-from ..accuracy import resolve as resolve_accuracy
-from .problem import PARAMETERS, Problem
-from .readings import model_flow_curve
+from .options import FitOptions, statistical_ftol
+from .problem import Problem
 
-__all__ = ["FitOptions"]
+__all__ = ["multistart", "polish", "refine", "refine_to_check"]
 
 #: evaluations of each start before the best is polished to convergence
 SHORT_POLISH = 4
 #: the differenced Jacobian columns are computed afresh at every this many points
 BROYDEN_REFRESH = 3
-#: the model-rate grid of the flow-curve screen (a spline of ln sigma on it)
-SCREEN_GRID = np.linspace(math.log(1e-7), math.log(1e5), 25)
-
-
-@dataclasses.dataclass(frozen=True)
-class FitOptions:
-    """How a fit searches (not what it fits); Diffrax-style, one object.
-
-    Args:
-        starts: starting points polished (multi-start)
-        screen: candidates screened for the starts (None: 12 for a flow curve, 24
-            for a relaxation, 8 for a conditioned probe)
-        seed: the seed of the candidates (a fit is reproducible)
-        executor: a :class:`concurrent.futures.Executor` for the screen and the
-            starts (default: serial); the result is identical
-        progress: called with one line per stage and per start
-        accuracy: of the time-stepped probe inside the optimiser ("fast",
-            "default", "accurate" or an :class:`~epply_pde.accuracy.Accuracy`)
-        check_accuracy: of the final check, the errors and the rms; a conditioned
-            probe's best start is refined to it by a defect correction
-            (:func:`refine`: two evaluations at it, at most `refine_evaluations`
-            at `accuracy`)
-        refine_evaluations: see `check_accuracy`
-        points_per_decade: relaxation data are thinned to about this many
-            log-spaced points for the fit (None: all); the rms uses all points
-        rtol: the steady flow curve's tolerance inside the optimiser (None: 1e-3
-            of the noise level, read from the Herschel-Bulkley residuals, within
-            1e-8 to 1e-5); the reported numbers use full accuracy
-        nodes_per_decade: inside the optimiser the model flow curve is evaluated
-            on this many Chebyshev nodes per decade of the data and interpolated
-            (0: at every data rate)
-        ftol: the relative cost change that ends a polish (None: 0.01/(N - p),
-            a hundredth of a unit of chi^2)
-    """
-
-    starts: int = 3
-    screen: int | None = None
-    seed: int = 0
-    executor: object = None
-    progress: Callable[[str], None] | None = None
-    accuracy: object = "fast"
-    check_accuracy: object = "default"
-    refine_evaluations: int = 6
-    points_per_decade: float | None = 30
-    rtol: float | None = None
-    nodes_per_decade: float = 3.0
-    ftol: float | None = None
-
-    def __post_init__(self):
-        try:
-            starts = int(self.starts)
-            screen = None if self.screen is None else int(self.screen)
-        except (TypeError, ValueError):
-            msg = (
-                f"starts={self.starts!r} and screen={self.screen!r} must be whole "
-                "numbers"
-            )
-            raise ValueError(msg) from None
-        if starts < 1:
-            raise ValueError(f"starts={starts} must be at least 1")
-        object.__setattr__(self, "starts", starts)
-        object.__setattr__(self, "screen", screen)
-        for name in ("accuracy", "check_accuracy"):
-            resolve_accuracy(getattr(self, name))  # unknown levels list the known
-        for name in ("rtol", "ftol"):
-            v = getattr(self, name)
-            if v is not None and not (math.isfinite(v) and 0 < v < 1):
-                raise ValueError(f"{name}={v!r} must be a number in (0, 1)")
-
-    def replace(self, **changes) -> FitOptions:
-        return dataclasses.replace(self, **changes)
-
-    def screen_size(self, default: int) -> int:
-        return max(self.screen if self.screen is not None else default, self.starts)
-
-    def say(self, line: str) -> None:
-        if self.progress:
-            self.progress(line)
-
-
-def resolve_options(options, **changes) -> FitOptions:
-    """`options` (a FitOptions or None), with keyword `changes` applied."""
-    if options is None:
-        options = FitOptions()
-    elif not isinstance(options, FitOptions):
-        raise TypeError(f"options={options!r}: give a FitOptions(...)")
-    return options.replace(**changes) if changes else options
-
-
-def statistical_ftol(n: int, p: int) -> float:
-    """The relative cost change worth 0.01 units of chi^2 (see the module)."""
-    return float(np.clip(0.01 / max(1, n - p), 1e-8, 1e-3))
 
 
 def polish(problem: Problem, x0, max_nfev: int = 60, ftol: float = 1e-7) -> dict:
@@ -166,19 +71,23 @@ def refine(
     the check accuracy, once. The difference of two accuracies is smooth in the
     parameters, so the corrected problem's optimum is the check optimum to the
     change of that difference; the result is kept only if its check cost is lower
-    than at `x0` (else `x0` is returned). Two check evaluations in all (the one at
-    `x0` is the caller's too)."""
+    than at `x0` (else `x0` is returned). Two check evaluations in all, at full
+    accuracy (``exact``); the check's residual blocks at the point returned are
+    in ``"parts"``, for the caller's final check."""
     t0 = time.perf_counter()
     x0 = np.clip(np.asarray(x0, float), check.lower, check.upper)
-    r0 = check.residuals(x0)
+    p0 = check.parts(x0, exact=True)
+    r0 = check.stack(p0)
     defect = r0 - fast.residuals(x0)
     corrected = dataclasses.replace(fast, offset=defect)
     sol = polish(corrected, x0, max_nfev=max_nfev, ftol=ftol)
     x1 = np.asarray(sol["x"], float)
-    r1 = check.residuals(x1)
+    p1 = check.parts(x1, exact=True)
+    r1 = check.stack(p1)
     cost0, cost1 = float(0.5 * r0 @ r0), float(0.5 * r1 @ r1)
     better = cost1 < cost0
     return {
+        "parts": p1 if better else p0,
         "x": (x1 if better else x0).tolist(),
         "x0": x0.tolist(),
         "cost": cost1 if better else cost0,
@@ -198,7 +107,8 @@ def refine_to_check(check: Problem, fast: Problem, x, polished, opts, warn_above
     accuracy (the correction is trusted only for small differences).
 
     Returns:
-        (x, polished with the refinement appended, its index, the note)
+        (x, polished with the refinement appended, its index, the note, the
+        check's residual blocks at x)
     """
     from .readings import accuracy_name
 
@@ -207,10 +117,13 @@ def refine_to_check(check: Problem, fast: Problem, x, polished, opts, warn_above
     ref = refine(check, fast, x, max_nfev=opts.refine_evaluations,
                  ftol=opts.ftol or 1e-3)  # fmt: skip
     ref["accuracy"] = check_name
+    parts = ref.pop("parts")
     polished = [*polished, ref]
-    rms = math.sqrt(2 * ref["cost"] / max(check.n_residuals, 1))
-    opts.say(f"refined at accuracy {check_name!r}: rms log residual {rms:.4g} in "
-             f"{ref['seconds']:.1f} s")  # fmt: skip
+    rms = math.sqrt(2 * ref["cost"] / check.total_weight)
+    opts.say(
+        f"refined to accuracy {check_name!r} by a defect correction: rms log "
+        f"residual {rms:.4g} at {check_name!r} in {seconds(ref['seconds'])}"
+    )
     dev = ref["difference"]
     note = (
         f"accuracy {fast_name!r} vs {check_name!r} at the {fast_name!r} optimum: "
@@ -224,7 +137,7 @@ def refine_to_check(check: Problem, fast: Problem, x, polished, opts, warn_above
             f"correction is reliable only for small differences): fit with "
             f"accuracy={check_name!r}"
         )
-    return np.asarray(ref["x"], float), polished, len(polished) - 1, note
+    return np.asarray(ref["x"], float), polished, len(polished) - 1, note, parts
 
 
 def _least_squares(problem: Problem, x0, max_nfev, ftol, refresh):
@@ -270,77 +183,6 @@ def _least_squares(problem: Problem, x0, max_nfev, ftol, refresh):
     )
 
 
-# ------------------------------------------------------------------- the screen
-
-
-def screen_one(problem: Problem, x) -> tuple[float, list]:
-    """Cost of a candidate after profiling out the stress scale (relaxation)."""
-    x = np.array(x, float)
-    try:
-        if "stress_scale" in problem.names and problem.flow is None:
-            # relaxation alone: ln S is a pure offset of the log residual
-            j = problem.names.index("stress_scale")
-            r = problem.residuals(x)
-            x[j] = np.clip(x[j] - np.mean(r), problem.lower[j], problem.upper[j])
-        r = problem.residuals(x)
-    except (ValueError, ArithmeticError) as err:  # pragma: no cover - guarded
-        return math.inf, [repr(err)]
-    cost = float(0.5 * r @ r)
-    return (cost if math.isfinite(cost) else math.inf), x.tolist()
-
-
-def flow_table(problem: Problem, x) -> np.ndarray:
-    """ln sigma of the candidate's shape on :data:`SCREEN_GRID` (model units)."""
-    model = problem.model(problem.natural(x))
-    f = model_flow_curve(model, np.exp(SCREEN_GRID), 1e-5)
-    return np.log(np.maximum(f, 1e-300))
-
-
-def profile_flow(problem: Problem, x, table) -> tuple[float, list]:
-    """Set the scales of `x` (tau0, stress_scale, eta_s) to their best values on
-    the candidate's tabulated flow curve; return (cost, x)."""
-    from scipy.interpolate import CubicSpline
-    from scipy.optimize import least_squares
-
-    names = problem.names
-    vals = problem.natural(x)
-    x = np.array(x, float)
-    if not np.all(np.isfinite(table)):
-        return math.inf, x.tolist()
-    cs = CubicSpline(SCREEN_GRID, table)
-    rates, stress = problem.flow
-    lr, ls = np.log(rates), np.log(stress)
-    sub = [n for n in ("tau0", "stress_scale", "eta_s") if n in names]
-    idx = [names.index(n) for n in sub]
-    ss = vals["strain_scale"]
-    lo = [problem.lower[i] for i in idx]
-    hi = [problem.upper[i] for i in idx]
-    if "tau0" in sub:  # keep the data inside the tabulated range
-        k = sub.index("tau0")
-        lo[k] = max(lo[k], SCREEN_GRID[0] - lr.min() + math.log(ss))
-        hi[k] = min(hi[k], SCREEN_GRID[-1] - lr.max() + math.log(ss))
-        if not lo[k] < hi[k]:
-            return math.inf, x.tolist()
-
-    def res(p):
-        v = dict(vals)
-        for n, q in zip(sub, p):
-            v[n] = math.exp(q) if PARAMETERS[n][0] == "log" else q
-        lx = lr + math.log(v["tau0"] / ss)
-        m = v["stress_scale"] * np.exp(cs(lx)) + v["eta_s"] * rates
-        return np.log(np.maximum(m, 1e-300)) - ls
-
-    if idx:
-        p0 = np.clip(x[idx], lo, hi)
-        sol = least_squares(res, p0, bounds=(lo, hi), x_scale="jac", max_nfev=200)
-        x[idx] = sol.x
-        cost = float(sol.cost)
-    else:
-        r = res([])
-        cost = float(0.5 * r @ r)
-    return (cost if math.isfinite(cost) else math.inf), x.tolist()
-
-
 def run_many(fn, args, executor=None, progress=None, label=None):
     """Map `fn(*a)` over `args`, in order, through `executor` if given."""
     results = [None] * len(args)
@@ -361,25 +203,6 @@ def run_many(fn, args, executor=None, progress=None, label=None):
     return results
 
 
-def distinct_starts(screened, starts: int) -> list[list[float]]:
-    """The best `starts` screened candidates that differ by more than 0.05."""
-    order = sorted(range(len(screened)), key=lambda i: (screened[i][0], i))
-    chosen = []
-    for i in order:
-        if not np.isfinite(screened[i][0]):
-            continue
-        xi = np.asarray(screened[i][1])
-        if all(np.max(np.abs(xi - np.asarray(c))) > 0.05 for c in chosen):
-            chosen.append(xi.tolist())
-        if len(chosen) == starts:
-            break
-    if not chosen:
-        raise RuntimeError(
-            "no starting point gave a finite model curve; check the data and bounds"
-        )
-    return chosen
-
-
 def multistart(problem: Problem, chosen, options: FitOptions, label: str = ""):
     """Polish the `chosen` starts; return (x, polished, best).
 
@@ -388,24 +211,26 @@ def multistart(problem: Problem, chosen, options: FitOptions, label: str = ""):
     convergence (reported as a further start); the starts that lead elsewhere
     are seen after a few steps without paying for their convergence.
     """
-    n_res = problem.n_residuals
-    ftol = options.ftol or statistical_ftol(n_res, len(problem.names))
+    from .readings import accuracy_name
 
+    ftol = options.ftol or statistical_ftol(problem.n_residuals, len(problem.names))
     total = len(chosen)
+    nfev = 60 if len(chosen) == 1 else SHORT_POLISH
+    stage = "polished" if nfev == 60 else f"{SHORT_POLISH} evaluations"
+    where = accuracy_name(problem.accuracy)
 
     def line(i, res):
-        rms = math.sqrt(2 * res["cost"] / n_res)
+        rms = math.sqrt(2 * res["cost"] / problem.total_weight)
         shown = ", ".join(
             f"{n}={v:.4g}"
             for n, v in problem.natural(res["x"]).items()
             if n in problem.names
         )
         return (
-            f"{label}start {i + 1}/{total}: rms log residual {rms:.4g} "
-            f"({shown}) in {res['seconds']:.1f} s"
+            f"{label}start {i + 1}/{total} ({stage}): rms log residual {rms:.4g} "
+            f"at {where!r} ({shown}) in {seconds(res['seconds'])}"
         )
 
-    nfev = 60 if len(chosen) == 1 else SHORT_POLISH
     polished = run_many(
         polish,
         [(problem, c, nfev, ftol) for c in chosen],
@@ -420,7 +245,14 @@ def multistart(problem: Problem, chosen, options: FitOptions, label: str = ""):
         final["seconds"] += polished[best]["seconds"]
         final["nfev"] += polished[best]["nfev"]
         final["njev"] += polished[best]["njev"]
-        options.say(f"{label}polished the best start to convergence: "
-                    f"{line(best, final)[len(label):]}")  # fmt: skip
+        stage = "polished to convergence"
+        options.say(f"{label}the best {line(best, final)[len(label) :]}")
         polished[best] = final
     return np.asarray(polished[best]["x"]), polished, best
+
+
+def seconds(t: float) -> str:
+    """A duration at a resolution that shows it (0.042 s, 1.3 s, 75 s)."""
+    if t < 1:
+        return f"{t:.2g} s" if t >= 0.001 else f"{1e3 * t:.2g} ms"
+    return f"{t:.2g} s" if t < 10 else f"{t:.0f} s"

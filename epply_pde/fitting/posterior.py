@@ -32,7 +32,8 @@ import time
 
 import numpy as np
 
-from .problem import PARAMETERS, Problem
+from .parameters import PARAMETERS
+from .problem import Problem
 from .uncertainty import derived_values, max_rate
 
 __all__ = ["Posterior", "PosteriorOptions", "attach_posterior"]
@@ -202,14 +203,24 @@ class Posterior:
         n = min(self.options.draws, len(self.samples))
         pick = rng.choice(len(self.samples), size=n, replace=False)
         prob = self.problem
+        curve = next(c for c in prob.curves if c.label == key)
+        ctx = prob.evaluation()
         curves = []
         for i in pick:
             vals = prob.natural(self.samples[i])
             if key == "flow_curve":
-                lf, _ = prob.flow_log_model(vals, rates=x)
+                from .curves import flow_log_model
+
+                lf, _ = flow_log_model(ctx.model(vals), vals, np.asarray(x), ctx)
                 curves.append(vals["stress_scale"] * np.exp(lf) + vals["eta_s"] * x)
             else:
-                curves.append(prob.relax_model(vals, times=x))
+                from .readings import relaxation_prediction
+
+                model, scaling, _ = ctx.material(vals)
+                curves.append(relaxation_prediction(
+                    model, curve.probe, x, kind=curve.kind, scaling=scaling,
+                    accuracy=prob.accuracy, cache=prob.cache,
+                ))  # fmt: skip
         curves = np.array(curves)
         noisy = curves * np.exp(self.noise[pick][:, None]
                                 * rng.standard_normal(curves.shape))  # fmt: skip

@@ -27,7 +27,6 @@ d\\sigma/d\\gamma` at zero step (``kind="modulus"`` only).
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import math
 
@@ -54,14 +53,11 @@ __all__ = [
     "startup_reading",
 ]
 
-#: creep readings kept (see :func:`creep_reading`)
-CREEP_KEPT = 8
 #: a creep's steady-flow test (``Hold.steady_tol``): the Hold default, or this
 #: fraction of the accuracy's step tolerance if larger (1e-4 at "fast"; the
 #: "default" and "accurate" levels keep 1e-6)
 STEADY_TOL = 1e-6
 STEADY_PER_RTOL = 0.1
-_CREEP: collections.OrderedDict = collections.OrderedDict()
 
 
 def model_flow_curve(model: EPPLY, rates, rtol: float | None = None) -> np.ndarray:
@@ -117,6 +113,32 @@ def saos_reading(
     return gstar.real, gstar.imag
 
 
+def aged_reading(model: EPPLY, t_wait: float, times, step=None) -> np.ndarray:
+    """The reading after a step `step` (None: G(t)/G, the linear response) from a
+    sample rejuvenated and at rest for `t_wait` (model units), at the model
+    `times` after it, by exact quadrature (:func:`epply_pde.aging.aged_response`)."""
+    from ..aging import aged_response
+
+    return aged_response(model, t_wait, times, step)
+
+
+def aged_saos(model: EPPLY, omegas, t_wait: float, times=None):
+    """(G', G'') in units of the modulus of the aged state at the model angular
+    frequencies, each point at its own age `t_wait` + `times` (None: all at
+    `t_wait`): the sample goes on aging while it is swept
+    (:func:`epply_pde.aging.aged_moduli`)."""
+    from ..aging import aged_moduli
+
+    w = np.asarray(omegas, float)
+    age = t_wait + (np.zeros(w.shape) if times is None else np.asarray(times, float))
+    at, which = np.unique(age, return_inverse=True)
+    gstar = np.empty(w.shape, complex)
+    for k, a in enumerate(at):
+        pick = which == k
+        gstar[pick] = aged_moduli(model, float(a), w[pick])
+    return gstar.real, gstar.imag
+
+
 def prior_in_model_units(steps, scaling: Scaling) -> tuple:
     """Steps in SI (1/s, s, Pa, strain) in model units for `scaling`, recording
     nothing (a fit needs only the state they leave, and the engine then stops
@@ -139,13 +161,19 @@ def startup_reading(model: EPPLY, rate: float, times, accuracy="fast") -> np.nda
     from ..protocols import Protocol, Record, Shear
 
     t = np.asarray(times, float)
-    step = Shear(rate, float(t[-1]), record=Record(times=tuple(t)))
-    res = Protocol([step]).run(model, **run_settings(accuracy))
+    acc = fit_accuracy(accuracy)
+    # a long start-up is steady flow after its transient: continued exactly once
+    # steady to the accuracy's own noise floor (as a creep's hold, see STEADY_TOL)
+    tol = max(STEADY_TOL, STEADY_PER_RTOL * acc.rtol)
+    step = Shear(rate, float(t[-1]), record=Record(times=tuple(t)), steady_tol=tol)
+    res = Protocol([step]).run(model, accuracy=acc)
     tab = res.step_table("shear")
     return np.interp(t, tab["step_time"], tab["stress"])
 
 
-def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.ndarray:
+def creep_reading(
+    model: EPPLY, stress: float, times, accuracy="fast", cache=None
+) -> np.ndarray:
     """The strain of a creep from rest under the model `stress`, at the model
     `times` since the load: the elastic jump stress/G included (time-stepped,
     ``Creep``).
@@ -157,59 +185,58 @@ def creep_reading(model: EPPLY, stress: float, times, accuracy="fast") -> np.nda
     most of a fast-accuracy creep). A hold that flows far is continued as steady
     flow once steady to :data:`STEADY_PER_RTOL` times the accuracy's step
     tolerance (1e-4 at "fast", 1e-6 otherwise, the Hold default): a change of
-    ~1e-4 in ln strain at "fast", well inside its own error. The last
-    :data:`CREEP_KEPT` runs are kept: a fit asks again for the same run (its
-    :func:`creep_log_slope`, the final check's residuals, Jacobian and rms), and
-    it costs nothing then.
+    ~1e-4 in ln strain at "fast", well inside its own error. With a `cache`
+    (:class:`~epply_pde.cache.ResultCache`, a fit's own) the run is kept: a fit
+    asks again for the same run (its :func:`creep_log_slope`, the final check's
+    residuals, Jacobian and rms), and it costs nothing then.
     """
-    return _creep_run(model, stress, times, accuracy)[0].copy()
+    return _creep_run(model, stress, times, accuracy, cache)[0].copy()
 
 
-def creep_log_slope(model: EPPLY, stress: float, times, accuracy="fast") -> np.ndarray:
+def creep_log_slope(
+    model: EPPLY, stress: float, times, accuracy="fast", cache=None
+) -> np.ndarray:
     """d ln(strain)/d ln(t) of :func:`creep_reading` at the same `times`: t times
     the shear rate the run records (the exact control law's, the trajectory's own
     derivative to the step tolerance) over the strain. The model time enters a
     creep's prediction only as t/tau0, so this is -d ln(prediction)/d ln(tau0),
     without a further run (the reading's run is kept)."""
-    strain, rate = _creep_run(model, stress, times, accuracy)
+    strain, rate = _creep_run(model, stress, times, accuracy, cache)
     return np.asarray(times, float) * rate / strain
 
 
-def _creep_run(model, stress, times, accuracy):
+def _creep_run(model, stress, times, accuracy, cache=None):
     """(strain, shear rate) of the creep at `times` (see :func:`creep_reading`)."""
-    from ..accuracy import resolve as resolve_accuracy
+    from ..cache import cached
     from ..grid import Reach, scene_grid, steady_rate
     from ..protocols import Hold, Protocol, Record
 
     t = np.asarray(times, float)
-    acc = resolve_accuracy(accuracy)
-    key = (model, float(stress), t.tobytes(), repr(acc))
-    hit = _CREEP.get(key)
-    if hit is not None:
-        _CREEP.move_to_end(key)
-        return hit
-    duration = float(t[-1])
-    # the steady-flow test of a long hold at the accuracy's own noise floor: a
-    # fast run's rate jitters by ~1e-4, so the default 1e-6 is seldom met and the
-    # hold is time-stepped in restarted chunks (slower than in one run)
-    tol = max(STEADY_TOL, STEADY_PER_RTOL * acc.rtol)
-    step = Hold(stress, duration, record=Record(times=tuple(t)), steady_tol=tol)
-    rate = steady_rate(model, stress, method="march")
-    reach = Reach.start(model).creep(stress, duration, rate=rate)
-    grid = scene_grid(model, reach=reach, accuracy=acc)
-    res = Protocol([step]).run(model, accuracy=acc, grid=grid)
-    tab = res.step_table("hold")
-    # the rest state carries no strain: the recorded strain is the creep strain
-    out = (
-        np.interp(t, tab["step_time"], tab["strain"]),
-        np.interp(t, tab["step_time"], tab["shear_rate"]),
-    )
-    for a in out:
-        a.setflags(write=False)
-    _CREEP[key] = out
-    while len(_CREEP) > CREEP_KEPT:
-        _CREEP.popitem(last=False)
-    return out
+    acc = fit_accuracy(accuracy)
+
+    def make():
+        duration = float(t[-1])
+        # the steady-flow test of a long hold at the accuracy's own noise floor: a
+        # fast run's rate jitters by ~1e-4, so the default 1e-6 is seldom met and
+        # the hold is time-stepped in restarted chunks (slower than in one run)
+        tol = max(STEADY_TOL, STEADY_PER_RTOL * acc.rtol)
+        step = Hold(stress, duration, record=Record(times=tuple(t)), steady_tol=tol)
+        rate = steady_rate(model, stress, method="march")
+        reach = Reach.start(model).creep(stress, duration, rate=rate)
+        grid = scene_grid(model, reach=reach, accuracy=acc)
+        res = Protocol([step]).run(model, accuracy=acc, grid=grid)
+        tab = res.step_table("hold")
+        # the rest state carries no strain: the recorded strain is the creep strain
+        out = (
+            np.interp(t, tab["step_time"], tab["strain"]),
+            np.interp(t, tab["step_time"], tab["shear_rate"]),
+        )
+        for a in out:
+            a.setflags(write=False)
+        return out
+
+    key = ("creep", model, float(stress), t.tobytes(), repr(acc))
+    return cached(cache, key, make)
 
 
 def run_settings(spec) -> dict:
@@ -218,7 +245,14 @@ def run_settings(spec) -> dict:
     Args:
         spec: "fast", "default", "accurate" or an :class:`~epply_pde.accuracy.Accuracy`
     """
-    return {"accuracy": accuracy(spec)}
+    return {"accuracy": fit_accuracy(spec)}
+
+
+def fit_accuracy(spec):
+    """An accuracy for the many runs of a fit: the engine's compiled loop from the
+    first step (a one-off run takes its first steps in the numpy loop to spare
+    the compilation; a fit compiles once and runs hundreds of times)."""
+    return accuracy(spec).replace(interpreted_steps=0)
 
 
 def accuracy_name(spec) -> str:
@@ -296,6 +330,8 @@ def relaxation_prediction(
     kind: str,
     scaling: Scaling,
     accuracy="default",
+    cache=None,
+    aged: float | None = None,
 ) -> np.ndarray:
     """The model's reading after `probe` in physical units.
 
@@ -309,16 +345,22 @@ def relaxation_prediction(
         scaling: the physical scales (tau0 [s], stress_scale [Pa], strain_scale)
         accuracy: of the time-stepped conditioning and training (a level name or an
             Accuracy); the rest-state reading is exact
+        cache: a :class:`~epply_pde.cache.ResultCache` keeping the trained state
+            for later calls (a fit's own; None: computed afresh)
+        aged: instead of the probe's rest state, a sample rejuvenated and then at
+            rest for this many seconds (:func:`aged_reading`; a step from rest)
     """
     t = scaling.time_model(times_s)
     p = probe_in_model_units(probe, scaling)
-    if p.rate == 0:
+    if aged is not None:
+        vals = aged_reading(model, scaling.time_model(aged), t, p.step)
+    elif p.rate == 0:
         vals = rest_reading(model, t, p.step)
     elif p.step is None:
-        vals = p.reading_modulus(model, t, **run_settings(accuracy))
+        vals = p.reading_modulus(model, t, cache=cache, **run_settings(accuracy))
     else:
         p = dataclasses.replace(p, t_read=max(p.t_read, float(t[-1])))
-        vals = p.reading_stress(model, t, **run_settings(accuracy))
+        vals = p.reading_stress(model, t, cache=cache, **run_settings(accuracy))
     if p.step is None:  # G(t) [Pa]: the modulus stress_scale/strain_scale
         return scaling.stress_scale / scaling.strain_scale * vals
     if kind == "modulus":

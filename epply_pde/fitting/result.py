@@ -24,13 +24,29 @@ def nan_to_none(v):
     return v
 
 
+def with_error(value: float, error: float | None) -> str:
+    """`value +/- error` with the digits the error allows (two significant
+    digits of the error)."""
+    if error is None or not (math.isfinite(error) and error > 0):
+        return f"{value:.4g}"
+    place = math.floor(math.log10(error)) - 1  # the error's second digit
+    if value != 0 and 1e-3 <= abs(value) < 1e5 and -10 <= place <= 0:
+        d = -place
+        return f"{value:.{d}f} +/- {error:.{d}f}"
+    if value != 0 and 1e-3 <= abs(value) < 1e5:
+        return f"{round(value, -place):.0f} +/- {round(error, -place):.0f}"
+    digits = max(0, math.floor(math.log10(abs(value))) - place) if value else 0
+    return f"{value:.{digits}e} +/- {error:.1e}"
+
+
 @dataclasses.dataclass(frozen=True)
 class FitParameter:
     """A fitted (or fixed, or derived) parameter.
 
     Args:
         name: the parameter name
-        value: the best-fit value
+        value: the best-fit value (the optimum, where the model curves are
+            computed, also when it is undetermined)
         error: the linearised 1-sigma error (None when fixed, at a bound or not
             determined)
         unit: the unit ("" for dimensionless, "l_y" or "1/model time" for model
@@ -40,6 +56,10 @@ class FitParameter:
         description: what it is
         median: the posterior median (None without a posterior)
         credible_95: the central 95 % credible interval (lo, hi), or None
+        why: None when the data determine it; else why they do not (a relative
+            error above 100 %, at a bound, a quantity of an undetermined
+            parameter, or one the data kind cannot see). An undetermined quantity
+            is printed and written as such, never as a number
     """
 
     name: str
@@ -51,18 +71,29 @@ class FitParameter:
     description: str = ""
     median: float | None = None
     credible_95: tuple[float, float] | None = None
+    why: str | None = None
+
+    @property
+    def determined(self) -> bool:
+        return self.fixed or self.why is None
 
     def to_dict(self) -> dict:
         out = {
-            "value": nan_to_none(float(self.value)),
+            "value": nan_to_none(float(self.value)) if self.determined else None,
             "uncertainty": None
-            if self.error is None
+            if self.error is None or not self.determined
             else nan_to_none(float(self.error)),
             "unit": self.unit,
             "fixed": self.fixed,
             "at_bound": self.at_bound,
             "description": self.description,
         }
+        if not self.determined:
+            out["why"] = self.why
+            out["optimum"] = nan_to_none(float(self.value))
+            out["optimum_note"] = (
+                "the point the model curves were computed at; not a measured value"
+            )
         if self.median is not None:
             out["median"] = nan_to_none(float(self.median))
             out["credible_95"] = [nan_to_none(float(v)) for v in self.credible_95]
@@ -72,13 +103,15 @@ class FitParameter:
         unit = f" {self.unit}" if self.unit and "model" not in self.unit else ""
         if self.fixed:
             return f"{self.name} = {self.value:.6g}{unit} (fixed)"
-        err = "n/a" if self.error is None else f"{self.error:.2g}"
-        flag = " (at bound)" if self.at_bound else ""
-        out = f"{self.name} = {self.value:.6g} +/- {err}{unit}{flag}"
+        post = ""
         if self.credible_95 is not None:
             lo, hi = self.credible_95
-            out += f"; posterior {self.median:.4g} [{lo:.4g}, {hi:.4g}] (95 %)"
-        return out
+            post = f"; posterior {self.median:.3g} [{lo:.3g}, {hi:.3g}]{unit} (95 %)"
+        if not self.determined:
+            return (f"{self.name}: undetermined ({self.why}); at the optimum "
+                    f"{self.value:.1g}{unit}{post}")  # fmt: skip
+        flag = " (at bound)" if self.at_bound else ""
+        return f"{self.name} = {with_error(self.value, self.error)}{unit}{flag}{post}"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -194,8 +227,17 @@ class FitResult:
         covariance: (names, matrix) of the free parameters, transformed
         model_choice: the variants a flow-curve fit compared, or None
         posterior: the posterior samples and diagnostics, or None
-        curves: the measured curves of a :func:`~epply_pde.fitting.fit_joint`
-            (SAOS, start-up, creep, probe readings, flow curve), or ()
+        curves: the measured curves fitted (every row: FlowCurve, SAOSCurve,
+            StartUpCurve, CreepCurve, RelaxationCurve)
+        predictions: {curve key: the model at every row of that curve, at the
+            check accuracy} (what the plot draws)
+        references: {curve key: the field's closed-form models fitted to the same
+            rows (:class:`~.reference.ReferenceFit`), best first}
+        comparison: sentences on how EP-PLY compares with them (where it loses,
+            with the likely reason)
+        options: the options the fit used (:meth:`~.options.FitOptions.record`)
+        rows: {curve key: {"read", "used", "dropped": [{"line", "reason"}],
+            "binned"}}: every row of the data accounted for
     """
 
     kind: str
@@ -219,6 +261,11 @@ class FitResult:
     model_choice: ModelChoice | None = None
     posterior: object | None = None
     curves: tuple = ()
+    predictions: dict = dataclasses.field(default_factory=dict)
+    references: dict = dataclasses.field(default_factory=dict)
+    comparison: tuple[str, ...] = ()
+    options: dict | None = None
+    rows: dict = dataclasses.field(default_factory=dict)
 
     # -- the fitted material --------------------------------------------------------
     def value(self, name: str) -> float:
@@ -278,42 +325,11 @@ class FitResult:
 
     # -- reporting --------------------------------------------------------------
     def summary(self) -> str:
-        """A few lines: the model choice, the parameters, the residuals, the flags."""
-        lines = [f"EP-PLY {self.kind} fit ({self.well}):"]
-        mc = self.model_choice
-        if mc is not None:
-            best = mc.variants[mc.chosen].bic
-            lines.append(f"  models compared by {mc.criterion} (lowest wins):")
-            for name, v in mc.variants.items():
-                mark = "*" if name == mc.chosen else " "
-                lines.append(
-                    f"  {mark} {name:<22} rms {v.rms_log_residual:.4g}  k {v.k}  "
-                    f"BIC {v.bic:.1f} (+{v.bic - best:.1f})"
-                )
-            if mc.reference is not None:
-                ref = mc.reference
-                lines.append(
-                    f"    {'Herschel-Bulkley':<22} rms {ref.rms_log_residual:.4g}  "
-                    f"k {ref.k}  BIC {ref.bic:.1f} (reference)"
-                )
-            lines.append(f"  chose {mc.chosen}: {mc.why}")
-            if mc.solvent:
-                lines.append(f"  {mc.solvent}")
-        lines += [f"  {p}" for p in self.parameters.values()]
-        lines += [f"  {p}  [derived]" for p in self.derived.values()]
-        lines.append(f"  rms log residual {self.rms_log_residual:.4g}")
-        hb = self.herschel_bulkley
-        if hb is not None:
-            lines.append(
-                f"  Herschel-Bulkley: sigma_y = {hb.sigma_y:.4g} Pa, k = {hb.k:.4g} "
-                f"Pa s^n, n = {hb.n:.4g}; rms log residual {hb.rms_log_residual:.4g}"
-            )
-        for name, why in self.poorly_determined.items():
-            lines.append(f"  poorly determined: {name}: {why}")
-        lines += [f"  {n}" for n in self.notes if "WARNING" in n]
-        if self.posterior is not None:
-            lines.append(f"  {self.posterior.summary()}")
-        return "\n".join(lines)
+        """The printout: the model choice, the parameters (undetermined ones said
+        so), the rms and what it is, the reference models, the flags."""
+        from .report import summary_lines
+
+        return "\n".join(summary_lines(self))
 
     def to_dict(self) -> dict:
         """A JSON-ready dict: parameters with value, uncertainty and unit."""
@@ -349,6 +365,15 @@ class FitResult:
         }
         if self.curves:
             out["curves"] = [c.describe() for c in self.curves]
+        if self.rows:
+            out["rows"] = self.rows
+        if self.options is not None:
+            out["options"] = self.options
+        if self.references:
+            out["references"] = {
+                k: [f.to_dict() for f in fits] for k, fits in self.references.items()
+            }
+            out["comparison"] = list(self.comparison)
         if self.model_choice is not None:
             out["model_choice"] = self.model_choice.to_dict()
         if self.posterior is not None:

@@ -1,4 +1,4 @@
-"""Linearised uncertainties, derived quantities and the assembled result.
+"""Linearised uncertainties, derived quantities, and what the data determine.
 
 At the optimum :math:`\\hat x`, with the Jacobian :math:`J` of the residuals in the
 transformed coordinates, :math:`\\mathrm{cov}(x) = s^2 (J^TJ)^{-1}` with
@@ -6,11 +6,21 @@ transformed coordinates, :math:`\\mathrm{cov}(x) = s^2 (J^TJ)^{-1}` with
 equal variance in :math:`\\ln d`. The variance is infinite along directions the
 data do not see (their parameters get no error); a log-transformed parameter
 :math:`q` gets :math:`\\delta q = q\\,\\delta\\ln q`. Parameters at a bound (within
-0.1 % of the search range) are excluded (their error is None) and flagged. A
-parameter is *poorly determined* when its relative error exceeds 50 %, when it
-sits at a bound, or when it is correlated with another at :math:`|\\rho| > 0.99`.
-Correlated residuals make these errors too small; a valley as long as l0-tau0-
-stress_scale is better read from the posterior (``posterior=True``).
+0.1 % of the search range) are excluded (their error is None) and flagged.
+
+What the data determine. A parameter is *undetermined* (printed and written as
+such, never as a number, :class:`~.result.FitParameter`) when its relative error
+exceeds 100 %, when it sits at a bound (after the retry with the bound widened,
+:func:`~.pipeline.retry_wider`), or when the data do not see it at all (a singular
+Jacobian). A derived quantity is undetermined when it depends on an undetermined
+parameter, when its own relative error exceeds 100 %, or when the data kind cannot
+see it (a flow curve alone sees tau0/s and S, so neither the modulus S/s nor the
+relaxation time tau0/eps; SAOS or a relaxation from rest see S/s, not the yield
+stress). A parameter is *poorly determined* (``poorly_determined``, with the
+reason) when it is undetermined, when its relative error exceeds 50 %, or when it
+is correlated with another at :math:`|\\rho| > 0.99`. Correlated residuals make
+these errors too small; a valley as long as l0-tau0-stress_scale is better read
+from the posterior (``posterior=True``).
 """
 
 from __future__ import annotations
@@ -21,10 +31,11 @@ import numpy as np
 
 from ..analytic import yield_stress
 from ..wells import well_parameters
-from .problem import PARAMETERS, SCALE_ORDER, Problem
-from .result import FitParameter, FitResult
+from .parameters import MODEL_ORDER, PARAMETERS, SCALES
+from .result import FitParameter
 
 POOR_RELATIVE = 0.5
+UNDETERMINED_RELATIVE = 1.0
 POOR_CORRELATION = 0.99
 
 DERIVED_INFO = {
@@ -62,21 +73,37 @@ def derived_values(v: dict, max_rate: float | None = None) -> dict[str, float]:
     return out
 
 
-def max_rate(problem: Problem) -> float | None:
-    if problem.flow is None or "eta_s" not in problem.names:
+def max_rate(problem) -> float | None:
+    """The highest rate of a flow curve whose eta_s is free (None otherwise)."""
+    if "eta_s" not in problem.names:
         return None
-    return float(np.max(problem.flow[0]))
+    rates = [c.raw.rates for c in problem.curves if c.label == "flow_curve"]
+    return float(np.max(rates[0])) if rates else None
 
 
-def covariance(problem: Problem, x, r, J):
+def unseen(curves) -> dict[str, str]:
+    """{derived quantity: why} of those the curves cannot see at all."""
+    kinds = sorted({c.label for c in curves})
+    flow = "flow_curve" in kinds
+    others = [c for c in curves if c.label != "flow_curve"]
+    apart = flow or any(c.separates_strain for c in others)
+    what = " and ".join(k.replace("_", " ") for k in kinds)
+    out = {}
+    if not apart:
+        why = f"a {what} sees S/s, not S and s apart"
+        out["sigma_y"] = why
+        out["rate_scale"] = why
+    if not others:
+        why = "a flow curve sees S and tau0/s only, not the strain scale"
+        out["modulus"] = why
+        out["relaxation_time"] = why
+    return out
+
+
+def covariance(problem, x, r, J):
     """Covariance of the free parameters not at a bound (see the module)."""
     names = problem.names
-    lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
-    # trf stays strictly inside the bounds: "at" a bound is within 0.1 % of the span
-    # (0.1 % of the log-range for log parameters; eta_s = 0 within 1e-3 Pa s)
-    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
-    tol = 1e-3 * span + 1e-9
-    at = (np.abs(x - lo) < tol) | (np.abs(hi - x) < tol)
+    at = problem.space.at_bound(x)
     keep = np.nonzero(~at)[0]
     n, p = len(r), len(keep)
     dof = max(1, n - p)
@@ -98,128 +125,120 @@ def covariance(problem: Problem, x, r, J):
     return cov, at
 
 
-def derived(problem: Problem, x, cov, at) -> dict[str, FitParameter]:
-    """Derived quantities with errors propagated from the covariance."""
-    names = problem.names
-    top = max_rate(problem)
-    base = derived_values(problem.natural(x), top)
-    grads = {k: np.zeros(len(names)) for k in base}
-    for i in range(len(names)):
-        xs = np.array(x, float)
-        xs[i] += 1e-6
-        up = derived_values(problem.natural(xs), top)
-        for k in base:
-            grads[k][i] = (up[k] - base[k]) / 1e-6
-    out = {}
-    use = np.array([not a for a in at], bool)
-    for k, v in base.items():
-        g = grads[k]
-        err = None
-        if not (np.any(g[~use] != 0) and np.any(np.abs(g[~use]) > 1e-12 * abs(v))):
-            dep = use & (g != 0)  # the free parameters it depends on
-            sub = cov[np.ix_(dep, dep)]
-            if dep.any() and np.all(np.isfinite(sub)):
-                var = float(g[dep] @ sub @ g[dep])
-                err = math.sqrt(var) if var >= 0 else None
-        unit, desc = DERIVED_INFO[k]
-        out[k] = FitParameter(k, v, err, unit, description=desc)
-    return out
-
-
-def assemble(
-    problem: Problem,
-    kind: str,
-    x,
-    polished,
-    best,
-    runtime,
-    *,
-    r,
-    J,
-    rms_by_curve,
-    hb=None,
-    seed=0,
-    notes=(),
-    source=None,
-) -> FitResult:
-    """The FitResult at `x`: parameters with errors, flags, derived, starts."""
+def parameter_table(problem, x, cov, at, bound_notes=()):
+    """(parameters, poorly determined {name: reason}, correlation) at `x`."""
     vals = problem.natural(x)
-    cov, at = covariance(problem, x, r, J)
     names = problem.names
-    params = {}
-    for n in (*well_parameters(problem.well), "l0", *SCALE_ORDER):
+    params, poor = {}, {}
+    listed = (*well_parameters(problem.well), "l0", *SCALES)
+    for n in (*listed, *(n for n in names if n not in listed)):
         tr, _, _, unit, desc = PARAMETERS[n]
-        if n in names:
-            i = names.index(n)
-            var = cov[i, i]
-            err = None
-            if not at[i] and np.isfinite(var):
-                err = math.sqrt(var) * (vals[n] if tr == "log" else 1.0)
-            params[n] = FitParameter(n, vals[n], err, unit, False, bool(at[i]), desc)
-        else:
+        if n not in names:
             params[n] = FitParameter(n, vals[n], None, unit, True, False, desc)
-    ok = [i for i in range(len(names)) if not at[i] and np.isfinite(cov[i, i])]
-    sub = cov[np.ix_(ok, ok)]
-    d = np.sqrt(np.diag(sub))
-    corr = sub / np.outer(d, d) if len(ok) else np.zeros((0, 0))
-    cnames = tuple(names[i] for i in ok)
-    poor = {}
-    for i, n in enumerate(names):
-        p = params[n]
-        if at[i]:
-            lower = abs(x[i] - problem.lower[i]) <= abs(problem.upper[i] - x[i])
-            bound = problem.lower[i] if lower else problem.upper[i]
-            bound = math.exp(bound) if PARAMETERS[n][0] == "log" else bound
-            which = "lower" if lower else "upper"
-            poor[n] = f"at its {which} bound {bound:.3g}: the data do not determine it"
-        elif p.error is None:
-            poor[n] = "not determined (singular Jacobian)"
-        elif abs(p.error) > POOR_RELATIVE * abs(p.value):
-            poor[n] = f"relative error {abs(p.error / p.value):.0%}"
+            continue
+        i = names.index(n)
+        err = None
+        if not at[i] and np.isfinite(cov[i, i]):
+            err = math.sqrt(cov[i, i]) * (vals[n] if tr == "log" else 1.0)
+        why = _why(problem, x, i, err, vals[n], bound_notes)
+        params[n] = FitParameter(n, vals[n], err, unit, False, bool(at[i]), desc,
+                                 why=why)  # fmt: skip
+        if why is not None:
+            poor[n] = why
+        elif err is not None and abs(err) > POOR_RELATIVE * abs(vals[n]):
+            poor[n] = f"relative error {abs(err / vals[n]):.0%}"
+    cnames, corr = correlation(names, cov, at)
     for a in range(len(cnames)):
         for b in range(a + 1, len(cnames)):
             if abs(corr[a, b]) > POOR_CORRELATION:
                 for n, m in ((cnames[a], cnames[b]), (cnames[b], cnames[a])):
                     why = f"correlated with {m} (rho = {corr[a, b]:+.3f})"
                     poor[n] = f"{poor[n]}; {why}" if n in poor else why
-    starts = []
-    for i, s in enumerate(polished):
-        starts.append(
-            {
-                "start": i + 1,
-                "best": i == best,
-                "rms_log_residual": math.sqrt(2 * s["cost"] / len(r)),
-                "from": {
-                    n: v for n, v in problem.natural(s["x0"]).items() if n in names
-                },
-                "to": {n: v for n, v in problem.natural(s["x"]).items() if n in names},
-                "evaluations": s["nfev"] + s["njev"],
-                "seconds": round(s["seconds"], 3),
-                "accuracy": s.get("accuracy"),
-            }
-        )
-    data = {}
-    if problem.flow is not None:
-        data["rates"], data["stress"] = problem.flow
-    if problem.relax is not None:
-        data["times"], data["values"] = problem.relax
-    return FitResult(
-        kind=kind,
-        well=problem.well,
-        parameters=params,
-        derived=derived(problem, x, cov, at),
-        rms_log_residual=float(np.sqrt(np.mean(r**2))),
-        rms_by_curve=rms_by_curve,
-        correlation=(cnames, corr),
-        poorly_determined=poor,
-        herschel_bulkley=hb,
-        starts=tuple(starts),
-        data=data,
-        probe=problem.probe,
-        kind_of_values=problem.kind if problem.relax is not None else None,
-        notes=tuple(notes),
-        seed=seed,
-        runtime=runtime,
-        source=source,
-        covariance=(names, cov),
-    )
+    return params, poor, (cnames, corr)
+
+
+def _why(problem, x, i, err, value, bound_notes) -> str | None:
+    """Why a free parameter is undetermined (None: it is determined)."""
+    name = problem.names[i]
+    if problem.space.at_bound(x)[i]:
+        side, b = problem.space.bound_of(x, i)
+        verdict = [n for n in bound_notes if n.startswith(f"bound: {name} ")]
+        tail = "; " + verdict[-1].split("; ")[-1] if verdict else ""
+        return f"at its {side} bound {b:.3g}{tail}"
+    if err is None:
+        return "the data do not see it (singular Jacobian)"
+    rel = abs(err / value) if value else math.inf
+    if rel > UNDETERMINED_RELATIVE:
+        return f"relative error {rel:.0%}"
+    return None
+
+
+def correlation(names, cov, at):
+    """(names, matrix) of the correlations of the parameters with finite errors."""
+    ok = [i for i in range(len(names)) if not at[i] and np.isfinite(cov[i, i])]
+    sub = cov[np.ix_(ok, ok)]
+    d = np.sqrt(np.diag(sub))
+    corr = sub / np.outer(d, d) if len(ok) else np.zeros((0, 0))
+    return tuple(names[i] for i in ok), corr
+
+
+def derived(problem, x, cov, params) -> dict[str, FitParameter]:
+    """Derived quantities with errors propagated from the covariance, each
+    undetermined where the data cannot see it or its parameters are."""
+    names = problem.names
+    top = max_rate(problem)
+    base = derived_values(problem.natural(x), top)
+    blind = unseen(problem.curves)
+    out = {}
+    for k, v in base.items():
+        g = _gradient(problem, x, k, v, top)
+        err = _propagated(g, cov, v)
+        needs = [names[i] for i in np.nonzero(np.abs(g) > 1e-12 * abs(v))[0]]
+        # a parameter at a bound or unseen carries no covariance: what depends
+        # on it is undetermined (a large error propagates, correlations and all)
+        vague = [n for n in needs if not params[n].determined
+                 and (params[n].at_bound or params[n].error is None)]  # fmt: skip
+        why = blind.get(k)
+        if why is None and vague:
+            why = f"it depends on {', '.join(vague)}, undetermined"
+        if (
+            why is None
+            and err is not None
+            and abs(err) > UNDETERMINED_RELATIVE * abs(v)
+        ):
+            why = f"relative error {abs(err / v):.0%}"
+        if why is None and err is None and needs:
+            why = "its error is not determined"
+        unit, desc = DERIVED_INFO[k]
+        out[k] = FitParameter(k, v, err, unit, description=desc, why=why)
+    return out
+
+
+def _gradient(problem, x, key, value, top) -> np.ndarray:
+    g = np.zeros(len(problem.names))
+    for i in range(len(problem.names)):
+        xs = np.array(x, float)
+        xs[i] += 1e-6
+        g[i] = (derived_values(problem.natural(xs), top)[key] - value) / 1e-6
+    return g
+
+
+def _propagated(g, cov, value) -> float | None:
+    dep = g != 0
+    if not dep.any():
+        return None
+    sub = cov[np.ix_(dep, dep)]
+    if not np.all(np.isfinite(sub)):
+        return None
+    var = float(g[dep] @ sub @ g[dep])
+    return math.sqrt(var) if var >= 0 else None
+
+
+__all__ = [
+    "MODEL_ORDER",
+    "covariance",
+    "derived",
+    "derived_values",
+    "parameter_table",
+    "unseen",
+]

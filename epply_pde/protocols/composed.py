@@ -18,7 +18,6 @@ of its fields are physical quantities (``quantities``), so that
 
 from __future__ import annotations
 
-import collections
 import dataclasses
 import math
 from typing import ClassVar
@@ -40,9 +39,6 @@ def _positive(name, value, strict=True) -> float:
 
 # -------------------------------------------------------- residual stress probe
 
-#: the states at the step a probe keeps (see ResidualStressProbe._state_at_step)
-STATES_KEPT = 16
-_STATES: collections.OrderedDict = collections.OrderedDict()
 #: r_min * t_train above which the training has erased the conditioning (the
 #: survivors' weight is below exp(-RELAXED))
 RELAXED = 80.0
@@ -130,33 +126,29 @@ class ResidualStressProbe:
         """Run the probe; see :meth:`Protocol.run` for the options."""
         return self.protocol.run(model, **options)
 
-    def _state_at_step(self, model, proto, accuracy, grid):
+    def _state_at_step(self, model, proto, accuracy, grid, cache=None):
         """The exact lattice just before the step strain (conditioned, trained).
 
-        Computed once per (material, probe, grid-defining protocol, accuracy): the
-        last :data:`STATES_KEPT` are kept (a fit asks again for the same state
-        with another stress scale, or at other times). The lattice returned is
-        shared: read it, do not change it.
+        With a `cache` (:class:`~epply_pde.cache.ResultCache`, owned by the
+        caller: a fit makes one per call) it is computed once per (material,
+        probe, grid-defining protocol, accuracy), for a caller that asks again for
+        the same state with another stress scale or at other times. The lattice
+        returned may then be shared: read it, do not change it.
         """
-        key = None
-        if grid is None:
-            key = (model, self.rate, self.t_train, self.shortcut, repr(self.training),
-                   repr(proto.steps), repr(accuracy))  # fmt: skip
-            hit = _STATES.get(key)
-            if hit is not None:
-                _STATES.move_to_end(key)
-                return hit
-        grid = grid if grid is not None else proto.grid_for(model, accuracy)
-        before = self.before_step
-        if not before or self._relaxed_by_training(model, grid):
-            lat = initial_lattice(model, "rest", grid)  # (0,+): the relaxed state
-        else:
-            lat = Protocol(before).run(model, accuracy=accuracy, grid=grid).final
-        if key is not None:
-            _STATES[key] = lat
-            while len(_STATES) > STATES_KEPT:
-                _STATES.popitem(last=False)
-        return lat
+        from ..cache import cached
+
+        def make():
+            g = grid if grid is not None else proto.grid_for(model, accuracy)
+            before = self.before_step
+            if not before or self._relaxed_by_training(model, g):
+                return initial_lattice(model, "rest", g)  # (0,+): relaxed state
+            return Protocol(before).run(model, accuracy=accuracy, grid=g).final
+
+        if grid is not None:
+            return make()
+        key = ("probe state", model, self.rate, self.t_train, self.shortcut,
+               repr(self.training), repr(proto.steps), repr(accuracy))  # fmt: skip
+        return cached(cache, key, make)
 
     def _relaxed_by_training(self, model, grid) -> bool:
         """Whether the training erases the conditioning to round-off: every element
@@ -170,7 +162,14 @@ class ResidualStressProbe:
         return r_min * self.t_train >= RELAXED
 
     def reading_stress(
-        self, model: EPPLY, times, *, steps=None, accuracy="default", grid=None
+        self,
+        model: EPPLY,
+        times,
+        *,
+        steps=None,
+        accuracy="default",
+        grid=None,
+        cache=None,
     ) -> np.ndarray:
         """The reading stress at `times` after the step, without time-stepping the
         reading: the exact survivor sum over the state at the step (symmetric wells,
@@ -182,6 +181,8 @@ class ResidualStressProbe:
             steps: optionally several step strains; they share the conditioning and
                 the training, and the result has one row per step
             accuracy, grid: as for :meth:`Protocol.run`
+            cache: a :class:`~epply_pde.cache.ResultCache` keeping the state at
+                the step for the caller's later calls (None: computed afresh)
         """
         times = np.asarray(times, float)
         many = steps is not None
@@ -203,7 +204,7 @@ class ResidualStressProbe:
             proto = Protocol([*self.before_step, StepStrain(lo), StepStrain(hi - lo)])
         else:
             proto = self.protocol
-        lat = self._state_at_step(model, proto, accuracy, grid)
+        lat = self._state_at_step(model, proto, accuracy, grid, cache)
         w = lat.P * lat.dl
         out = np.array(
             [survivor_stress(model, lat.x, w, times, st) for st in step_list]
@@ -211,7 +212,7 @@ class ResidualStressProbe:
         return out if many else out[0]
 
     def reading_modulus(
-        self, model: EPPLY, times, *, accuracy="default", grid=None
+        self, model: EPPLY, times, *, accuracy="default", grid=None, cache=None
     ) -> np.ndarray:
         """The linear response of the state at the step: G(t) = d sigma(t)/d gamma
         at zero step (units of the modulus), for readings whose step is not known.
@@ -221,7 +222,7 @@ class ResidualStressProbe:
         if self.rate == 0:
             return rest_response(model, times)
         proto = Protocol([*self.before_step, StepStrain(0.0)])
-        lat = self._state_at_step(model, proto, accuracy, grid)
+        lat = self._state_at_step(model, proto, accuracy, grid, cache)
         return relaxation_modulus(model, lat, times).modulus
 
 
