@@ -52,60 +52,31 @@ class HBFit:
 
 
 def fit_herschel_bulkley(rates, stress, *, n_bounds=(0.05, 1.5)) -> HBFit:
-    """Fit HB to a flow curve by least squares in log stress.
+    """Fit HB to a flow curve by least squares in log stress: the reference model
+    ``herschel_bulkley`` of :func:`epply_pde.fitting.reference.fit_reference`.
 
     Args:
         rates, stress: positive shear rates and stresses (any consistent units)
         n_bounds: the admissible range of the index n
 
     Raises:
-        ValueError: for fewer than 3 points, or non-positive or non-finite values
+        ValueError: for fewer than 4 points, or non-positive or non-finite values
     """
-    from scipy.optimize import least_squares
+    from .fitting.reference import fit_reference
 
     g = np.asarray(rates, float)
     s = np.asarray(stress, float)
-    if g.shape != s.shape or g.ndim != 1 or len(g) < 3:
-        raise ValueError("need at least 3 (rate, stress) pairs of equal length")
+    if g.shape != s.shape or g.ndim != 1 or len(g) < 4:
+        raise ValueError("need at least 4 (rate, stress) pairs of equal length")
     if not (np.all(np.isfinite(g)) and np.all(np.isfinite(s))):
         raise ValueError("rates and stresses must be finite")
     if np.any(g <= 0) or np.any(s <= 0):
         raise ValueError("HB fits need positive rates and stresses")
-    ls = np.log(s)
-
-    def resid(p):
-        sy, k, n = np.exp(p[0]), np.exp(p[1]), p[2]
-        return np.log(sy + k * g**n) - ls
-
-    best = None
-    for n0 in (0.3, 0.5, 0.8):
-        sy0 = max(0.5 * s.min(), 1e-300)
-        k0 = max((s.max() - sy0) / g.max() ** n0, 1e-300)
-        p0 = [math.log(sy0), math.log(k0), n0]
-        sol = least_squares(
-            resid,
-            p0,
-            bounds=([-np.inf, -np.inf, n_bounds[0]], [np.inf, np.inf, n_bounds[1]]),
-            x_scale="jac",
-        )
-        if best is None or sol.cost < best.cost:
-            best = sol
-    p = best.x
-    dof = max(1, len(g) - 3)
-    r = best.fun
-    try:
-        cov = np.linalg.inv(best.jac.T @ best.jac) * (r @ r / dof)
-        err = np.sqrt(np.diag(cov))
-    except np.linalg.LinAlgError:
-        err = np.full(3, math.nan)
-    sy, k = math.exp(p[0]), math.exp(p[1])
-    return HBFit(
-        sigma_y=sy,
-        k=k,
-        n=float(p[2]),
-        errors=(sy * err[0], k * err[1], float(err[2])),
-        rms_log_residual=float(np.sqrt(np.mean(r**2))),
-    )
+    fit = fit_reference("flow_curve", "herschel_bulkley", {"rates": g, "stress": s},
+                        bounds={"n": tuple(n_bounds)})  # fmt: skip
+    (sy, e_sy, _), (k, e_k, _), (n, e_n, _) = fit.parameters.values()
+    errors = tuple(math.nan if e is None else e for e in (e_sy, e_k, e_n))
+    return HBFit(sy, k, n, errors, fit.rms_log_residual)
 
 
 @dataclasses.dataclass(frozen=True)
