@@ -69,7 +69,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 from scipy import optimize, special
@@ -185,14 +185,15 @@ def _cumulative_simpson(f, h):
     return out
 
 
-def _hermite(xq, x, y, dy):
-    """The cubic Hermite interpolant of values y and slopes dy at increasing x."""
+def _hermite(xq, x, *pairs):
+    """Cubic Hermite interpolants at `xq` of (values, slopes) pairs at increasing x."""
     i = np.clip(np.searchsorted(x, xq) - 1, 0, x.size - 2)
     h = x[i + 1] - x[i]
     s = (xq - x[i]) / h
     s2, s3 = s * s, s * s * s
-    return ((2 * s3 - 3 * s2 + 1) * y[i] + (s3 - 2 * s2 + s) * h * dy[i]
-            + (3 * s2 - 2 * s3) * y[i + 1] + (s3 - s2) * h * dy[i + 1])  # fmt: skip
+    b = (2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, 3 * s2 - 2 * s3, (s3 - s2) * h)
+    return [b[0] * y[i] + b[1] * dy[i] + b[2] * y[i + 1] + b[3] * dy[i + 1]
+            for y, dy in pairs]  # fmt: skip
 
 
 def _plastic_phase(n, x_inf, q_inf, G, c):
@@ -227,8 +228,7 @@ def _rise(t_rel, n, x_inf, q_inf, G, c):
     tw, dtdw, strain, q = _plastic_phase(n, x_inf, q_inf, G, c)
     inside = t_rel <= tw[-1]
     tt = np.minimum(t_rel, tw[-1])
-    w = _hermite(tt, tw, W_GRID, 1.0 / dtdw)
-    gp = _hermite(tt, tw, strain, q)
+    w, gp = _hermite(tt, tw, (W_GRID, 1.0 / dtdw), (strain, q))
     x = np.where(inside, x_inf * -np.expm1(-w), x_inf)
     return x, np.where(inside, gp, strain[-1] + q_inf * (t_rel - tw[-1]))
 
@@ -475,13 +475,14 @@ def _startup_box(d, solvent):
 def _startup_starts(d, solvent=False):
     rate, s_end, smax = d.cond["rate"], float(d.y[-1]), d.pos.max()
     s_end = s_end if s_end > 0 else smax
+    g0 = max(d.y[0], 1e-3 * smax) / (rate * d.x[0])  # the elastic slope, or below
     out = []
     for gf in (1.0, 30.0, 1e3):
         for f in (0.3, 0.7, 0.95):
             for n in (0.3, 0.7, 1.0):
                 for e in (1e-3, 0.2) if solvent else (0.0,):
                     rest = s_end * (1 - e)
-                    p = [gf * smax / (rate * d.x[0]), f * rest,
+                    p = [gf * g0, f * rest,
                          (1 - f) * rest / rate**n, n]  # fmt: skip
                     out.append([*p, e * s_end / rate] if solvent else p)
     return out
@@ -498,8 +499,9 @@ def _structural_box(d):
 def _structural_starts(d):
     rate, smax = d.cond["rate"], d.pos.max()
     s_end = float(d.y[-1]) if d.y[-1] > 0 else smax
-    return [[gf * smax / (rate * d.x[0]), f * s_end, max(smax - f * s_end, 1e-3 * smax),
-             tb, b] for gf in (30.0, 1e3) for f in (0.8, 0.97)
+    g0 = max(d.y[0], 1e-3 * smax) / (rate * d.x[0])  # the elastic slope, or below
+    return [[gf * g0, f * s_end, max(smax - f * s_end, 1e-3 * smax),
+             tb, b] for gf in (1.0, 3.0, 30.0) for f in (0.8, 0.97)
             for tb in _geom(d.x[0], d.x[-1], 7) for b in (0.3, 0.6, 1.0)]  # fmt: skip
 
 
@@ -513,18 +515,19 @@ def _creep_box(d):
 
 
 def _creep_starts(d):
-    s0, t, y = d.cond["stress"], d.x, d.y
+    """G from the strain at a few early times (the elastic strain sigma_0/G), eta_s
+    from the first point (strain <= sigma_0 t/eta_s), the plastic law from the late
+    strain rate."""
+    s0, t, y = d.cond["stress"], d.x, np.maximum(d.y, d.pos.min())
     m = max(2, t.size // 5)
-    late = float(np.polyfit(t[-m:], y[-m:], 1)[0])  # the late strain rate
+    late = float(np.polyfit(t[-m:], y[-m:], 1)[0])
     flows = late > 0.1 * y[-1] / t[-1]
-    g1 = y[0] if y[0] > 0 else d.pos.min()
     out = []
-    for gf in (1.0, 10.0, 100.0):
-        G = gf * s0 / g1
-        for th in (0.01, 1.0, 10.0):
+    for i in (0, t.size // 4, t.size // 2):
+        for eta in (s0 * t[0] / y[0], 0.01 * s0 * t[0] / y[0]):
             for f, n in ((0.3, 0.5), (0.8, 1.0)) if flows else ((1.5, 0.5),):
                 K = abs(1 - f) * s0 / (late if flows else 1.0) ** n
-                out.append([G, f * s0, K, n, G * th * t[0]])
+                out.append([s0 / y[i], f * s0, K, n, eta])
     return out
 
 
@@ -541,7 +544,9 @@ def _gel_creep_starts(d):
 class _Model:
     """One reference model: its parameters (name, unit), its curve (natural
     parameters, x, the test's conditions) -> values (SAOS: shape (2, m)), its
-    data-driven starts and its box (natural units)."""
+    data-driven starts and its box (natural units); `nests`: the model it
+    contains and the map of that one's parameters to its own (the nested optimum
+    is a start, so a larger model never fits worse)."""
 
     name: str
     formula: str
@@ -549,6 +554,7 @@ class _Model:
     curve: Callable
     starts: Callable
     box: Callable
+    nests: tuple[str, Callable] | None = None
 
 
 _PA, _S, _K = "Pa", "s", "Pa s^n"
@@ -558,27 +564,29 @@ _GEL = (("S", "Pa s^alpha"), ("alpha", ""))
 _EVP = (("G", _PA), *_HB_PARAMS)
 MODELS: dict[str, tuple[_Model, ...]] = {
     "flow_curve": (
-        _Model("herschel_bulkley", "sigma = sigma_y + K rate^n", _HB_PARAMS, _hb,
-               _hb_starts, _flow_box),
         _Model("bingham", "sigma = sigma_y + eta_p rate",
                (("sigma_y", _PA), ("eta_p", "Pa s")), _bingham, _bingham_starts,
                lambda d: _flow_box(d, n=False)),
         _Model("casson", "sqrt(sigma) = sqrt(sigma_y) + sqrt(eta_c rate)",
                (("sigma_y", _PA), ("eta_c", "Pa s")), _casson, _casson_starts,
                lambda d: _flow_box(d, n=False)),
+        _Model("herschel_bulkley", "sigma = sigma_y + K rate^n", _HB_PARAMS, _hb,
+               _hb_starts, _flow_box, ("bingham", lambda p: [*p, 1.0])),
         _Model("herschel_bulkley_solvent", "sigma = sigma_y + K rate^n + eta_s rate",
                (*_HB_PARAMS, ("eta_s", "Pa s")), _hb_solvent, _hb_solvent_starts,
-               lambda d: _flow_box(d, solvent=True)),
+               lambda d: _flow_box(d, solvent=True),
+               ("herschel_bulkley", lambda p: [*p, 0.0])),
     ),
     "relaxation": (
         _Model("maxwell", "G(t) = G exp(-t/tau)", (("G", _PA), ("tau", _S)),
                _maxwell_relax, _maxwell_relax_starts, _relax_box),
         _Model("stretched_exponential", "G(t) = G exp(-(t/tau)^beta)",
                (("G", _PA), ("tau", _S), ("beta", "")), _kww, _kww_starts,
-               lambda d: _relax_box(d, beta=True)),
+               lambda d: _relax_box(d, beta=True), ("maxwell", lambda p: [*p, 1.0])),
         _Model("stretched_exponential_plateau", "G(t) = G_e + G exp(-(t/tau)^beta)",
                (("G_e", _PA), ("G", _PA), ("tau", _S), ("beta", "")), _kww_plateau,
-               _kww_plateau_starts, lambda d: _relax_box(d, beta=True, plateau=True)),
+               _kww_plateau_starts, lambda d: _relax_box(d, beta=True, plateau=True),
+               ("stretched_exponential", lambda p: [0.0, *p])),
         _Model("power_law_gel", "G(t) = S t^-alpha", _GEL, _gel_relax,
                _gel_relax_starts, _gel_box),
     ),
@@ -587,19 +595,22 @@ MODELS: dict[str, tuple[_Model, ...]] = {
                _maxwell_saos, _maxwell_saos_starts, _saos_box),
         _Model("maxwell_plateau", "G* = G_e + G i w tau / (1 + i w tau)",
                (("G_e", _PA), ("G", _PA), ("tau", _S)), _maxwell_plateau_saos,
-               _maxwell_plateau_starts, lambda d: _saos_box(d, plateau=True)),
+               _maxwell_plateau_starts, lambda d: _saos_box(d, plateau=True),
+               ("maxwell", lambda p: [0.0, *p])),
         _Model("power_law_gel", "G* = S Gamma(1 - alpha) (i w)^alpha", _GEL,
                _gel_saos, _gel_saos_starts, _gel_box),
         _Model("fractional_maxwell", "G* = G (i w tau)^alpha / (1 + (i w tau)^alpha)",
                (("G", _PA), ("tau", _S), ("alpha", "")), _fractional_maxwell,
-               _fm_starts, lambda d: _saos_box(d, alpha=True)),
+               _fm_starts, lambda d: _saos_box(d, alpha=True),
+               ("maxwell", lambda p: [*p, 1.0])),
     ),
     "startup": (
         _Model("saramito", _SARAMITO + ", sigma = tau", _EVP, _saramito_startup,
                _startup_starts, lambda d: _startup_box(d, False)),
         _Model("saramito_solvent", _SARAMITO + ", sigma = tau + eta_s rate",
                (*_EVP, ("eta_s", "Pa s")), _saramito_startup,
-               lambda d: _startup_starts(d, True), lambda d: _startup_box(d, True)),
+               lambda d: _startup_starts(d, True), lambda d: _startup_box(d, True),
+               ("saramito", lambda p: [*p, 0.0])),
         _Model("structural_kinetics",
                "sigma = min(G rate t, sigma_inf + delta_sigma exp(-(t/t_b)^beta))",
                (("G", _PA), ("sigma_inf", _PA), ("delta_sigma", _PA), ("t_b", _S),
@@ -800,10 +811,12 @@ def _cost(resid, x) -> float:
     return float(r @ r)
 
 
-def _starts(model, d, resid, lo, hi, seed) -> list[np.ndarray]:
-    """The data-driven starts and seeded ones around the best, lowest cost first."""
+def _starts(model, d, resid, lo, hi, seed, extra=()) -> list[np.ndarray]:
+    """The data-driven starts, `extra` ones and seeded ones around the best,
+    lowest cost first (natural units in, log parameters out)."""
     inner = (lo + 1e-9 * (hi - lo), hi - 1e-9 * (hi - lo))
-    guesses = [np.clip(np.log(np.maximum(p, 1e-300)), *inner) for p in model.starts(d)]
+    guesses = [np.clip(np.log(np.maximum(np.asarray(p, float), 1e-300)), *inner)
+               for p in (*extra, *model.starts(d))]  # fmt: skip
     cost = [_cost(resid, x) for x in guesses]
     best = guesses[int(np.argmin(cost))]
     rng = np.random.default_rng(seed)
@@ -815,7 +828,7 @@ def _starts(model, d, resid, lo, hi, seed) -> list[np.ndarray]:
     return [every[i] for i in order]
 
 
-def _polish(resid, starts, lo, hi):
+def _polish(resid, starts, lo, hi, ftol):
     """The lowest-cost least-squares optimum from the first distinct starts.
 
     Each start is searched by Levenberg-Marquardt in the logistic map of the box,
@@ -837,10 +850,11 @@ def _polish(resid, starts, lo, hi):
             continue
         tried.append(x0)
         lm = optimize.least_squares(lambda u: resid(theta(u)), u_of(x0), method="lm",
-                                    max_nfev=100 * x0.size)  # fmt: skip
+                                    ftol=ftol, max_nfev=100 * x0.size)  # fmt: skip
         x1 = np.clip(theta(lm.x), lo, hi)
         sol = optimize.least_squares(resid, x1, bounds=(lo, hi), method="trf",
-                                     x_scale=1.0, max_nfev=20 * x0.size)  # fmt: skip
+                                     ftol=ftol, x_scale=1.0,
+                                     max_nfev=20 * x0.size)  # fmt: skip
         if best is None or sol.cost < best.cost:
             best = sol
     return best
@@ -883,6 +897,7 @@ def fit_reference(
     *,
     noise_floor: float | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
+    starts: Sequence[Sequence[float]] = (),
     seed: int = 0,
 ) -> ReferenceFit:
     """Fit one reference model (see :func:`fit_references`).
@@ -891,6 +906,8 @@ def fit_reference(
         kind, data, noise_floor: as :func:`fit_references`
         name: the model (:func:`models` lists a kind's)
         bounds: {parameter: (lo, hi)} narrowing the default box (natural units)
+        starts: further starting points, each all the parameters in order
+            (natural units; clipped into the box)
         seed: of the seeded starts (a fit is reproducible)
 
     Raises:
@@ -911,7 +928,10 @@ def fit_reference(
                              f"{names}")  # fmt: skip
         lo[names.index(p)], hi[names.index(p)] = math.log(a), math.log(b)
     resid = _residual_function(model, d)
-    sol = _polish(resid, _starts(model, d, resid, lo, hi, seed), lo, hi)
+    # stop when the cost changes by < 0.01 of chi^2 (as the EP-PLY polish)
+    ftol = 0.01 / max(d.y.size - lo.size, 1)
+    every = _starts(model, d, resid, lo, hi, seed, starts)
+    sol = _polish(resid, every, lo, hi, ftol)
     theta = sol.x
     r = resid(theta)
     n_dof = r.size - theta.size
@@ -964,14 +984,23 @@ def fit_references(
 
     Returns:
         one :class:`ReferenceFit` per model of the kind (module docstring), in
-        that order; a model with as many parameters as points is left out
+        that order; a model with as many parameters as points is left out. A
+        model that contains another (HB + solvent contains HB, which contains
+        Bingham; KWW contains Maxwell, ...) is started from that one's optimum
+        too, so it never fits worse
 
     Raises:
         ValueError: a one-line message naming the bad value and the fix
     """
     d = _prepare(kind, data, noise_floor)
-    return tuple(
-        fit_reference(kind, m.name, data, noise_floor=noise_floor)
-        for m in MODELS[kind]
-        if d.y.size > len(m.params)
-    )
+    fits: dict[str, ReferenceFit] = {}
+    for m in MODELS[kind]:
+        if d.y.size <= len(m.params):
+            continue
+        nested = fits.get(m.nests[0]) if m.nests else None
+        extra = (
+            [m.nests[1]([v[0] for v in nested.parameters.values()])] if nested else []
+        )
+        fits[m.name] = fit_reference(kind, m.name, data, noise_floor=noise_floor,
+                                     starts=extra)  # fmt: skip
+    return tuple(fits.values())
