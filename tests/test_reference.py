@@ -2,7 +2,7 @@
 
 Each model's curve is checked against an independent route to it: numerical Fourier
 transforms of the relaxation moduli (SAOS), Boltzmann superposition (the gel's
-creep), complex arithmetic (the fractional Maxwell model), scipy's Radau solver on
+creep), complex arithmetic (the fractional Maxwell model), scipy's LSODA solver on
 the Saramito ODE (start-up, creep), and derived limits (Bingham = HB at n = 1,
 Casson's high-rate slope, the elastic slope and the plateau of a start-up). Each fit
 recovers its own parameters from noisy synthetic data made by those independent
@@ -162,7 +162,7 @@ def test_plateau_that_is_not_there_goes_to_its_bound():
     data = {"times": TIMES, "values": noisy(100 * np.exp(-((TIMES / 20) ** 0.4)))}
     fit = fit_reference("relaxation", "stretched_exponential_plateau", data)
     assert fit.parameters["G_e"][1] is None
-    assert any(note.startswith("G_e") for note in fit.notes)
+    assert any(n.startswith("G_e") and "lower bound" in n for n in fit.notes)
 
 
 # -- SAOS --------------------------------------------------------------------------
@@ -234,24 +234,24 @@ def test_saos_models_recover_their_parameters(name, truth):
 
 
 def radau_startup(t, G, sy, K, n, rate, eta_s=0.0):
-    """sigma(t) of the 1-D Saramito start-up, by Radau on the ODE itself."""
+    """sigma(t) of the 1-D Saramito start-up, by LSODA on the ODE itself."""
 
     def rhs(_, y):
         return [G * (rate - (max(y[0] - sy, 0.0) / K) ** (1.0 / n))]
 
-    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0], t_eval=t, method="Radau", rtol=1e-11,
+    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0], t_eval=t, method="LSODA", rtol=1e-11,
                     atol=1e-12 * sy, first_step=1e-3 * t[0])  # fmt: skip
     return sol.y[0] + eta_s * rate
 
 
 def radau_creep(t, G, sy, K, n, eta_s, stress):
-    """The strain of the 1-D Saramito creep, by Radau on (tau, strain)."""
+    """The strain of the 1-D Saramito creep, by LSODA on (tau, strain)."""
 
     def rhs(_, y):
         rate = (stress - y[0]) / eta_s
         return [G * (rate - (max(y[0] - sy, 0.0) / K) ** (1.0 / n)), rate]
 
-    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, method="Radau",
+    sol = solve_ivp(rhs, (0.0, t[-1]), [0.0, 0.0], t_eval=t, method="LSODA",
                     rtol=1e-11, atol=[1e-12 * stress, 1e-14],
                     first_step=1e-3 * t[0])  # fmt: skip
     return sol.y[1]
@@ -284,7 +284,7 @@ def test_saramito_startup_elastic_slope_and_steady_plateau():
 
 
 def startup_data():
-    """A noisy Saramito start-up at 1/s, from Radau."""
+    """A noisy Saramito start-up at 1/s, from LSODA."""
     stress = noisy(radau_startup(T_START, *STARTUP.values(), rate=1.0))
     return {"times": T_START, "stress": stress, "rate": 1.0}
 

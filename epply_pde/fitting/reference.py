@@ -14,26 +14,30 @@ fits a reading through zero. ``k`` counts the free parameters and the noise
 variance, and BIC/AIC are :func:`epply_pde.fitting.flow.information_criteria` of
 the residuals, as in every EP-PLY fit.
 
-The models, by kind (``name``: formula):
+The models, by kind, in the order returned (``name``: formula):
 
-* ``flow_curve`` (rates [1/s] -> stress [Pa]): ``herschel_bulkley``
-  :math:`\sigma_y + K\dot\gamma^n`; ``bingham`` :math:`\sigma_y + \eta_p\dot\gamma`
-  (HB at n = 1); ``casson`` :math:`(\sqrt{\sigma_y} + \sqrt{\eta_c\dot\gamma})^2`;
-  ``herschel_bulkley_solvent`` :math:`\sigma_y + K\dot\gamma^n + \eta_s\dot\gamma`.
+* ``flow_curve`` (rates [1/s] -> stress [Pa]): ``bingham`` :math:`\sigma_y +
+  \eta_p\dot\gamma` (HB at n = 1); ``casson`` :math:`(\sqrt{\sigma_y} +
+  \sqrt{\eta_c\dot\gamma})^2`; ``herschel_bulkley`` :math:`\sigma_y +
+  K\dot\gamma^n`; ``herschel_bulkley_solvent`` :math:`\sigma_y + K\dot\gamma^n +
+  \eta_s\dot\gamma`.
 * ``relaxation`` (times [s] -> G(t) or stress [Pa]): ``maxwell``
   :math:`G e^{-t/\tau}`; ``stretched_exponential`` (KWW)
   :math:`G e^{-(t/\tau)^\beta}`; ``stretched_exponential_plateau``
-  :math:`G_e + G e^{-(t/\tau)^\beta}`; ``power_law_gel`` :math:`S t^{-\alpha}`.
+  :math:`G_e + G e^{-(t/\tau)^\beta}` (where the data show no plateau, G_e goes
+  to its bound and the fit says so); ``power_law_gel`` :math:`S t^{-\alpha}`.
 * ``saos`` (omega [rad/s] -> G', G'' [Pa]): ``maxwell``; ``maxwell_plateau`` (a
   Maxwell mode beside an elastic plateau :math:`G_e`); ``power_law_gel``, the
   critical gel :math:`G^* = S\Gamma(1-\alpha)(i\omega)^\alpha` [Winter & Chambon
   1986]; ``fractional_maxwell``, a spring G in series with a spring-pot,
   :math:`G^* = G(i\omega\tau)^\alpha / (1 + (i\omega\tau)^\alpha)`.
-* ``startup`` (times [s] -> stress [Pa] at a rate [1/s]) and ``creep`` (times [s]
-  -> strain at a stress [Pa]): ``saramito`` / ``saramito_solvent``, the
-  elasto-viscoplastic model of Saramito with Herschel-Bulkley plasticity [Saramito
-  2009] in simple shear (below); creep also ``power_law_gel``, the creep of the
-  critical gel, :math:`J(t) = t^\alpha / (S\Gamma(1+\alpha)\Gamma(1-\alpha))`.
+* ``startup`` (times [s] -> stress [Pa] at a rate [1/s]): ``saramito`` and
+  ``saramito_solvent``, the elasto-viscoplastic model of Saramito with
+  Herschel-Bulkley plasticity [Saramito 2009] in simple shear (below), which
+  cannot overshoot; ``structural_kinetics``, a thixotropic one (below).
+* ``creep`` (times [s] -> strain at a stress [Pa]): ``saramito_solvent``; and
+  ``power_law_gel``, the creep of the critical gel, :math:`J(t) = t^\alpha /
+  (S\Gamma(1+\alpha)\Gamma(1-\alpha))` (from :math:`\hat G\hat J = s^{-2}`).
 
 The power-law gel's S [Pa s^alpha] is the same quantity in relaxation, SAOS and
 creep, so the three kinds compare.
@@ -59,9 +63,30 @@ with the normal stresses left out of :math:`|\tau_d|`); the stress is
   \sigma_0 - \sigma_y`, to the root :math:`x_\infty`, and the strain is
   :math:`\tau/G + \int\varphi\,dt`.
 
-Each fit is scipy's bounded least squares in the logarithms of the parameters,
-from data-driven starts and a few seeded ones (the best few polished), with
-1-sigma errors from the Jacobian (:func:`fit_reference`).
+Without a solvent a creep at one stress sees only G and one plastic rate, so creep
+has the solvent model only. At one rate a start-up fixes G and the plateau
+:math:`\sigma_y + K\dot\gamma_0^n`, and :math:`\sigma_y`, K and n apart only through
+the shape of the rise (their errors say how well).
+
+**Structural kinetics (start-up).** A structure :math:`\lambda` (1 at rest)
+carries the stress linearly [Houska 1981], :math:`\sigma = \sigma_\infty +
+\Delta\sigma(\lambda - \lambda_\infty)/(1 - \lambda_\infty)`, and breaks down at
+a fixed rate by kinetics with a power of time in front [the form of Dullaert &
+Mewis 2006], :math:`\dot\lambda = -\beta t^{\beta-1}t_b^{-\beta}(\lambda -
+\lambda_\infty)`, so :math:`\lambda - \lambda_\infty = (1 - \lambda_\infty)
+e^{-(t/t_b)^\beta}`; before that envelope is reached the sample is elastic:
+:math:`\sigma = \min(G\dot\gamma_0 t, \sigma_\infty + \Delta\sigma
+e^{-(t/t_b)^\beta})`, an overshoot where the two meet.
+
+**Method.** Each fit is least squares in the logarithms of the parameters, inside
+a box set from the data's scales: from the data-driven starts and a few seeded
+ones, the lowest-cost few are searched by Levenberg-Marquardt in a logistic map of
+the box, then polished by scipy's bounded trust-region solver (which alone crawls
+along a valley near a bound), to a cost change of 0.01 of chi^2. A model that
+contains another is started from that one's optimum too. The 1-sigma errors come
+from the central-difference Jacobian at the optimum, scaled by the residual
+variance; a parameter at a bound, or in a direction the data do not see, has
+none (and the others' errors are then conditional on it).
 """
 
 from __future__ import annotations
@@ -296,10 +321,6 @@ def _geom(lo, hi, m=9):
     return np.geomspace(lo, hi, m)
 
 
-def _wide(v, lo=1e-6, hi=1e6):
-    return lo * v, hi * v
-
-
 def _k_box(stress, rate, n_lo, n_hi, lo=1e-8, hi=1e3):
     """Bounds of K [Pa s^n] for K rate^n in [lo, hi] * stress at every n."""
     powers = (rate**n_lo, rate**n_hi)
@@ -404,14 +425,12 @@ def _gel_relax_starts(d):
 
 
 def _gel_box(d):
-    """S t^-alpha within 1e-6..1e6 of the data over the times (or 1/omega) seen."""
-    tm = math.sqrt(d.x.min() * d.x.max())
-    if d.kind == "saos":
-        tm = 1.0 / tm
-    lo, hi = _k_box(d.pos.max(), 1.0 / tm, 1e-4, 0.99, 1e-6, 1e6)
-    if d.kind == "creep":
-        s = d.cond["stress"] / d.pos.max()
-        lo, hi = _k_box(s, 1.0 / tm, 1e-4, 0.99, 1e-6, 1e6)
+    """S (1/t)^alpha within 1e-6..1e6 of the modulus seen (a creep's: stress over
+    strain) at the middle time (or 1/omega), and 0 < alpha < 1."""
+    rate = math.sqrt(d.x.min() * d.x.max())
+    rate = rate if d.kind == "saos" else 1.0 / rate
+    modulus = d.cond["stress"] / d.pos.max() if d.kind == "creep" else d.pos.max()
+    lo, hi = _k_box(modulus, rate, 1e-4, 0.99, 1e-6, 1e6)
     return np.array([lo, 1e-4]), np.array([hi, 0.99])
 
 
