@@ -501,17 +501,16 @@ def _startup_starts(d, solvent=False):
             for n in (0.3, 0.7, 1.0):
                 for e in (1e-3, 0.2) if solvent else (0.0,):
                     rest = s_end * (1 - e)
-                    p = [gf * g0, f * rest,
-                         (1 - f) * rest / rate**n, n]  # fmt: skip
+                    p = [gf * g0, f * rest, (1 - f) * rest / rate**n, n]
                     out.append([*p, e * s_end / rate] if solvent else p)
     return out
 
 
 def _structural_box(d):
     rate, smax, t = d.cond["rate"], d.pos.max(), d.x
-    lo = [1e-2 * smax / (rate * t.max()), 1e-6 * smax, 1e-6 * smax, *_time_box(d)[:1],
-          0.05]  # fmt: skip
-    hi = [1e6 * smax / (rate * t.min()), 10 * smax, 10 * smax, _time_box(d)[1], 2.0]
+    tb_lo, tb_hi = _time_box(d)
+    lo = [1e-2 * smax / (rate * t.max()), 1e-6 * smax, 1e-6 * smax, tb_lo, 0.05]
+    hi = [1e6 * smax / (rate * t.min()), 10 * smax, 10 * smax, tb_hi, 2.0]
     return np.array(lo), np.array(hi)
 
 
