@@ -24,6 +24,7 @@ from . import (
 from .accuracy import LEVELS, Accuracy
 from .drives import HoldStress, Oscillation, ShearRate
 from .engine import DomainError
+from .gap import Gap
 from .grid import scene_grid
 from .model import EPPLY
 from .pde import EPPLYPDE
@@ -37,6 +38,7 @@ __all__ = [
     "Accuracy",
     "DomainError",
     "EPPLYSolver",
+    "Gap",
     "HoldStress",
     "Oscillation",
     "ShearRate",

@@ -58,6 +58,14 @@ class Result:
     ``shear_rate``, ``yield_rate``, ``mass`` and ``step`` (the step index; -1 is
     the initial state). ``grid`` is the run's grid (the cells the final lattice
     is relabelled onto; a run continued from this result uses it).
+
+    A run across a gap (``Protocol.run(..., gap=Gap(...))``) also has ``gap``,
+    ``positions`` (the layer centres, 0..1 from the moving or inner wall) and
+    ``profiles``: arrays (recorded times x layers) named ``shear_rate``,
+    ``stress``, ``velocity`` (normalised by the moving wall's), ``yield_rate``,
+    ``strain`` and ``mass`` (:mod:`epply_pde.gap.run`). Its ``stress`` column is
+    the wall's (the inner wall's in a Couette cell), ``strain`` and
+    ``shear_rate`` the wall's (the apparent ones in a Couette cell).
     """
 
     model: object
@@ -69,6 +77,9 @@ class Result:
     kymographs: dict[int, object]
     info: dict
     grid: CartesianGrid | None = None
+    profiles: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    positions: np.ndarray | None = None
+    gap: object = None
 
     units = UNITS
 

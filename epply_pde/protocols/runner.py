@@ -569,6 +569,7 @@ class Protocol:
         kymograph: str | None = None,
         on_step: Callable[[Result], None] | None = None,
         resume: Result | None = None,
+        gap=None,
     ) -> Result:
         """Run the protocol on `model`.
 
@@ -589,6 +590,9 @@ class Protocol:
                 step (checkpoints: a scene run saves it, and resumes from it)
             resume: a Result of this protocol's first steps (from `on_step`):
                 continue from its end, with its rows, as if never interrupted
+            gap: an :class:`~epply_pde.gap.Gap`: run across a rheometer gap of
+                layers (:mod:`epply_pde.gap.run`; the rows are the wall's, the
+                layers' profiles are in ``Result.profiles``)
 
         Raises:
             ValueError: for a grid the accuracy's `max_cells` refuses (before
@@ -602,8 +606,19 @@ class Protocol:
         _check_initial(initial)
         trackers = TrackerCollection.from_data(tracker)
         wall = _time.perf_counter()
+        if resume is not None and gap is not None:
+            raise ValueError("resume= does not continue a gap run yet; run it afresh")
         if resume is not None:
             run, done = self._resumed(model, resume, acc, trackers, kymograph)
+        elif gap is not None:
+            from ..gap.run import GapRun
+
+            if grid is None and isinstance(initial, Result):
+                grid = initial.grid
+            grid = grid or self.grid_for(model, acc, initial=initial)
+            run = GapRun.start(model, gap, initial, grid, acc, trackers=trackers,
+                               kymograph=kymograph)  # fmt: skip
+            done = 0
         else:
             if grid is None and isinstance(initial, Result | Lattice):
                 lat = initial_lattice(model, initial, None)
