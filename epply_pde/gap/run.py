@@ -20,13 +20,14 @@ import math
 import numpy as np
 from pde import CartesianGrid, ScalarField
 
-from ..drives import KIND_STRESS, HoldStress, ShearRate
+from ..drives import KIND_RATE, KIND_STRESS, HoldStress, ShearRate
 from ..engine import EDGE_CELLS, EDGE_MASS, Controls, DomainError, Lattice
 from ..engine.kernels import relabel
 from ..grid import check_stiffness
 from ..protocols.result import Result, Snapshot
 from ..protocols.runner import TIME_RESOLUTION, WIDENINGS, Run, initial_lattice
 from ..protocols.steps import Record
+from ..response import survivor_stress
 from ..steady import steady_state
 from ..trackers import kymograph_storage
 from .cooperativity import operator
@@ -374,6 +375,16 @@ class GapRun(Run):
                 start = self.lat.copy()
         else:  # pragma: no cover - the widenings did not suffice
             raise RuntimeError("the domain could not be widened enough")
+        m = self.model
+        rest = drive.kind == KIND_RATE and drive.rate == 0.0
+        if rest and m.well.symmetric and _homogeneous(self.gap, start):
+            # every layer stays at rest (equal layers have exactly zero local
+            # rates): the exact survivor sum, as in a run of one material point
+            dt = np.array([row["time"] for row, _ in rows]) - t0
+            exact = survivor_stress(m, start.x[0], start.P[0] * start.dl, dt)
+            for (row, profile), s in zip(rows, exact, strict=True):
+                row["stress"] = float(s)
+                profile["stress"][:] = s
         self._add_rows(rows)
 
     def _solve(self, drive, t0, duration, times):
@@ -453,6 +464,16 @@ class GapRun(Run):
         res.gap = self.gap
         res.info["layers"] = self.gap.cells
         return res
+
+
+def _homogeneous(gap: Gap, lat: GapLattice) -> bool:
+    """Whether the layers are equal and stay so: a planar gap of equal layers
+    whose walls (if cooperative) let no activity in or out."""
+    if gap.geometry != "planar":
+        return False
+    if gap.cooperativity > 0 and gap.walls != (NO_FLUX, NO_FLUX):
+        return False
+    return bool(np.all(lat.P == lat.P[0]) and np.all(lat.x0 == lat.x0[0]))
 
 
 def _settled(now, prev, n, tol) -> bool:

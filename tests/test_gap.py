@@ -1,0 +1,161 @@
+"""EP-PLY across the rheometer gap: the closed form, the homogeneous limit,
+conservation, Couette steady flow with a plug, cooperativity and transient
+banding (issue 24)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import epply_pde as ep
+from epply_pde import analytic
+from epply_pde.gap.geometry import local_rates
+from epply_pde.protocols import (
+    LAOS,
+    Creep,
+    Hold,
+    Oscillate,
+    Protocol,
+    Record,
+    Relax,
+    ResidualStressProbe,
+    Shear,
+    StartUp,
+    StepStrain,
+)
+
+FAST = ep.LEVELS["fast"]
+
+
+@pytest.fixture
+def foam():
+    """The young foam (nu = 2, eps = 0.007, l0 = 0.8): no true yield stress."""
+    return ep.EPPLY.from_params("power_law", nu=2, eps=0.007, l0=0.8)
+
+
+# ------------------------------------------------------------ the closed form
+@pytest.mark.parametrize("kappa", [None, 1.3, 3.0])
+@pytest.mark.parametrize("held", [False, True])
+def test_local_rates_close_the_balance(kappa, held):
+    """The local rates keep the stress profile's shape (d sigma_j/dt = G(gdot_j -
+    h_j) proportional to w_j) and, with a rate imposed, sum to the wall's rate
+    (sum a_j gdot_j); with the stress imposed every layer holds its own."""
+    geometry = "planar" if kappa is None else "couette"
+    gap = ep.Gap(cells=7, geometry=geometry, radius_ratio=kappa)
+    a, c, b = gap.arrays()
+    w = gap.stress_weights
+    h = np.random.default_rng(3).normal(size=7)
+    out = np.empty(7)
+    local_rates(h, a, c, b, 0.37, held, out)
+    if held:
+        np.testing.assert_array_equal(out, h)
+        return
+    assert (a * out).sum() == pytest.approx(0.37, rel=1e-14)
+    ratio = (out - h) / w
+    np.testing.assert_allclose(ratio, ratio[0], rtol=1e-13)
+    # equal plastic rates: every layer sheared by c_j times the wall's, exactly
+    local_rates(np.full(7, 0.21), a, c, b, 0.37, False, out)
+    if kappa is None:
+        np.testing.assert_array_equal(out, 0.37)
+
+
+def test_couette_velocity_of_a_uniform_rate():
+    """A uniform local rate gdot in a Couette cell: omega(r) = gdot ln(R_o/r), so
+    v/v_inner = rho ln(kappa/rho)/ln kappa; the apparent rate is gdot ln(kappa)
+    /(kappa - 1) (both by hand)."""
+    kappa = 1.8
+    gap = ep.Gap(cells=40, geometry="couette", radius_ratio=kappa)
+    rho = gap.radius(gap.positions)
+    v = gap.velocity(np.full(40, 2.0))
+    np.testing.assert_allclose(v, rho * np.log(kappa / rho) / math.log(kappa), 1e-13)
+    assert gap.rate_weights.sum() == pytest.approx(math.log(kappa) / (kappa - 1), 1e-14)
+    planar = ep.Gap(cells=4).velocity(np.array([1.0, 1.0, 1.0, 1.0]))
+    np.testing.assert_allclose(planar, [0.875, 0.625, 0.375, 0.125], rtol=1e-15)
+    assert np.all(np.isnan(ep.Gap(cells=3).velocity(np.zeros(3))))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"geometry": "couette", "radius_ratio": 1.0}, "must be > 1"),
+        ({"geometry": "couette", "radius_ratio": 0.5}, "must be > 1"),
+        ({"geometry": "couette"}, "needs radius_ratio"),
+        ({"radius_ratio": 1.2}, "is for a Couette cell"),
+        ({"cells": 1}, "at least 2 layers"),
+        ({"cells": 2.5}, "at least 2 layers"),
+        ({"cooperativity": -0.1}, "cooperativity=-0.1 is out of range"),
+        ({"geometry": "cone"}, "use one of planar, couette"),
+        ({"walls": ("no-flux", "sticky")}, "not understood"),
+        ({"walls": ("no-flux", -1.0)}, "fluidity ratio=-1 is out of range"),
+        ({"perturbation": -1e-3}, "perturbation=-0.001 is out of range"),
+        ({"seed": 1.5}, "seed=1.5"),
+    ],
+)
+def test_gap_refusals(kwargs, match):
+    with pytest.raises(ValueError, match=match) as err:
+        ep.Gap(**kwargs)
+    assert "\n" not in str(err.value)
+
+
+# ------------------------------------------------------- the homogeneous limit
+@pytest.mark.parametrize(
+    "protocol",
+    [
+        StartUp(0.1, 3.0, points=30),
+        Creep(0.8, 30.0, record=Record(points=5)),
+        LAOS(0.5, 1.0, cycles=2, points_per_cycle=16),
+        ResidualStressProbe(0.01, 5.0, 0.01, 100.0, reading=Record(points=5)),
+        Protocol([StepStrain(0.3), Relax(2.0), Shear(-0.05, 4.0)]),
+    ],
+    ids=["startup", "creep", "laos", "probe", "step-relax-shear"],
+)
+def test_homogeneous_planar_gap_is_one_material_point(foam, protocol):
+    """Without a perturbation a planar gap stays homogeneous: its wall stress is
+    that of a run of one material point to 1e-8, and its local rates are equal
+    to 1e-10 (relative to the largest)."""
+    one = protocol.run(foam, accuracy=FAST)
+    gap = protocol.run(foam, accuracy=FAST, gap=ep.Gap(cells=3))
+    assert len(gap) == len(one)
+    np.testing.assert_allclose(gap["stress"], one["stress"], rtol=0, atol=1e-8)
+    np.testing.assert_allclose(gap["strain"], one["strain"], rtol=0, atol=1e-8)
+    rates = gap.profiles["shear_rate"]
+    scale = max(np.abs(rates).max(), 1e-300)
+    assert np.ptp(rates, axis=1).max() <= 1e-10 * scale
+    np.testing.assert_allclose(gap.positions, [1 / 6, 1 / 2, 5 / 6], rtol=1e-15)
+
+
+# ---------------------------------------------------------------- conservation
+@pytest.mark.parametrize(
+    "gap",
+    [
+        ep.Gap(cells=6, perturbation=0.05, seed=2, cooperativity=0.2),
+        ep.Gap(cells=6, geometry="couette", radius_ratio=1.4, perturbation=0.05),
+    ],
+    ids=["planar", "couette"],
+)
+def test_gap_conserves(foam, gap):
+    """Every layer keeps its mass exactly; the wall strain is the integral of the
+    local strains and, with a rate imposed, the imposed one; the wall rate is the
+    integral of the local rates; the stress profile (uniform, or sigma r^2 in a
+    Couette cell) holds at every recorded time; under a stress hold the inner
+    wall stress stays on its target."""
+    proto = Protocol(
+        [Shear(0.2, 5.0, record=Record(spacing="linear", points=10)), Hold(0.3, 5.0)]
+    )
+    res = proto.run(foam, accuracy=FAST, gap=gap)
+    prof = res.profiles
+    np.testing.assert_allclose(prof["mass"], 1.0, rtol=0, atol=1e-12)
+    a = gap.rate_weights
+    np.testing.assert_allclose((a * prof["strain"]).sum(axis=1), res["strain"], 1e-12)
+    shear = res.step_table(0)
+    np.testing.assert_allclose(shear["strain"], 0.2 * shear["time"], rtol=1e-12)
+    np.testing.assert_allclose(
+        (a * prof["shear_rate"]).sum(axis=1)[res.steps[0].rows], 0.2, rtol=1e-12
+    )
+    sr2 = prof["stress"] * gap.radius(gap.positions) ** 2
+    assert np.ptp(sr2, axis=1).max() <= 1e-12 * np.abs(sr2).max()
+    hold = res.step_table(1)
+    np.testing.assert_allclose(hold["stress"], 0.3, rtol=1e-12)
+    assert np.ptp(prof["strain"][-1]) > 0  # the layers did shear differently
+    final = res.final
+    np.testing.assert_allclose(final.P.sum(axis=1) * final.dl, 1.0, atol=1e-12)
