@@ -14,7 +14,6 @@ from epply_pde.protocols import (
     LAOS,
     Creep,
     Hold,
-    Oscillate,
     Protocol,
     Record,
     Relax,
@@ -159,3 +158,56 @@ def test_gap_conserves(foam, gap):
     assert np.ptp(prof["strain"][-1]) > 0  # the layers did shear differently
     final = res.final
     np.testing.assert_allclose(final.P.sum(axis=1) * final.dl, 1.0, atol=1e-12)
+
+
+# ----------------------------------------------------- Couette flow and its plug
+def _couette_plug(cells, duration, rtol):
+    """A Couette cell (kappa = 1.5) of a true yield-stress material (eps = 0),
+    presheared so that every layer flows, then sheared at an apparent rate at
+    which the outer part stands as a plug."""
+    model = ep.EPPLY.from_params("power_law", nu=2, eps=0.0, l0=0.5)
+    gap = ep.Gap(cells=cells, geometry="couette", radius_ratio=1.5)
+    record = Record(spacing="linear", points=10)
+    proto = Protocol([Shear(0.5, 40.0, record=Record(points=2)),
+                      Shear(0.01, duration, record=record)])  # fmt: skip
+    res = proto.run(model, accuracy=FAST.replace(rtol=rtol), gap=gap)
+    return model, gap, res
+
+
+def _check_couette_plug(model, gap, res, flowing_above):
+    """sigma r^2 is constant; the layers above `flowing_above` sigma_y that have
+    flowed sit on the flow curve to 1e-3; below sigma_y the rate dies away; the
+    edge is where sigma(r) = sigma_y: beyond it the material moves with the
+    outer wall."""
+    sigma_y = model.modulus * model.l_y * analytic.yield_stress(model.l0)
+    prof = res.profiles
+    rho = gap.radius(gap.positions)
+    sr2 = prof["stress"] * rho**2
+    assert np.ptp(sr2, axis=1).max() <= 1e-6 * np.abs(sr2).max()
+    stress, rates = prof["stress"][-1], prof["shear_rate"][-1]
+    assert stress[0] > 1.5 * sigma_y > 1.5 * stress[-1]  # flow and plug both there
+    start = res.steps[1].rows.start
+    strained = prof["strain"][-1] - prof["strain"][start]
+    flowing = stress >= flowing_above * sigma_y
+    assert flowing.sum() >= 2 and np.all(strained[flowing] > 2 * model.l_y)
+    curve = ep.flow_curve(model, rates[flowing], rtol=1e-9)
+    np.testing.assert_allclose(stress[flowing], curve, rtol=1e-3)
+    plug = stress < sigma_y
+    assert plug.sum() >= 2
+    half = prof["shear_rate"][(start + len(res)) // 2]
+    assert np.all(np.abs(rates[plug]) < 0.8 * np.abs(half[plug]))
+    assert np.all(np.abs(rates[plug]) < 1e-2 * rates[0])
+    edge = math.sqrt(res["stress"][-1] / sigma_y)  # sigma(r) = sigma_y, r / R_i
+    assert np.all(prof["velocity"][-1][rho > edge] < 1e-2)
+    assert np.all(prof["velocity"][-1][rho < edge] > prof["velocity"][-1][plug].max())
+
+
+def test_couette_plug_at_the_yield_stress():
+    model, gap, res = _couette_plug(cells=8, duration=1000.0, rtol=1e-3)
+    _check_couette_plug(model, gap, res, flowing_above=1.3)
+
+
+@pytest.mark.slow
+def test_couette_plug_at_the_yield_stress_fine():
+    model, gap, res = _couette_plug(cells=24, duration=4000.0, rtol=1e-5)
+    _check_couette_plug(model, gap, res, flowing_above=1.15)
