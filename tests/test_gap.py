@@ -211,3 +211,27 @@ def test_couette_plug_at_the_yield_stress():
 def test_couette_plug_at_the_yield_stress_fine():
     model, gap, res = _couette_plug(cells=24, duration=4000.0, rtol=1e-5)
     _check_couette_plug(model, gap, res, flowing_above=1.15)
+
+
+# ---------------------------------------------------------------- cooperativity
+def test_cooperativity_decay_length(foam):
+    """Steady planar flow beside a wall that fluidises (m = 3): the fluidity
+    gdot/sigma departs from the bulk's near it and the departure decays over the
+    cooperativity length, as the Bocquet-Colin-Ajdari equation xi^2 f'' = f - f_b
+    (the steady limit of the form, gap/cooperativity.py) says: to 2 % of xi, and
+    to 0.3 % of the discrete equation's length on the layers."""
+    from epply_pde.gap.cooperativity import decay_length, measured_decay_length
+
+    xi, cells = 0.1, 24
+    gap = ep.Gap(cells=cells, cooperativity=xi, walls=(3.0, "no-flux"))
+    res = Protocol([Shear(0.1, until_steady=True)]).run(foam, accuracy=FAST, gap=gap)
+    fluidity = res.profiles["shear_rate"][-1] / res.profiles["stress"][-1]
+    assert fluidity[0] > 2 * fluidity[-1]  # the wall fluidises its neighbours
+    ell = measured_decay_length(fluidity, 1.0 / cells)[:8]  # where it departs
+    assert np.all(np.abs(ell / xi - 1) < 0.02)
+    np.testing.assert_allclose(ell, decay_length(xi, cells), rtol=3e-3)
+    # no flux at both walls: the cooperative gap stays homogeneous
+    plain = ep.Gap(cells=4, cooperativity=xi)
+    res = Protocol([Shear(0.1, 20.0)]).run(foam, accuracy=FAST, gap=plain)
+    rates = res.profiles["shear_rate"]
+    assert np.ptp(rates, axis=1).max() <= 1e-12 * np.abs(rates).max()

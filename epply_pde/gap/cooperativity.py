@@ -66,8 +66,9 @@ def operator(gap: Gap) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The tridiagonal system (1 - xi^2 nabla^2) Y = y + wall terms on the layers.
 
     Returns (lower, diag, upper, walls): row j reads lower_j Y_{j-1} + diag_j Y_j
-    + upper_j Y_{j+1} = y_j + walls_j y_j, walls_j nonzero only on the end rows
-    with a wall fluidity (Y = m y at the wall face, half a layer away)."""
+    + upper_j Y_{j+1} = y_j, plus on an end row with a wall fluidity (Y = m y
+    at the wall face, half a layer away) walls_j m y_j / (m - 1); walls holds
+    k (m - 1), the term of the system for Z = Y - y."""
     n = gap.cells
     dy = 1.0 / n
     rho_c = gap.radius(gap.positions)
@@ -88,14 +89,16 @@ def operator(gap: Gap) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         if wall != NO_FLUX:  # flux through the face to the wall value m y
             k = 2.0 * alpha[face] / rho_c[row]
             diag[row] += k
-            walls[row] += k * float(wall)
+            walls[row] += k * (float(wall) - 1.0)
     return lower, diag, upper, walls
 
 
 @nb.njit(cache=True)
 def activity_factors(y, lower, diag, upper, walls, out):  # pragma: no cover
-    """lambda_j = Y_j / y_j with (1 - xi^2 nabla^2) Y = y (Thomas algorithm: the
-    system is an M-matrix, so Y > 0 for y >= 0, y != 0); 1 where y_j = 0.
+    """lambda_j = Y_j / y_j with (1 - xi^2 nabla^2) Y = y, solved for Z = Y - y:
+    (1 - xi^2 nabla^2) Z = xi^2 nabla^2 y + the walls' terms (Thomas algorithm:
+    the system is an M-matrix, so Y > 0 for y >= 0, y != 0), so that a uniform y
+    between no-flux walls gives lambda = 1 exactly; 1 where y_j = 0.
 
     Args:
         y: (N,) the bare activities int r P_j
@@ -105,21 +108,26 @@ def activity_factors(y, lower, diag, upper, walls, out):  # pragma: no cover
     n = y.shape[0]
     cp = np.empty(n)
     dp = np.empty(n)
-    rhs0 = y[0] * (1.0 + walls[0])
+    for j in range(n):  # the right-hand side xi^2 nabla^2 y + walls, into dp
+        v = walls[j] * y[j]
+        if j > 0:
+            v -= lower[j] * (y[j - 1] - y[j])
+        if j < n - 1:
+            v -= upper[j] * (y[j + 1] - y[j])
+        dp[j] = v
     cp[0] = upper[0] / diag[0]
-    dp[0] = rhs0 / diag[0]
+    dp[0] = dp[0] / diag[0]
     for j in range(1, n):
         den = diag[j] - lower[j] * cp[j - 1]
         cp[j] = upper[j] / den
-        dp[j] = (y[j] * (1.0 + walls[j]) - lower[j] * dp[j - 1]) / den
-    Y = np.empty(n)
-    Y[n - 1] = dp[n - 1]
+        dp[j] = (dp[j] - lower[j] * dp[j - 1]) / den
+    Z = np.empty(n)
+    Z[n - 1] = dp[n - 1]
     for j in range(n - 2, -1, -1):
-        Y[j] = dp[j] - cp[j] * Y[j + 1]
+        Z[j] = dp[j] - cp[j] * Z[j + 1]
     for j in range(n):
         if y[j] > 0.0:
-            lam = Y[j] / y[j]
-            out[j] = min(max(lam, 0.0), LAMBDA_MAX)
+            out[j] = min(max(1.0 + Z[j] / y[j], 0.0), LAMBDA_MAX)
         else:
             out[j] = 1.0
 
