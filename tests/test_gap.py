@@ -235,3 +235,56 @@ def test_cooperativity_decay_length(foam):
     res = Protocol([Shear(0.1, 20.0)]).run(foam, accuracy=FAST, gap=plain)
     rates = res.profiles["shear_rate"]
     assert np.ptp(rates, axis=1).max() <= 1e-12 * np.abs(rates).max()
+
+
+# ------------------------------------------------------------ transient banding
+BRITTLE = {"nu": 2, "eps": 0.0, "l0": 0.3}  # a narrow P0 and eps = 0: an overshoot
+
+
+@pytest.mark.parametrize(("xi", "mode"), [(0.0, 1), (0.15, 2)])
+def test_banding_grows_at_the_tangent_linear_rate(xi, mode):
+    """A seeded start-up: the perturbation of the local rates in mode m grows at
+    the rate of the tangent-linear start-up (gap/stability.py: an independent
+    integration of dP/dt and its linearisation with delta sigma = 0 and the
+    cooperativity's damping 1/(1 + xi^2 k^2)) while it is small, to 10 %."""
+    from epply_pde.gap.geometry import dct_amplitudes, perturbation_factors
+    from epply_pde.gap.stability import mode_wavenumber, tangent_linear
+
+    model = ep.EPPLY.from_params("power_law", **BRITTLE)
+    rate, cells = 0.05, 8
+    gap = ep.Gap(cells=cells, perturbation=1e-5, seed=1, cooperativity=xi)
+    res = StartUp(rate, 2.0, initial="post_hop", points=40).run(model, gap=gap)
+    t, first = np.unique(res["time"], return_index=True)
+    amp = dct_amplitudes(res.profiles["shear_rate"][first])[:, mode]
+    assert np.abs(amp).max() < 1e-4 * rate  # small: linear
+    amp /= dct_amplitudes(perturbation_factors(gap) - 1.0)[mode]
+    k = mode_wavenumber(mode, cells)
+    tl = tangent_linear(model, rate, t, wavenumber=k, cooperativity=xi)
+    grows = np.gradient(np.log(np.abs(amp)), t)
+    window = (tl["strain"] > 0.2) & (tl["strain"] < 1.5)  # to past the overshoot
+    assert tl["growth_rate"][window].min() > 0.05
+    np.testing.assert_allclose(grows[window], tl["growth_rate"][window], rtol=0.1)
+
+
+def test_banding_after_the_overshoot_then_healing():
+    """The heterogeneity of the local rates, relative to the mean plastic rate
+    (the wall rate less the elastic one), falls while the stress rises to its
+    overshoot, grows where the stress then falls with strain (Moorcroft &
+    Fielding's criterion) and heals in steady flow."""
+    model = ep.EPPLY.from_params("power_law", **BRITTLE)
+    rate = 0.05
+    gap = ep.Gap(cells=8, perturbation=1e-5, seed=1)
+    res = StartUp(rate, 30.0, initial="post_hop", points=600).run(
+        model, accuracy=FAST, gap=gap
+    )
+    t, first = np.unique(res["time"], return_index=True)
+    stress = res["stress"][first]
+    plastic = rate - np.gradient(stress, t) / model.modulus
+    spread = res.profiles["shear_rate"][first].std(axis=1) / np.abs(plastic)
+    top = int(np.argmax(stress))
+    low = top + int(np.argmin(stress[top : top + 40]))  # the end of the first fall
+    start = int(np.searchsorted(t * rate, 0.3))
+    assert spread[top] < 0.5 * spread[start]  # damped while the stress rises
+    assert spread[low] > 2.0 * spread[top]  # grown while it falls with strain
+    assert np.all(np.diff(stress[top:low]) < 0)
+    assert spread[-1] < 1e-2 * spread[top:].max()  # healed
