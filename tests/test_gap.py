@@ -288,3 +288,81 @@ def test_banding_after_the_overshoot_then_healing():
     assert spread[low] > 2.0 * spread[top]  # grown while it falls with strain
     assert np.all(np.diff(stress[top:low]) < 0)
     assert spread[-1] < 1e-2 * spread[top:].max()  # healed
+
+
+# ---------------------------------------------------------- scenes and py-pde
+GAP_SCENE = """
+[material]
+well = "power_law"
+nu = 2
+eps = 0.007
+l0 = 0.8
+tau0 = "0.5 s"
+sigma_y = "12 Pa"
+
+[protocol]
+steps = ["shear at 0.2 1/s for 10 s", "relax for 10 s"]
+
+[geometry]
+cells = 4
+geometry = "couette"
+radius_ratio = 1.5
+{extra}
+
+[run]
+accuracy = "fast"
+
+[output]
+kymograph = true
+"""
+
+
+def test_gap_scene_writes_profiles(tmp_path):
+    """A scene with a [geometry] table runs across the gap: profiles.csv holds
+    (time, y, rate, stress, velocity) for every recorded time and layer, in
+    physical units, beside the velocity kymograph and the profiles at times; the
+    kymograph files hold P(y, l)."""
+    import h5py
+
+    from epply_pde.scenes import load_scene, run_scene
+
+    scene = load_scene(GAP_SCENE.format(extra="perturbation = 0.01"))
+    assert scene.gap == ep.Gap(cells=4, geometry="couette", radius_ratio=1.5,
+                               perturbation=0.01)  # fmt: skip
+    out = run_scene(scene, tmp_path / "out")
+    folder = tmp_path / "out"
+    for name in ("profiles.csv", "velocity_kymograph.png", "profiles.png"):
+        assert (folder / name).stat().st_size > 0
+    tab = np.genfromtxt(folder / "profiles.csv", delimiter=",", names=True)
+    res = out.result
+    assert len(tab) == 4 * len(res)
+    sc = scene.scaling
+    np.testing.assert_allclose(tab["time_s"], np.repeat(sc.time_s(res["time"]), 4))
+    stress = res.profiles["stress"].ravel()
+    np.testing.assert_allclose(tab["stress_Pa"], sc.stress_pa(stress), rtol=1e-10)
+    np.testing.assert_allclose(tab["y"][:4], res.positions)
+    with h5py.File(folder / "kymograph_step0.h5") as f:
+        assert f["data"].shape[1:] == (4, res.final.P.shape[1])
+
+
+@pytest.mark.parametrize(
+    ("extra", "match"),
+    [
+        ("radius_ratio = 1.0", "radius_ratio=1 must be > 1"),
+        ("cells = 1", "at least 2 layers"),
+        ("cooperativity = -0.5", "cooperativity=-0.5 is out of range"),
+        ("walls = ['no-flux']", "give two conditions"),
+        ("width = 2", "unknown key 'width'"),
+    ],
+)
+def test_gap_scene_refusals(extra, match):
+    """Bad [geometry] values get a one-line refusal naming the table."""
+    from epply_pde.scenes import SceneError, load_scene
+
+    text = GAP_SCENE.format(extra=extra).replace(
+        "cells = 4\n", "", extra[:5] == "cells"
+    )
+    text = text.replace("radius_ratio = 1.5\n", "", extra.startswith("radius"))
+    with pytest.raises(SceneError, match=match) as err:
+        load_scene(text)
+    assert "[geometry]" in str(err.value) and "\n" not in str(err.value)

@@ -61,6 +61,9 @@ GEOMETRIES = ("planar", "couette")
 NO_FLUX = "no-flux"
 RADIUS_RATIO_MAX = 100.0  # kappa: beyond it a Couette cell is no rheometer gap
 CELLS_MAX = 4096
+TABLE_KEYS = ("cells", "geometry", "radius_ratio", "cooperativity", "walls",
+              "perturbation", "seed")  # fmt: skip
+"""The keys of a scene's ``[geometry]`` table: the fields of :class:`Gap`."""
 
 
 def _wall(value, which: str):
@@ -231,6 +234,31 @@ class Gap:
         wall = (rates * full).sum(axis=-1, keepdims=True)
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(wall != 0, self.radius(y) * upper / wall, np.nan)
+
+    @classmethod
+    def from_table(cls, table) -> Gap:
+        """A gap from a scene's ``[geometry]`` table (the keys of
+        :data:`TABLE_KEYS`; ``walls`` a list of two)."""
+        unknown = [k for k in table if k not in TABLE_KEYS]
+        if unknown:
+            known = ", ".join(TABLE_KEYS)
+            msg = f"unknown key {unknown[0]!r}; the known keys are {known}"
+            raise ValueError(msg)
+        kw = dict(table)
+        if "walls" in kw and isinstance(kw["walls"], list):
+            kw["walls"] = tuple(kw["walls"])
+        return cls(**kw)
+
+    def to_table(self) -> dict:
+        """The ``[geometry]`` table of this gap (for scene files)."""
+        out = {"cells": self.cells, "geometry": self.geometry}
+        if self.geometry == "couette":
+            out["radius_ratio"] = self.kappa
+        out.update(cooperativity=self.cooperativity, walls=list(self.walls),
+                   perturbation=self.perturbation)  # fmt: skip
+        if self.seed is not None:
+            out["seed"] = int(self.seed)
+        return out
 
     def describe(self) -> str:
         """str: a one-line description."""

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+from pathlib import Path
 
 import numpy as np
 from pde import CartesianGrid, ScalarField
@@ -425,9 +426,16 @@ class GapRun(Run):
         return rows
 
     def _start_frames(self, grid):
+        """The kymograph storage of this step: P(y, l) frames at its record times
+        (memory, or ``<stem>_step<i>.h5``)."""
         if self.kymograph is None:
             return None
-        storage = kymograph_storage(None)
+        path = None
+        if self.kymograph != "memory":
+            p = Path(self.kymograph)
+            path = p.with_name(f"{p.stem}_step{self._index}{p.suffix or '.h5'}")
+            path.unlink(missing_ok=True)
+        storage = kymograph_storage(path)
         storage.start_writing(ScalarField(grid, label="P"))
         return storage
 

@@ -186,8 +186,14 @@ def planned_outputs(scene: Scene, folder: Path) -> dict[str, Path]:
         for i, s in enumerate(scene.steps):
             if getattr(s, "duration", None) is not None:
                 out[f"kymograph_step{i}"] = folder / f"kymograph_step{i}.h5"
-        if has_relax and scene.output["png"]:
+        if has_relax and scene.output["png"] and scene.gap is None:
             out["kymograph_png"] = folder / "kymograph.png"
+    if scene.gap is not None:  # the layers' profiles (epply_pde.gap.plots)
+        if scene.output["csv"]:
+            out["profiles"] = folder / "profiles.csv"
+        if scene.output["png"]:
+            out["velocity_kymograph"] = folder / "velocity_kymograph.png"
+            out["profiles_png"] = folder / "profiles.png"
     return out
 
 
@@ -252,6 +258,8 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
         io.save_figure(_plot_scene(scene, result), target("png"))
     if "kymograph_png" in planned:
         io.save_figure(_plot_kymograph(scene, result), target("kymograph_png"))
+    if scene.gap is not None:
+        _write_gap_outputs(scene, result, planned, target)
     io.write_text(target("scene"), scene.to_toml())
     for storage in result.kymographs.values():  # before the files move
         if hasattr(storage, "close"):
@@ -405,6 +413,21 @@ def _plot_scene(scene, result):
     ax.set_title(f"{scene.name}: {result.model.describe()}", fontsize=7)
     ax.legend(fontsize=7)
     return fig
+
+
+def _write_gap_outputs(scene, result, planned, target) -> None:
+    """profiles.csv, the velocity kymograph and the profiles at five times."""
+    from ..gap import plots
+
+    tau0 = scene.scaling.tau0
+    if "profiles" in planned:
+        plots.write_profiles_csv(target("profiles"), result, scene.scaling)
+    if "velocity_kymograph" in planned:
+        fig = plots.plot_velocity_kymograph(result, time_scale=tau0)
+        io.save_figure(fig, target("velocity_kymograph"))
+    if "profiles_png" in planned:
+        fig = plots.plot_profiles(result, time_scale=tau0)
+        io.save_figure(fig, target("profiles_png"))
 
 
 def _plot_kymograph(scene, result):

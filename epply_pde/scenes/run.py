@@ -137,7 +137,8 @@ def run_scene(
             fail(scene.name, "resume needs an output folder (write=True)")
         if live:
             trackers.append(LivePlotTracker(live))
-        result = protocol.run(scene.model, accuracy=acc, tracker=trackers)
+        result = protocol.run(scene.model, accuracy=acc, tracker=trackers,
+                              gap=scene.gap)  # fmt: skip
         return SceneResult(scene, result, None, {}, 0)
     if folder.exists() and not folder.is_dir():
         fail(str(folder), "is a file; give an output folder with --out")
@@ -147,6 +148,8 @@ def run_scene(
             apply_commit(folder, staging)
         planned = planned_outputs(scene, folder)
         partial = None
+        if resume and scene.gap is not None:
+            fail(scene.name, "a gap run cannot be resumed yet; run it afresh (--force)")
         if resume:
             partial = _resumable(scene, protocol, staging, manifest)
         else:
@@ -187,8 +190,9 @@ def run_scene(
                 accuracy=acc,
                 tracker=trackers,
                 kymograph=kymograph,
-                on_step=checkpoint,
+                on_step=checkpoint if scene.gap is None else None,
                 resume=partial,
+                gap=scene.gap,
             )
         except KeyboardInterrupt:
             _keep_partial_kymograph(staging)

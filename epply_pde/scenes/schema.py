@@ -70,7 +70,7 @@ __all__ = [
     "model_yield_stress",
 ]
 
-SECTIONS = ("scene", "material", "protocol", "run", "output")
+SECTIONS = ("scene", "material", "protocol", "run", "output", "geometry")
 MATERIAL_KEYS = ("well", "l0", "l_y", "modulus", "tau0", "sigma_y", "stress_scale")
 MATERIAL_KEYS += ("strain_scale", "alpha")
 RUN_KEYS = ("accuracy", "preset", "rtol", "progress", "live_plot")
@@ -199,6 +199,8 @@ class Scene:
         initial: the starting state, "rest" or "post_hop"
         run_options: [run]: accuracy, rtol, progress, live_plot
         output: [output]: folder, csv, png, kymograph
+        gap: [geometry]: the rheometer gap (:class:`~epply_pde.Gap`), or None for
+            one material point (homogeneous flow)
         source: the file it came from (None if built in Python)
         text: the TOML text it was read from (None if built in Python)
     """
@@ -214,6 +216,7 @@ class Scene:
     output: dict
     source: str | None = None
     text: str | None = dataclasses.field(default=None, repr=False, compare=False)
+    gap: object = None
 
     # --------------------------------------------------------------- reading
     @classmethod
@@ -276,6 +279,7 @@ class Scene:
             output=_outputs(data, where, name),
             source=str(source) if source else None,
             text=text,
+            gap=_geometry(data, where),
         )
 
     # ----------------------------------------------------------- model units
@@ -305,6 +309,8 @@ class Scene:
             "steps": [[s.kind, dataclasses.asdict(s)] for s in self.steps],
             "initial": self.initial,
         }
+        if self.gap is not None:
+            key["gap"] = self.gap.to_table()
         blob = json.dumps(key, sort_keys=True, default=repr).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -436,6 +442,19 @@ def _material(data, where):
         stress_scale = _float_param(mat, "stress_scale", mw, dim="stress")
     scaling = Scaling(tau0=tau0, stress_scale=stress_scale, strain_scale=strain_scale)
     return model, scaling
+
+
+def _geometry(data, where):
+    """The rheometer gap from [geometry] (None without it)."""
+    if "geometry" not in data:
+        return None
+    from ..gap import Gap
+
+    table = _section(data, "geometry", where)
+    try:
+        return Gap.from_table(table)
+    except (TypeError, ValueError) as err:
+        fail(f"{where} [geometry]", str(err))
 
 
 def _run_options(data, where) -> dict:
