@@ -359,10 +359,10 @@ def test_gap_scene_refusals(extra, match):
     """Bad [geometry] values get a one-line refusal naming the table."""
     from epply_pde.scenes import SceneError, load_scene
 
-    text = GAP_SCENE.format(extra=extra).replace(
-        "cells = 4\n", "", extra[:5] == "cells"
-    )
-    text = text.replace("radius_ratio = 1.5\n", "", extra.startswith("radius"))
+    text = GAP_SCENE.format(extra=extra)
+    for line in ("cells = 4\n", "radius_ratio = 1.5\n"):
+        if extra.startswith(line.split()[0]):  # the extra line replaces it
+            text = text.replace(line, "")
     with pytest.raises(SceneError, match=match) as err:
         load_scene(text)
     assert "[geometry]" in str(err.value) and "\n" not in str(err.value)
