@@ -146,6 +146,15 @@ def log_time_derivative(times, frames) -> np.ndarray:
     return np.gradient(np.asarray(frames), np.log(times), axis=0)
 
 
+def _distribution(field):
+    """(l, P, dl) of a field of P(l), or of P(y, l) across a gap (the mean over
+    its layers, y the first axis)."""
+    grid = field.grid
+    x = grid.axes_coords[-1]
+    P = field.data if grid.dim == 1 else field.data.mean(axis=0)
+    return x, P, float(grid.discretization[-1])
+
+
 class LivePlotTracker(TrackerBase):
     """Write a live figure to an image file during a run: the stress against log time
     beside the current P(l); its last frame is the final state.
@@ -186,9 +195,8 @@ class LivePlotTracker(TrackerBase):
         # a reference, not a copy: py-pde's controller and protocol runs update
         # the state they hand in place, so at the end it holds the final state
         self._field = field
-        x = field.grid.cell_coords[:, 0]
-        dl = float(field.grid.discretization[0])
-        self._own.append((t, float((x * field.data).sum() * dl)))
+        x, P, dl = _distribution(field)
+        self._own.append((t, float((x * P).sum() * dl)))
         now = _time.monotonic()
         if isinstance(self.interrupt, RealtimeInterrupts) and (
             now - self._last < self.interrupt.duration
@@ -233,8 +241,8 @@ class LivePlotTracker(TrackerBase):
             ax1.semilogx(tt[keep], ss[keep], "-")
         ax1.set_xlabel("time since start")
         ax1.set_ylabel("stress")
-        x = field.grid.cell_coords[:, 0]
-        ax2.plot(x, field.data)
+        x, P, _ = _distribution(field)
+        ax2.plot(x, P)
         ax2.set_xlabel("local strain l")
         ax2.set_ylabel("P(l)")
         ax2.set_title(f"t = {t:.4g}")

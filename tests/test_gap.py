@@ -366,3 +366,65 @@ def test_gap_scene_refusals(extra, match):
     with pytest.raises(SceneError, match=match) as err:
         load_scene(text)
     assert "[geometry]" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_gap_pde_rows_are_the_0d_pde(foam):
+    """GapPDE: each row of a homogeneous planar state evolves as EPPLYPDE at the
+    wall rate (the same right-hand side, to round-off); the compiled and the
+    interpreted paths agree; a Couette cell's rows feel their local rates."""
+    from pde import CartesianGrid, ScalarField
+
+    from epply_pde.gap.pde import GapPDE
+
+    line = ep.make_grid((-3.0, 3.0), 96)
+    x = line.cell_coords[:, 0]
+    p = foam.rest_density(x)
+    p /= p.sum() * line.discretization[0]
+    grid2 = CartesianGrid([[0, 1], list(line.axes_bounds[0])], [3, 96])
+    state = ScalarField(grid2, np.array([p, p, p]))
+    pde = GapPDE(foam, ep.Gap(cells=3), 0.3)
+    one = ep.EPPLYPDE(foam, 0.3).evolution_rate(ScalarField(line, p)).data
+    rate = pde.evolution_rate(state).data
+    np.testing.assert_allclose(rate, np.array([one] * 3), rtol=0, atol=1e-12)
+    compiled = pde.make_evolution_rate(state, "numba")(state.data, 0.0)
+    np.testing.assert_allclose(compiled, rate, rtol=0, atol=1e-12)
+    couette = GapPDE(foam, ep.Gap(cells=3, geometry="couette", radius_ratio=2.0), 0.3)
+    g = couette.local_rates(state)
+    gap = couette.gap
+    assert (gap.rate_weights * g).sum() == pytest.approx(0.3, rel=1e-12)
+    assert g[0] > g[1] > g[2]  # the stress, and so the rate, falls outwards
+
+
+def test_gap_pde_with_a_py_pde_solver_and_trackers(foam, tmp_path):
+    """A py-pde solver integrates GapPDE to the exact gap run's wall stress (to
+    its discretisation error), and py-pde trackers and storage work on gap runs:
+    they are handed P(y, l) on the (y, l) grid."""
+    from pde import CartesianGrid, MemoryStorage, ScalarField
+    from pde.trackers import DataTracker
+
+    from epply_pde.gap.pde import GapPDE
+    from epply_pde.trackers import LivePlotTracker, StressTracker
+
+    gap = ep.Gap(cells=3, geometry="couette", radius_ratio=1.5)
+    storage = MemoryStorage()
+    stress = StressTracker(interrupts=0.5)
+    masses = DataTracker(lambda f, t: f.data.sum(axis=1) * f.grid.discretization[1],
+                         interrupts=0.5)  # fmt: skip
+    proto = Protocol([Shear(0.5, 2.0, record=Record(spacing="linear", points=4))])
+    live = LivePlotTracker(tmp_path / "live.png", interrupts=1.0)
+    res = proto.run(foam, accuracy=FAST, gap=gap,
+                    tracker=[stress, storage.tracker(0.5), masses, live])  # fmt: skip
+    assert live.frames_written >= 2 and (tmp_path / "live.png").exists()
+    assert np.asarray(storage.data).shape[1:] == (3, res.final.P.shape[1])
+    np.testing.assert_allclose(masses.data, 1.0, atol=1e-12)
+    np.testing.assert_allclose(stress.table()["stress"], res["stress"][1::1], 1e-12)
+    grid = CartesianGrid([[0, 1], list(res.grid.axes_bounds[0])],
+                         [3, res.grid.shape[0]])  # fmt: skip
+    start = storage[0]
+    state = ScalarField(grid, start.data)
+    end = GapPDE(foam, gap, 0.5).solve(state, t_range=2.0, dt=2e-3, tracker=None,
+                                       solver="euler", backend="numpy")  # fmt: skip
+    l = grid.axes_coords[1]
+    dl = grid.discretization[1]
+    inner = float((l * end.data[0]).sum() * dl) / gap.stress_weights[0]
+    assert inner == pytest.approx(res["stress"][-1], rel=2e-2)
