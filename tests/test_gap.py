@@ -428,3 +428,30 @@ def test_gap_pde_with_a_py_pde_solver_and_trackers(foam, tmp_path):
     dl = grid.discretization[1]
     inner = float((l * end.data[0]).sum() * dl) / gap.stress_weights[0]
     assert inner == pytest.approx(res["stress"][-1], rel=2e-2)
+
+
+def test_gap_figures_import_without_side_effects(tmp_path):
+    """examples/gap_figures.py (the figures of docs/gap.md) imports quietly."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    examples = Path(__file__).resolve().parent.parent / "examples"
+    code = f"import sys; sys.path.insert(0, {str(examples)!r}); import gap_figures"
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path,
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    assert out.stdout == "" and not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_gap_figures_fast_run(tmp_path):
+    """A fast run of examples/gap_figures.py writes its three PNGs."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "examples"))
+    import gap_figures
+
+    gap_figures.main(tmp_path, fast=True)
+    for name in ("couette_plug", "transient_band", "cooperativity"):
+        assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
