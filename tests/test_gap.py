@@ -455,3 +455,22 @@ def test_gap_figures_fast_run(tmp_path):
     gap_figures.main(tmp_path, fast=True)
     for name in ("couette_plug", "transient_band", "cooperativity"):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_gap_creep_continues_steady_flow_exactly(foam):
+    """A creep far above the yield stress: once the whole profile flows steadily
+    the hold is continued exactly, as for one material point (a homogeneous gap
+    stops where one point does, with the same rows to 1e-8), and a Couette cell's
+    continued strains agree with time-stepping throughout to 1e-5."""
+    hold = Protocol([Hold(1.2, 2000.0, record=Record(points=5))])
+    full = Protocol([Hold(1.2, 2000.0, record=Record(points=5), steady_tol=None)])
+    one = hold.run(foam, accuracy=FAST)
+    gap = hold.run(foam, accuracy=FAST, gap=ep.Gap(cells=3))
+    assert gap.steps[0].steady_from == one.steps[0].steady_from is not None
+    np.testing.assert_allclose(gap["strain"], one["strain"], rtol=1e-8, atol=1e-12)
+    couette = ep.Gap(cells=4, geometry="couette", radius_ratio=1.3)
+    cont, stepped = (p.run(foam, accuracy=FAST, gap=couette) for p in (hold, full))
+    assert cont.steps[0].steady_from is not None
+    np.testing.assert_allclose(
+        cont.profiles["strain"][-1], stepped.profiles["strain"][-1], rtol=1e-5
+    )

@@ -359,9 +359,57 @@ class GapRun(Run):
             prev = now
 
     def hold_stress(self, stress, duration, record, steady_tol=None) -> None:
-        """Hold the inner wall stress for `duration` (time-stepped throughout)."""
-        self._evolve_at(HoldStress(stress), duration,
-                        self.lat.t + record.offsets(duration))  # fmt: skip
+        """Hold the inner wall stress for `duration`; with `steady_tol`, stop
+        time-stepping once the whole profile flows steadily and continue exactly.
+
+        As :meth:`Run.hold_stress`: chunks at least as long as the time held and a
+        unit strain at the wall's rate, only for holds whose steady flow strains
+        far (:meth:`Run._flows_far`, of the material at the inner wall's stress);
+        steady means every local rate and yield rate changed by less than
+        `steady_tol` (relative to the largest) over a chunk."""
+        drive = HoldStress(stress)
+        t0 = self.lat.t
+        t_end = t0 + duration
+        times = t0 + record.offsets(duration)
+        if (
+            not steady_tol
+            or self.kymograph is not None
+            or not self._flows_far(stress, duration)
+        ):
+            self._evolve_at(drive, duration, times)
+            return
+        n, prev, t = self.gap.cells, None, t0
+        while t < t_end:
+            rate = self._row(drive)[0]["shear_rate"]
+            chunk = max(t - t0, self.model.l_y / abs(rate) if rate else math.inf)
+            stop = t_end if chunk >= t_end - t else t + chunk
+            inside = times[(times > t) & (times < stop)]
+            wanted = times[(times >= t if t == t0 else times > t) & (times <= stop)]
+            self._evolve_at(drive, stop - t, np.concatenate([[t], inside, [stop]]),
+                            keep=wanted)  # fmt: skip
+            t = self.lat.t
+            s = state(self.model, self.gap, drive, self.lat)
+            now = np.concatenate([[0.0], s["shear_rate"], s["yield_rate"]])
+            if prev is not None and t < t_end and _settled(now, prev, n, steady_tol):
+                self._continue_steady_flow(s["shear_rate"], t_end, times[times > t])
+                return
+            prev = now
+
+    def _continue_steady_flow(self, rates, t_end, times) -> None:
+        """Steady flow at the local `rates` from now to `t_end`: rows at `times`."""
+        lat = self.lat
+        t1, strain1 = lat.t, lat.strain.copy()
+        drive = HoldStress(self.observables()["stress"])
+        rows = []
+        for t in times:
+            lat.t, lat.strain[:] = float(t), strain1 + rates * (t - t1)
+            rows.append(self._row(drive))
+        self._add_rows(rows)
+        lat.t = t_end
+        lat.strain[:] = strain1 + rates * (t_end - t1)
+        self.steady_from.append((self._index, float(t1)))
+        _logger.info("step %d: steady flow from t = %.6g; continued exactly",
+                     self._index, t1)  # fmt: skip
 
     # -------------------------------------------------------------- time stepping
     def _evolve_at(self, drive, duration: float, times, keep=None) -> None:
@@ -386,6 +434,10 @@ class GapRun(Run):
             for (row, profile), s in zip(rows, exact, strict=True):
                 row["stress"] = float(s)
                 profile["stress"][:] = s
+        if keep is not None:
+            keep = np.asarray(keep, float)
+            scale = 1e-12 * max(1.0, abs(t0 + duration))
+            rows = [r for r in rows if np.any(np.abs(keep - r[0]["time"]) <= scale)]
         self._add_rows(rows)
 
     def _solve(self, drive, t0, duration, times):
