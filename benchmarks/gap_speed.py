@@ -7,11 +7,12 @@ rate 0.1 to a strain of 5, recorded at 100 points. The material point is
 (an inhomogeneous flow: the layers shear at their own rates), and a homogeneous
 planar gap of 64 layers beside it. Each is timed after a warm-up (compiled
 kernels loaded) and its error measured against its own converged reference
-(the same run at rtol = 1e-10): the largest wall-stress difference over the
+(the same run at rtol = --reference): the largest wall-stress difference over the
 recorded points. The runs alternate, `--repeat` times; read the ratio of the
 medians (the machine is shared).
 
-Run ``python benchmarks/gap_speed.py [--repeat 3] [--accuracy fast default]``.
+Run ``python benchmarks/gap_speed.py [--repeat 3] [--accuracy fast default]
+[--reference 1e-9]``.
 """
 
 from __future__ import annotations
@@ -47,12 +48,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--accuracy", nargs="+", default=["fast", "default"])
+    ap.add_argument("--reference", type=float, default=1e-9, help="its rtol")
     args = ap.parse_args()
     for name in GAPS:  # warm-up: every kernel compiled or loaded
         run(name, "fast")
     for level in args.accuracy:
         acc = ep.LEVELS[level]
-        ref = {n: run(n, acc.replace(rtol=1e-10))[1]["stress"] for n in GAPS}
+        ref = {n: run(n, acc.replace(rtol=args.reference))[1]["stress"] for n in GAPS}
         times = {n: [] for n in GAPS}
         errors, steps = {}, {}
         for _ in range(args.repeat):

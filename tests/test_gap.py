@@ -466,7 +466,8 @@ def test_gap_creep_continues_steady_flow_exactly(foam):
     full = Protocol([Hold(1.2, 2000.0, record=Record(points=5), steady_tol=None)])
     one = hold.run(foam, accuracy=FAST)
     gap = hold.run(foam, accuracy=FAST, gap=ep.Gap(cells=3))
-    assert gap.steps[0].steady_from == one.steps[0].steady_from is not None
+    assert one.steps[0].steady_from is not None
+    assert gap.steps[0].steady_from == pytest.approx(one.steps[0].steady_from, 1e-12)
     np.testing.assert_allclose(gap["strain"], one["strain"], rtol=1e-8, atol=1e-12)
     couette = ep.Gap(cells=4, geometry="couette", radius_ratio=1.3)
     cont, stepped = (p.run(foam, accuracy=FAST, gap=couette) for p in (hold, full))

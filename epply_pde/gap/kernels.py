@@ -44,8 +44,8 @@ from ..engine.kernels import (
     simpson_decays,
     step_factor,
 )
-from ..engine.loops import EDGE_CELLS, EDGE_MASS, _nodes
-from ..wells.builtin import kernel_integral
+from ..engine.loops import EDGE_CELLS, EDGE_MASS, _nodes, _post_hop_recurrence
+from ..wells.builtin import kernel_integral, kernel_rate
 from .cooperativity import activity_factors
 from .geometry import local_rates
 
@@ -61,10 +61,23 @@ def wall_rate(dkind, dp, t):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def _layer_nodes(wkind, wp, ly, l0, x0, shift, dl, r, q):  # pragma: no cover
+    """Rates and normalised P0 at one layer's nodes x0 + shift + i dl: P0 by the
+    engine's Gaussian recurrence (relative error < 1e-13, a fifth of the cost of
+    an exp per node), the split delta for l0 = 0."""
+    if l0 == 0.0:
+        _nodes(wkind, wp, ly, l0, x0, shift, dl, r, q, False)
+        return
+    for i in range(r.shape[0]):
+        r[i] = kernel_rate(wkind, wp, ly, x0 + shift + i * dl)
+    _post_hop_recurrence(l0, x0 + shift, dl, q)
+
+
+@nb.njit(cache=True)
 def _start(P, x0, dl, wkind, wp, ly, l0, r0, q0, ybare, hold, Y0):  # pragma: no cover
     """Each layer's rates and P0 at its nodes, bare yield rate and holding rate."""
     for j in range(P.shape[0]):
-        _nodes(wkind, wp, ly, l0, x0[j], 0.0, dl, r0[j], q0[j], False)
+        _layer_nodes(wkind, wp, ly, l0, x0[j], 0.0, dl, r0[j], q0[j])
         Y0[j], hold[j] = control_law(P[j], r0[j], q0[j], x0[j], dl)
         ybare[j] = Y0[j]
 
@@ -92,6 +105,19 @@ def _decays(hh, x0, dl, dh, d1, r0, rh, r1, straight, scale, wkind, wp, ly, lamh
             lam1[i] = scale * hh * kernel_integral(wkind, wp, ly, x, x + d1) / d1
     else:
         simpson_decays(hh, r0, rh, r1, lamh, lam1)
+
+
+@nb.njit(cache=True)
+def _path_weight(hh, d1, P, r0, r1, q0, q1, Y0, dl, scale):  # pragma: no cover
+    """The L1 change of a step's decay and rebirth per unit change of the path's
+    end: 0.5 h (sum |r1 - r0| P + Y0 sum |q1 - q0|) dl / |d1| (the rates' change
+    along the path, linearised); 1/scale for a path that does not move."""
+    if d1 == 0.0:
+        return 1.0 / scale
+    s = 0.0
+    for i in range(P.shape[0]):
+        s += abs(r1[i] - r0[i]) * P[i] + Y0 * abs(q1[i] - q0[i])
+    return 0.5 * hh * s * dl / abs(d1)
 
 
 @nb.njit(cache=True)
@@ -197,7 +223,7 @@ def gap_loop(
     ybare, hold, Y0 = np.empty(N), np.empty(N), np.empty(N)
     g0, g1, hold1, ybare1 = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
     lam0, lamp1, lamq1 = np.ones(N), np.ones(N), np.ones(N)
-    dh, d1, e0 = np.empty(N), np.empty(N), np.empty(N)
+    dh, d1, e0, pe = np.empty(N), np.empty(N), np.empty(N), np.empty(N)
     straight = np.zeros(N, dtype=np.bool_)
     stress = dkind == KIND_STRESS
     scale = l0 if l0 > 0.0 else ly  # the length a path's error is judged by
@@ -238,8 +264,8 @@ def gap_loop(
             neg = False
             for j in range(N):
                 lh = 0.5 * (lam0[j] + lamp1[j])
-                _nodes(wkind, wp, ly, l0, x0[j], dh[j], dl, rh, qh, False)
-                _nodes(wkind, wp, ly, l0, x0[j], d1[j], dl, r1, q1, False)
+                _layer_nodes(wkind, wp, ly, l0, x0[j], dh[j], dl, rh, qh)
+                _layer_nodes(wkind, wp, ly, l0, x0[j], d1[j], dl, r1, q1)
                 for i in range(n):
                     rh[i] *= lh
                     r1[i] *= lamp1[j]
@@ -252,6 +278,8 @@ def gap_loop(
                 err = max(err, e)
                 neg = neg or negative(out[j])
                 y1, hb = control_law(out[j], r1, q1, x0[j] + d1[j], dl)
+                pe[j] = _path_weight(hh, d1[j], P[j], r0[j], r1, q0[j], q1, Y0[j],
+                                     dl, scale)  # fmt: skip
                 ybare1[j] = y1 / lamp1[j]
                 hold1[j] = hb / lamp1[j]
             if coop:  # the factors the new states imply, against the predicted
@@ -272,7 +300,10 @@ def gap_loop(
                 ndh, nd1 = corrected_path(hh, e0[j], e1)
                 ndh += c[j] * drive_h
                 nd1 += c[j] * drive_1
-                err = max(err, abs(nd1 - d1[j]) / scale)
+                # the path's error: in units of l0 under an imposed stress (as the
+                # engine's hold), else by what it changes of the yielded mass
+                weight = 1.0 / scale if stress else pe[j]
+                err = max(err, abs(nd1 - d1[j]) * weight)
                 dh[j], d1[j] = ndh, nd1
                 straight[j] = False
         if err > tol or neg:

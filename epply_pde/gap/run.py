@@ -324,11 +324,14 @@ class GapRun(Run):
             self.shear_until_steady(rate, self.accuracy.rtol)
             return
         lat = self.lat
+        done: dict[float, np.ndarray] = {}  # layers on the same nodes share it
         for j in range(gap.cells):
-            layer = lat.layer(j)
-            lo = layer.x0 - 0.5 * lat.dl
-            grid = CartesianGrid([[lo, lo + self.n * lat.dl]], [self.n])
-            lat.P[j] = steady_state(self.model, rate, grid).field.data
+            x0 = float(lat.x0[j])
+            if x0 not in done:
+                lo = x0 - 0.5 * lat.dl
+                grid = CartesianGrid([[lo, lo + self.n * lat.dl]], [self.n])
+                done[x0] = steady_state(self.model, rate, grid).field.data
+            lat.P[j] = done[x0]
         lat.check_edges()
         self._drive = ShearRate(rate)
         self.record_now()
