@@ -7,8 +7,9 @@
    rate of 0.01: the stress against the 1/r^2 profile and the yield stress, and
    the local rates against the flow curve's (the inverse of ``flow_curve`` at the
    local stress), with the plug's edge at sigma(r) = sigma_y.
-2. ``transient_band.png``: a seeded start-up (perturbation 1e-3) of a brittle
-   material (eps = 0, l0 = 0.3): a kymograph of the local rate's departure from
+2. ``transient_band.png``: a seeded start-up (perturbation 1e-3, cooperativity
+   0.05, which damps the short modes) of a brittle material (eps = 0, l0 = 0.3):
+   a kymograph of the local rate's departure from
    the wall's, and the growth of its first mode against the tangent-linear
    theory (:mod:`epply_pde.gap.stability`), beside the stress.
 3. ``cooperativity.png``: steady planar flow of the young foam beside a wall
@@ -84,8 +85,8 @@ def transient_band(fast: bool = False):
     from epply_pde.gap.stability import mode_wavenumber, tangent_linear
 
     model = ep.EPPLY.from_params("power_law", nu=2, eps=0.0, l0=0.3)
-    rate, cells = 0.05, (8 if fast else 32)
-    gap = ep.Gap(cells=cells, perturbation=1e-3, seed=3)
+    rate, cells, xi = 0.05, (8 if fast else 32), 0.05
+    gap = ep.Gap(cells=cells, perturbation=1e-3, seed=3, cooperativity=xi)
     acc = "fast" if fast else "default"
     res = StartUp(rate, 8.0, initial="post_hop", points=160).run(
         model, accuracy=acc, gap=gap
@@ -93,7 +94,8 @@ def transient_band(fast: bool = False):
     t, first = np.unique(res["time"], return_index=True)
     amp = dct_amplitudes(res.profiles["shear_rate"][first])[:, 1]
     amp /= dct_amplitudes(perturbation_factors(gap) - 1.0)[1]
-    tl = tangent_linear(model, rate, t, wavenumber=mode_wavenumber(1, cells))
+    k = mode_wavenumber(1, cells)
+    tl = tangent_linear(model, rate, t, wavenumber=k, cooperativity=xi)
     return res, t, first, amp, tl, rate
 
 
@@ -116,6 +118,7 @@ def plot_transient_band(path, fast=False):
                  label="tangent-linear theory")  # fmt: skip
     ax2.set_xlabel("wall strain")
     ax2.set_ylabel(r"$|\delta\dot\gamma_1|$ per unit perturbation")
+    ax2.set_ylim(1e-4 * np.abs(amp).max(), 3 * np.abs(amp).max())
     twin = ax2.twinx()
     twin.plot(t * rate, res["stress"][first], "k-", lw=0.8)
     twin.set_ylabel("wall stress", fontsize=8)
