@@ -230,6 +230,11 @@ def test_cooperativity_decay_length(foam):
     ell = measured_decay_length(fluidity, 1.0 / cells)[:8]  # where it departs
     assert np.all(np.abs(ell / xi - 1) < 0.02)
     np.testing.assert_allclose(ell, decay_length(xi, cells), rtol=3e-3)
+    # "until steady" is the whole profile's: ten more strain units move no layer
+    more = Protocol([Shear(0.1, 100.0)]).run(foam, initial=res, accuracy=FAST, gap=gap)
+    rates = res.profiles["shear_rate"][-1]
+    drift = np.abs(more.profiles["shear_rate"][-1] - rates).max()
+    assert drift < 1e-3 * rates.max()
     # no flux at both walls: the cooperative gap stays homogeneous
     plain = ep.Gap(cells=4, cooperativity=xi)
     res = Protocol([Shear(0.1, 20.0)]).run(foam, accuracy=FAST, gap=plain)
