@@ -361,6 +361,12 @@ class GapRun(Run):
                 raise RuntimeError(msg)
             prev = now
 
+    def shear_for(self, rate, duration, record, steady_tol=None) -> None:
+        """Shear at `rate` for `duration`, time-stepped in full (a gap's steady
+        profile is continued exactly only under a held stress, :meth:`hold_stress`;
+        `steady_tol` is accepted for the step's interface)."""
+        self.evolve(ShearRate(rate), duration, record)
+
     def hold_stress(self, stress, duration, record, steady_tol=None) -> None:
         """Hold the inner wall stress for `duration`; with `steady_tol`, stop
         time-stepping once the whole profile flows steadily and continue exactly.
