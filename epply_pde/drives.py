@@ -2,8 +2,9 @@
 stress.
 
 Rate-controlled drives are explicit: the shear rate is a known function of time and
-so is the strain it accumulates. The stress-controlled drive is implicit: the rate
-follows from holding the stress (see :func:`hold_rate`).
+so is the strain it accumulates. The stress-controlled drives (a hold, a ramp, an
+oscillation of the stress) are implicit: the rate follows from making the stress
+follow its target (see :func:`control_law` and :func:`stress_target`).
 """
 
 from __future__ import annotations
@@ -99,33 +100,120 @@ class Oscillation:
         return 2.0 * self.amplitude * math.cos(mid) * math.sin(0.5 * w * (t1 - t0))
 
 
-@dataclasses.dataclass(frozen=True)
-class HoldStress:
-    """Hold the stress at `stress`: creep, and at 0 the paper's *training*."""
-
-    stress: float = 0.0
+class _StressDrive:
+    """What the stress-controlled drives share: a target stress
+    :math:`\\sigma_T(t) = c_0 + c_1 t + a\\sin(\\omega t + \\phi)` in absolute time,
+    carried as ``params = [c0, c1, a, omega, phi]`` (see :func:`stress_target`)."""
 
     kind = KIND_STRESS
     stress_controlled = True
     linear = False
+
+    def target(self, t: float) -> tuple[float, float]:
+        """The target stress at `t` and its rate of change (model units)."""
+        s, ds = stress_target(self.params, float(t))
+        return float(s), float(ds)
+
+
+@dataclasses.dataclass(frozen=True)
+class HoldStress(_StressDrive):
+    """Hold the stress at `stress`: creep, and at 0 the paper's *training*."""
+
+    stress: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "stress", finite("stress", self.stress))
 
     @property
     def params(self) -> np.ndarray:
-        return np.array([self.stress, 0.0, 0.0])
+        return np.array([self.stress, 0.0, 0.0, 0.0, 0.0])
 
 
-def as_drive(drive) -> ShearRate | Oscillation | HoldStress:
+@dataclasses.dataclass(frozen=True)
+class StressRamp(_StressDrive):
+    """A stress rising linearly in time, :math:`\\sigma(t) = \\sigma_0 +
+    \\dot\\sigma\\,(t - t_0)` (a stress sweep; either sign).
+
+    Args:
+        rate: :math:`\\dot\\sigma`, the stress per model time
+        stress0: the stress at `t0`
+        t0: the time origin of the ramp
+    """
+
+    rate: float
+    stress0: float = 0.0
+    t0: float = 0.0
+
+    def __post_init__(self):
+        for name in ("rate", "stress0", "t0"):
+            object.__setattr__(self, name, finite(name, getattr(self, name)))
+
+    @property
+    def params(self) -> np.ndarray:
+        c0 = self.stress0 - self.rate * self.t0
+        return np.array([c0, self.rate, 0.0, 0.0, 0.0])
+
+
+@dataclasses.dataclass(frozen=True)
+class StressOscillation(_StressDrive):
+    """A stress-controlled oscillation :math:`\\sigma(t) = \\sigma_m +
+    \\sigma_0\\sin(\\omega(t - t_0) + \\phi)` (stress-controlled SAOS/LAOS).
+
+    Args:
+        amplitude: the stress amplitude :math:`\\sigma_0 \\ge 0`
+        omega: the angular frequency :math:`\\omega > 0` (per model time)
+        phase: the phase :math:`\\phi` in radians
+        t0: the time origin of the oscillation
+        mean: the mean stress :math:`\\sigma_m`
+    """
+
+    amplitude: float
+    omega: float
+    phase: float = 0.0
+    t0: float = 0.0
+    mean: float = 0.0
+
+    def __post_init__(self):
+        a = check_parameter("amplitude", self.amplitude)
+        object.__setattr__(self, "amplitude", a)
+        w = check_parameter("omega", self.omega, strict=True)
+        object.__setattr__(self, "omega", w)
+        for name in ("phase", "t0", "mean"):
+            object.__setattr__(self, name, finite(name, getattr(self, name)))
+
+    @property
+    def params(self) -> np.ndarray:
+        ph = self.phase - self.omega * self.t0
+        return np.array([self.mean, 0.0, self.amplitude, self.omega, ph])
+
+
+STRESS_DRIVES = (HoldStress, StressRamp, StressOscillation)
+
+
+@nb.njit(cache=True)
+def stress_target(dp, t):  # pragma: no cover - compiled
+    """The target stress of a stress drive's `dp` (``[c0, c1, a, omega, phi]``) at
+    time `t`, and its rate: :math:`c_0 + c_1 t + a\\sin(\\omega t + \\phi)`. The one
+    implementation: the py-pde right-hand side, the engine and the drives call it."""
+    if dp.shape[0] < 5:
+        return dp[0], 0.0
+    arg = dp[3] * t + dp[4]
+    return (
+        dp[0] + dp[1] * t + dp[2] * math.sin(arg),
+        dp[1] + dp[2] * dp[3] * math.cos(arg),
+    )
+
+
+def as_drive(drive):
     """Return `drive` as a drive object; a number is a constant shear rate."""
-    if isinstance(drive, ShearRate | Oscillation | HoldStress):
+    if isinstance(drive, ShearRate | Oscillation | _StressDrive):
         return drive
     if isinstance(drive, int | float | np.floating | np.integer):
         return ShearRate(float(drive))
     msg = (
         f"drive {drive!r} is not understood; give a shear rate (number), "
-        "ShearRate(...), Oscillation(...) or HoldStress(...)"
+        "ShearRate(...), Oscillation(...), HoldStress(...), StressRamp(...) or "
+        "StressOscillation(...)"
     )
     raise TypeError(msg)
 

@@ -22,7 +22,13 @@ import math
 import numba as nb
 import numpy as np
 
-from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS, control_law
+from ..drives import (
+    KIND_OSCILLATION,
+    KIND_RATE,
+    KIND_STRESS,
+    control_law,
+    stress_target,
+)
 from ..wells.builtin import (
     KERNEL_POWER_LAW,
     KERNEL_TOP_HAT,
@@ -201,7 +207,6 @@ def moving_loop(
     q1 = np.empty(n)
     lamh = np.empty(n)
     lam1 = np.empty(n)
-    target = dp[0] / G
     steps = 0
     rejected = 0
     width = min(EDGE_CELLS, max(1, n // 4))
@@ -227,11 +232,15 @@ def moving_loop(
         else:
             _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
         Y0, rate0 = control_law(P, r0, q0, x0, dl)
+        if dkind == KIND_STRESS:  # a moving target adds its elastic rate
+            rate0 += stress_target(dp, t)[1] / G
         if fitted:
             kappa = fitted_decay(P, r0, q0, dl)
         hh = min(h, h_max, t_end - t)
         if dkind == KIND_OSCILLATION:
             hh = min(hh, 2.0 * math.pi / (16.0 * dp[1]))
+        elif dkind == KIND_STRESS and dp.shape[0] > 4 and dp[3] > 0.0:
+            hh = min(hh, 2.0 * math.pi / (16.0 * dp[3]))
         last = t + hh >= t_end
         if last:
             hh = t_end - t
@@ -278,6 +287,7 @@ def moving_loop(
                 break
             # correct the path with the end rate the collocation solution implies
             _, g1 = control_law(out, r1, q1, x0 + d1, dl)
+            g1 += stress_target(dp, t + hh)[1] / G
             new_dh, new_d1 = corrected_path(hh, rate0, g1)
             err = max(err, abs(new_d1 - d1) / scale)
             dh, d1 = new_dh, new_d1
@@ -305,7 +315,7 @@ def moving_loop(
             for i in range(n):
                 mass += P[i]
                 first += (x0 + i * dl) * P[i]
-            delta = target - first / mass
+            delta = stress_target(dp, t)[0] / G - first / mass
             x0 += delta
             strain += delta
             x0 = relabel(P, x0, anchor, dl)

@@ -7,7 +7,13 @@ import math
 
 import numpy as np
 
-from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS, control_law
+from ..drives import (
+    KIND_OSCILLATION,
+    KIND_RATE,
+    KIND_STRESS,
+    control_law,
+    stress_target,
+)
 from ..model import EPPLY
 from .kernels import (
     collocation_step,
@@ -76,7 +82,10 @@ def observables(model: EPPLY, drive, lat: Lattice) -> dict[str, float]:
     x, P, dl = lat.x, lat.P, lat.dl
     r, q = node_arrays(model, x, dl)
     Y, held = control_law(P, r, q, lat.x0, dl)
-    rate = held if drive.kind == KIND_STRESS else drive.shear_rate(lat.t)
+    if drive.kind == KIND_STRESS:  # holding, plus the elastic rate of the target
+        rate = held + stress_target(drive.params, lat.t)[1] / model.modulus
+    else:
+        rate = drive.shear_rate(lat.t)
     return {
         "time": lat.t,
         "strain": lat.strain,
@@ -228,7 +237,7 @@ class Engine:
         lamh, lam1 = np.empty(n), np.empty(n)
         h_prev = self._h_prev
         rate_prev = self._rate_prev if self._rate_prev is not None else 0.0
-        target = d.params[0] / model.modulus if d.kind == KIND_STRESS else 0.0
+        G = model.modulus
         jumps = self._jumps(dl)
         crossing = d.kind == KIND_RATE and jumps.size and d.rate != 0.0
         side = 1e-10 * dl * math.copysign(1.0, d.rate) if crossing else 0.0
@@ -240,11 +249,15 @@ class Engine:
             x = lat.x
             r0, q0 = node_arrays(model, x + side, dl)
             Y0, rate0 = control_law(lat.P, r0, q0, lat.x0, dl)
+            if d.kind == KIND_STRESS:  # a moving target adds its elastic rate
+                rate0 += stress_target(d.params, lat.t)[1] / G
             if fitted:
                 kappa = fitted_decay(lat.P, r0, q0, dl)
             h = min(self.h, ctl.h_max, t_end - lat.t)
             if d.kind == KIND_OSCILLATION:
                 h = min(h, 2 * math.pi / (16 * d.omega))
+            elif d.kind == KIND_STRESS and len(d.params) > 4 and d.params[3] > 0:
+                h = min(h, 2 * math.pi / (16 * d.params[3]))
             last = lat.t + h >= t_end
             if last:
                 h = t_end - lat.t
@@ -277,6 +290,7 @@ class Engine:
                     break
                 # correct the path with the end rate the collocation solution implies
                 g1 = control_law(out, r1, q1, lat.x0 + d1, dl)[1]
+                g1 += stress_target(d.params, lat.t + h)[1] / G
                 new_dh, new_d1 = corrected_path(h, rate0, g1)
                 err = max(err, abs(new_d1 - d1) / scale)
                 dh, d1 = new_dh, new_d1
@@ -298,6 +312,7 @@ class Engine:
             lat.t = t_end if last else lat.t + h
             lat.shift(d1)
             if d.kind == KIND_STRESS:
+                target = stress_target(d.params, lat.t)[0] / G
                 delta = target - (lat.x * lat.P).sum() / lat.P.sum()
                 lat.shift(delta)  # exact elastic correction of the drift
             rate_prev, h_prev = rate0, h
