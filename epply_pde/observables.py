@@ -1,4 +1,5 @@
-"""Observables as plain functions of a state (a py-pde ScalarField of P on l).
+"""Observables as plain functions of a state (a py-pde ScalarField of P on l, or
+``FieldCollection([P, strain])``, the state under a stress drive).
 
 Each sum is the midpoint rule on the grid cells, consistent with the discretisation
 (mass is conserved exactly in these sums).
@@ -7,16 +8,45 @@ Each sum is the midpoint rule on the grid cells, consistent with the discretisat
 from __future__ import annotations
 
 import numpy as np
-from pde import ScalarField
+from pde import FieldCollection, ScalarField
 
 from .drives import hold_rate
+from .engine.kernels import edge_masses
 from .engine.lattice import cells
+from .engine.loops import EDGE_CELLS
 from .model import EPPLY
 
 
-def _coords(state: ScalarField):
-    x, dl = cells(state.grid)
-    return x, dl, state.data
+def distribution(state) -> ScalarField:
+    """P: the state itself, or the first member of ``FieldCollection([P, strain])``
+    (the state of :class:`~epply_pde.EPPLYPDE` under a stress drive)."""
+    if isinstance(state, FieldCollection):
+        return state[0]
+    return state
+
+
+def strain(state: FieldCollection) -> float:
+    """The strain carried by ``FieldCollection([P, strain])`` (a uniform field)."""
+    if not isinstance(state, FieldCollection) or len(state) < 2:
+        msg = "only FieldCollection([P, strain]) carries the strain"
+        raise TypeError(msg)
+    return float(np.mean(state[1].data))
+
+
+def _coords(state):
+    P = distribution(state)
+    x, dl = cells(P.grid)
+    return x, dl, P.data
+
+
+def edge_weights(state) -> tuple[float, float]:
+    """The weight of P in the outer cells at each end of the grid, (lower, upper):
+    the cells the engine watches (``EDGE_CELLS``, at most a quarter of the grid),
+    where a distribution that outgrows its grid shows first."""
+    _, dl, P = _coords(state)
+    width = min(EDGE_CELLS, max(1, P.shape[0] // 4))
+    lower, upper = edge_masses(np.ascontiguousarray(P, dtype=float), width, dl)
+    return float(lower), float(upper)
 
 
 def mass(state: ScalarField) -> float:

@@ -8,6 +8,8 @@ During a sheared run the material lattice is offset from the grid by a fraction 
 cell; the state shown to trackers is then linearly interpolated onto the grid, which
 preserves P >= 0, the mass and the stress exactly. The solver itself always continues
 from its exact internal state, available as :meth:`EPPLYSolver.lattice` after a run.
+Under a stress drive the state is ``FieldCollection([P, strain])`` (see
+:meth:`epply_pde.EPPLYPDE.prepared`): the solver writes the strain into it.
 """
 
 from __future__ import annotations
@@ -15,8 +17,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pde import FieldCollection
 from pde.solvers.base import SolverBase
 
+from . import observables as obs
 from .engine import Controls, Engine, Lattice, lattice_from_field
 
 TIME_RESOLUTION = 2e-9  # relative; see the note in the stepper
@@ -53,17 +57,19 @@ class EPPLYSolver(SolverBase):
 
     def make_stepper(self, state, dt=None):
         pde = self.pde
+        P = obs.distribution(state)
+        carried = isinstance(state, FieldCollection)  # [P, strain]
+        strain = obs.strain(state) if carried else 0.0
         if self._start is not None:
             lat = self._start.copy()
         else:
-            lat = lattice_from_field(state)
+            lat = lattice_from_field(P, strain=strain)
         self._lattice = lat
         engine = Engine(pde.model, pde.drive, self.controls)
         if dt is not None:
             engine.h = float(dt)
         self.engine = engine
         self.info["steps"] = 0
-        self.info["post_step_data"] = np.array([lat.strain, lat.t, 0.0])
         # the state at the start (trackers read it at t_start, before any step)
         self.info["observables"] = engine.observables(lat)
         reported = {"data": None, "first": True}
@@ -71,27 +77,27 @@ class EPPLYSolver(SolverBase):
         def stepper(field, t_start, t_end):
             if reported["first"]:
                 lat.t = t_start
+                self.info["observables"] = engine.observables(lat)
                 reported["first"] = False
             elif reported["data"] is not None and not np.array_equal(
                 field.data, reported["data"]
             ):
                 # the state was changed outside the solver: continue from it
-                fresh = lattice_from_field(field, strain=lat.strain, t=t_start)
-                lat.P, lat.x0, lat.t = fresh.P, fresh.x0, t_start
+                s = obs.strain(field) if carried else lat.strain
+                fresh = lattice_from_field(obs.distribution(field), strain=s, t=t_start)
+                lat.P, lat.x0, lat.t, lat.strain = fresh.P, fresh.x0, t_start, s
             engine.advance(lat, t_end)
-            field.data[:] = lat.on_grid()
+            obs.distribution(field).data[:] = lat.on_grid()
+            if carried:
+                field[1].data[:] = lat.strain
             reported["data"] = field.data.copy()
-            obs = engine.observables(lat)
             # py-pde's controller compares interrupt times with 1e-6 * info["dt"]
             # (1e-12 without it), below the float resolution at large times, so an
             # interrupt at t_end = 1e5 would be missed: publish a relative resolution
             self.info["dt"] = TIME_RESOLUTION * max(abs(t_end), 1e-300)
             self.info["steps"] = engine.steps
             self.info["rejected"] = engine.rejected
-            self.info["observables"] = obs
-            self.info["post_step_data"] = np.array(
-                [obs["strain"], obs["time"], obs["shear_rate"]]
-            )
+            self.info["observables"] = engine.observables(lat)
             return t_end
 
         return stepper

@@ -4,8 +4,8 @@ All are ordinary :class:`pde.trackers.base.TrackerBase` subclasses, usable in an
 ``EPPLYPDE.solve(..., tracker=[...])`` and in any protocol run
 (``Protocol.run(..., tracker=[...])``), beside py-pde's own. With the ``"epply"``
 solver and in protocol runs the observables come from the exact internal state;
-with py-pde's own solvers they are computed from the field (and the strain from
-the PDE's post-step hook).
+with py-pde's own solvers they are computed from the field (and the strain, under a
+stress drive, from the state ``FieldCollection([P, strain])``).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import math
 import time as _time
 
 import numpy as np
+from pde import FieldCollection
 from pde.storage import FileStorage, MemoryStorage
 from pde.storage.base import StorageTracker
 from pde.trackers.base import TrackerBase
@@ -68,12 +69,14 @@ class StressTracker(TrackerBase):
         self._info = (info or {}).get("solver", {})
         return super().initialize(field, info)
 
-    def _strain(self, t: float) -> float:
-        data = self._info.get("post_step_data")
+    def _strain(self, field, t: float) -> float:
+        if isinstance(field, FieldCollection):  # the state carries it
+            return obs.strain(field)
         drive = self.pde.drive
-        if not drive.stress_controlled:
-            return drive.strain(self.pde.t_start, t)
-        return float(data[0]) if data is not None else 0.0
+        if drive.stress_controlled:
+            msg = "under a stress drive the state is FieldCollection([P, strain])"
+            raise TypeError(msg)
+        return drive.strain(self.pde.t_start, t)
 
     def handle(self, field, t: float) -> None:
         exact = self._info.get("observables")
@@ -87,7 +90,7 @@ class StressTracker(TrackerBase):
         self.rows.append(
             {
                 "time": float(t),
-                "strain": self._strain(t),
+                "strain": self._strain(field, t),
                 "stress": obs.stress(field, model),
                 "shear_rate": float(self.pde.shear_rate(field, t)),
                 "yield_rate": obs.yield_rate(field, model),
@@ -98,6 +101,30 @@ class StressTracker(TrackerBase):
     def table(self) -> dict[str, np.ndarray]:
         """The records as named columns."""
         return {c: np.array([r[c] for r in self.rows]) for c in COLUMNS}
+
+
+class EdgeTracker(TrackerBase):
+    """Measure the weight of P in the outer cells of the grid
+    (:func:`~epply_pde.observables.edge_weights`): where a distribution that
+    outgrows the grid shows, piled up against the zero-flux edges of the
+    finite-volume form. ``EPPLYPDE.solve`` adds one to every run under a py-pde
+    solver and warns when the weight exceeds the accuracy asked for.
+
+    Attributes:
+        lower, upper (float): the largest weight seen at each end
+        history (list[tuple[float, float, float]]): (t, lower, upper) per call
+    """
+
+    def __init__(self, interrupts=1):
+        super().__init__(interrupts=interrupts)
+        self.lower = 0.0
+        self.upper = 0.0
+        self.history: list[tuple[float, float, float]] = []
+
+    def handle(self, field, t: float) -> None:
+        lower, upper = obs.edge_weights(field)
+        self.lower, self.upper = max(self.lower, lower), max(self.upper, upper)
+        self.history.append((float(t), lower, upper))
 
 
 class StreamingFileStorage(FileStorage):
@@ -186,9 +213,10 @@ class LivePlotTracker(TrackerBase):
         # a reference, not a copy: py-pde's controller and protocol runs update
         # the state they hand in place, so at the end it holds the final state
         self._field = field
-        x = field.grid.cell_coords[:, 0]
-        dl = float(field.grid.discretization[0])
-        self._own.append((t, float((x * field.data).sum() * dl)))
+        P = obs.distribution(field)
+        x = P.grid.cell_coords[:, 0]
+        dl = float(P.grid.discretization[0])
+        self._own.append((t, float((x * P.data).sum() * dl)))
         now = _time.monotonic()
         if isinstance(self.interrupt, RealtimeInterrupts) and (
             now - self._last < self.interrupt.duration
@@ -233,8 +261,8 @@ class LivePlotTracker(TrackerBase):
             ax1.semilogx(tt[keep], ss[keep], "-")
         ax1.set_xlabel("time since start")
         ax1.set_ylabel("stress")
-        x = field.grid.cell_coords[:, 0]
-        ax2.plot(x, field.data)
+        P = obs.distribution(field)
+        ax2.plot(P.grid.cell_coords[:, 0], P.data)
         ax2.set_xlabel("local strain l")
         ax2.set_ylabel("P(l)")
         ax2.set_title(f"t = {t:.4g}")
@@ -243,4 +271,4 @@ class LivePlotTracker(TrackerBase):
         self.frames_written += 1
         self._last = _time.monotonic()
         self._drawn = t
-        self.last_frame = (t, np.array(field.data, copy=True))
+        self.last_frame = (t, np.array(obs.distribution(field).data, copy=True))

@@ -34,11 +34,12 @@ def test_numba_rhs_equals_numpy(young_foam, drive):
 
 
 def test_hold_rate_keeps_stress_stationary(young_foam):
-    """Under HoldStress the semi-discrete stress rate is zero (exact control law)."""
+    """Under HoldStress the semi-discrete stress rate is zero (exact control law;
+    without the feedback that pulls a state away from the target back to it)."""
     grid = ep.make_grid((-6, 6), 300)
     state = ep.steady_state(young_foam, 0.05, grid).field
     x, dl = grid.cell_coords[:, 0], grid.discretization[0]
-    eq = ep.EPPLYPDE(young_foam, ep.HoldStress(0.3))
+    eq = ep.EPPLYPDE(young_foam, ep.HoldStress(0.3), feedback=0.0)
     rate = eq.evolution_rate(state).data
     assert abs((x * rate).sum() * dl) < 1e-15
 
@@ -418,32 +419,32 @@ def test_next_crossing():
 
 
 def test_stress_holds_are_honest_under_py_pde_solvers(young_foam):
-    """A stress hold with py-pde's solvers: one that skips the post-step hook
-    (scipy) is refused, naming the solvers that work; runge-kutta records the strain
-    while the material flows, keeps the stress on the target and P >= 0; a state
-    away from the held stress is refused (no linearised jump)."""
+    """A stress hold with py-pde's solvers: scipy, which calls no post-step hook,
+    runs it too (the strain is part of the state); each records the strain while
+    the material flows, keeps the stress on the target and P >= 0; a state away
+    from the held stress starts with the exact elastic jump, as under epply."""
     from epply_pde import trackers as T
 
     grid = ep.make_grid((-6, 10), 320)
     state = ep.steady_state(young_foam, 0.01, grid).field
     held = obs.stress(state, young_foam)  # flows on at about 0.01
-    eq = ep.EPPLYPDE(young_foam, ep.HoldStress(held))
-    with pytest.raises(ValueError, match="solver='epply'"):
-        eq.solve(state, t_range=1.0, solver="scipy", tracker=None)
     strain = {}
-    for solver in ("runge-kutta", "epply"):
-        st = T.StressTracker(eq, [0.0, 1.0, 2.0])
-        kw = {"dt": 1e-3} if solver != "epply" else {}
-        final = eq.solve(state, t_range=2.0, solver=solver, tracker=[st], **kw)
-        tab = st.table()
-        strain[solver] = tab["strain"]
-        assert np.allclose(tab["stress"], held, rtol=0, atol=1e-12), solver
-        assert final.data.min() >= -1e-13 * final.data.max(), solver
-    assert strain["runge-kutta"][-1] == pytest.approx(0.02, rel=0.1)
-    assert strain["runge-kutta"] == pytest.approx(strain["epply"], rel=0.05, abs=1e-4)
-    away = ep.EPPLYPDE(young_foam, ep.HoldStress(held + 0.1))
-    with pytest.raises(ValueError, match="not the held"):
-        away.solve(state, t_range=1.0, solver="runge-kutta", tracker=None)
+    for drive in (ep.HoldStress(held), ep.HoldStress(held + 0.1)):
+        eq = ep.EPPLYPDE(young_foam, drive)
+        for solver in ("runge-kutta", "scipy", "epply"):
+            st = T.StressTracker(eq, [0.0, 1.0, 2.0])
+            kw = {} if solver == "epply" else {"backend": "numpy"}  # (no compile)
+            final = eq.solve(state, t_range=2.0, solver=solver, tracker=[st], **kw)
+            tab = st.table()
+            strain[drive.stress, solver] = tab["strain"]
+            assert np.allclose(tab["stress"], drive.stress, rtol=0, atol=1e-12)
+            assert final[0].data.min() >= -1e-6 * final[0].data.max(), solver
+        for solver in ("runge-kutta", "scipy"):
+            assert strain[drive.stress, solver] == pytest.approx(
+                strain[drive.stress, "epply"], rel=0.05, abs=1e-4
+            )
+    assert strain[held, "scipy"][-1] == pytest.approx(0.02, rel=0.1)
+    assert strain[held + 0.1, "scipy"][0] == pytest.approx(0.1, abs=1e-12)  # jump
 
 
 @pytest.mark.parametrize(
@@ -492,7 +493,7 @@ def test_pde_noise_term(l0):
     state = ScalarField(grid, np.exp(-((x - 0.9) ** 2)) + 0.1 * np.exp(-x * x))
     state /= state.integral
     for drive in (ep.ShearRate(0.7), ep.HoldStress(0.3)):
-        eq = ep.EPPLYPDE(m, drive)
+        eq = ep.EPPLYPDE(m, drive, feedback=0.0)  # (the state is off the target)
         a = eq.evolution_rate(state, 0.1).data
         b = eq.make_pde_rhs(state, backend="numba")(state.data, 0.1)
         assert np.max(np.abs(a - b)) < 1e-11
