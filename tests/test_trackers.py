@@ -198,3 +198,52 @@ def test_live_plot_ends_on_the_final_state(tmp_path, young_foam):
         if k.size:
             assert s == pytest.approx(res["strain"][k[-1]], abs=1e-12)
     assert np.allclose(tab["stress"], 0.2, atol=1e-12) and tab["strain"][-1] > 0.2
+
+
+# ------------------------------------------------------- one run, one answer
+
+ONE_RUN = {
+    "probe": ("ResidualStressProbe", (0.01, 1.0, 0.01, 100.0)),
+    "start-up": ("StartUp", (0.1, 3.0)),
+    "creep": ("Creep", (0.5, 20.0)),
+    "creep to steady flow": ("Creep", (1.5, 50.0)),
+}
+
+
+@pytest.mark.parametrize("accuracy", ["fast", "default"])
+@pytest.mark.parametrize("name", list(ONE_RUN))
+def test_trackers_see_the_states_of_the_rows(young_foam, name, accuracy):
+    """One run, one answer: at every time a row is recorded, a StressTracker and
+    py-pde's DataTracker (the stress and the mass of the field it is handed) agree
+    with the run's own rows to 1e-12: across the step of a probe (trackers see the
+    state after a jump, the last row at that time), in the relaxation (whose rows
+    hold the exact survivor sum), during a steady flow that is continued exactly,
+    and with interrupts of their own between the rows."""
+    import pde
+
+    from epply_pde import protocols
+    from epply_pde.observables import mass, stress
+
+    kind, args = ONE_RUN[name]
+    protocol = getattr(protocols, kind)(*args)
+    times = sorted(set(protocol.run(young_foam, accuracy=accuracy)["time"]))
+    extra = list(times[-1] * (np.arange(22) + 0.37) / 22)  # between the rows
+    interrupts = sorted(set(times) | set(extra))
+    st = T.StressTracker(interrupts=interrupts)
+    data = pde.DataTracker(
+        lambda P, t: (t, stress(P, young_foam), mass(P)), interrupts=interrupts
+    )
+    res = protocol.run(young_foam, accuracy=accuracy, tracker=[st, data])
+    if name == "creep to steady flow":
+        assert res.steps[-1].steady_from is not None  # the case is exercised
+    tab = st.table()
+    assert np.array_equal(tab["time"], interrupts)
+    seen = {t: i for i, t in enumerate(tab["time"])}
+    for t in times:
+        last = np.nonzero(res["time"] == t)[0][-1]  # after a jump, if any
+        i = seen[t]
+        for c in T.COLUMNS:
+            assert tab[c][i] == pytest.approx(res[c][last], rel=0, abs=1e-12), (c, t)
+        assert data.data[i][0] == t
+        assert data.data[i][1] == pytest.approx(res["stress"][last], abs=1e-12), t
+        assert data.data[i][2] == pytest.approx(res["mass"][last], abs=1e-12), t

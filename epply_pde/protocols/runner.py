@@ -183,15 +183,24 @@ class Run:
         if len(self.trackers):
             self._next_action = self.trackers.initialize(self.field(), info)
 
-    def _handle_trackers(self, atol) -> None:
-        """Hand P to the trackers due at the present time (with the exact
-        observables of the state, which StressTracker reads)."""
+    def _handle_trackers(self, atol, rows=None, obs=None) -> None:
+        """Hand P to the trackers due at the present time, with the observables
+        StressTracker reads: those of the last row at this time (of the step's
+        `rows`, else of the run's), the row the same state produced, so a tracker
+        and the rows agree; else those of the state."""
         t = self.lat.t
         if len(self.trackers) and t > self._next_action - atol:
-            self.solver_info["observables"] = observables(
-                self.model, self._drive, self.lat
-            )
+            if obs is None:
+                obs = self._row_at(t, atol, rows)
+            self.solver_info["observables"] = obs
             self._next_action = self.trackers.handle(self.field(), t, atol=atol)
+
+    def _row_at(self, t, atol, rows) -> dict[str, float]:
+        """The observables of the last row at time `t`, or of the state."""
+        last = rows[-1] if rows else (self.rows[-1] if self.rows else None)
+        if last is not None and abs(last["time"] - t) <= atol:
+            return {**{c: last[c] for c in COLUMNS}, "time": t}
+        return observables(self.model, self._drive, self.lat)
 
     def finish_trackers(self, successful: bool, reason: str) -> None:
         if not len(self.trackers):
@@ -329,13 +338,18 @@ class Run:
         lat = self.lat
         t1, strain1 = lat.t, lat.strain
         obs = self.observables()
-        rows = []
-        for t in times:
-            rows.append(
-                {**obs, "time": float(t), "strain": strain1 + gdot * (t - t1),
-                 "shear_rate": gdot}
-            )  # fmt: skip
-        self._add_rows(rows)
+
+        def at(t):
+            return {**obs, "time": float(t), "strain": strain1 + gdot * (t - t1),
+                    "shear_rate": gdot}  # fmt: skip
+
+        self._add_rows([at(t) for t in times])
+        tol = TIME_RESOLUTION * max(abs(t_end), 1e-300)
+        while len(self.trackers) and t1 < self._next_action < t_end - tol:
+            # trackers due during the steady flow see it at their times
+            lat.t = self._next_action
+            lat.strain = strain1 + gdot * (lat.t - t1)
+            self._handle_trackers(tol, obs=at(lat.t))
         lat.t = t_end
         lat.strain = strain1 + gdot * (t_end - t1)
         self.steady_from.append((self._index, float(t1)))
@@ -363,14 +377,6 @@ class Run:
                 start = self.lat.copy()
         else:  # pragma: no cover - the widenings did not suffice
             raise RuntimeError("the domain could not be widened enough")
-        m = self.model
-        rest = drive.kind == KIND_RATE and drive.rate == 0.0
-        if rest and m.well.symmetric and not m.alpha:  # (noise: no survivor sum)
-            # the exact survivor sum: reborn elements are symmetric at zero rate
-            dt = np.array([row["time"] for row in rows]) - t0
-            exact = survivor_stress(self.model, start.x, start.P * start.dl, dt)
-            for row, s in zip(rows, exact):
-                row["stress"] = float(s)
         if keep is not None:
             keep = np.asarray(keep, float)
             scale = 1e-12 * max(1.0, abs(t0 + duration))
@@ -388,22 +394,29 @@ class Run:
         t_end = t0 + duration
         times = np.asarray(times, float)
         tol = TIME_RESOLUTION * max(abs(t_end), 1e-300)
+        survivors = self._survivors(drive)
+        exact = None if survivors is None else self._stress_after(survivors, t0)
         rows = []
         k = 0
         try:
             while True:
                 while k < len(times) and times[k] <= lat.t + tol:
                     rows.append(engine.observables(lat))
+                    if exact is not None:  # the survivor sum, to its last digit
+                        rows[-1]["stress"] = exact
                     if frames is not None:
                         frames.append(ScalarField(frame_grid, lat.on_grid()), lat.t)
                     k += 1
-                self._handle_trackers(tol)
                 if lat.t >= t_end - tol:
-                    break
+                    break  # trackers due now see the state after any jump that follows
+                self._handle_trackers(tol, rows)
                 nxt = min(times[k] if k < len(times) else t_end, t_end)
                 if lat.t + tol < self._next_action < nxt - tol:
                     nxt = self._next_action
                 engine.advance(lat, nxt)
+                if survivors is not None:
+                    exact = self._stress_after(survivors, t0)
+                    self._shift_to_stress(exact)
         finally:
             if frames is not None:
                 frames.end_writing()
@@ -415,6 +428,41 @@ class Run:
         if frames is not None:
             self.kymographs[self._index] = frames
         return rows
+
+    def _survivors(self, drive) -> Lattice | None:
+        """At zero rate under a symmetric well (no noise) the reborn elements carry
+        no stress, so the stress is the survivor sum over the state at the step's
+        start (exact, :func:`~epply_pde.response.survivor_stress`): that state, or
+        None where that does not hold."""
+        m = self.model
+        rest = drive.kind == KIND_RATE and drive.rate == 0.0
+        if rest and m.well.symmetric and not m.alpha:
+            return self.lat.copy()
+        return None
+
+    def _stress_after(self, start: Lattice, t0: float) -> float:
+        """The exact stress now of a relaxation from `start` at `t0` (the
+        survivor sum)."""
+        dt = [self.lat.t - t0]
+        return float(survivor_stress(self.model, start.x, start.P * start.dl, dt)[0])
+
+    def _shift_to_stress(self, stress: float) -> None:
+        """Give the state the exact `stress` of its relaxation.
+
+        On a lattice offset from 0 the reborn part's quadrature carries a spurious
+        stress (~1e-5 at the fast level); an exact sub-cell shift of P on its nodes
+        (mass and first moment exact, the strain untouched) removes it, so the rows,
+        the trackers, the frames and the final state are one state, at the exact
+        stress (to the round-off of the state's first moment, ~1e-16)."""
+        lat = self.lat
+        x, P, dl = lat.x, lat.P, lat.dl
+        now = float((x * P).sum() * dl)
+        delta = (stress / self.model.modulus - now) / float(P.sum() * dl)
+        if delta != 0.0:
+            x0 = lat.x0
+            lat.x0 = x0 + delta
+            lat.P = lat.values_on(x0)
+            lat.x0 = x0
 
     def _start_frames(self, grid):
         """The kymograph storage of this step: exact frames on the nodes' grid."""
