@@ -127,9 +127,10 @@ def probe_fv(
     """The probe with py-pde's own solvers on the package's EPPLYPDE (Koren finite
     volumes, exact hold control law with drift correction), steps by interpolation.
 
-    The training (a stress hold) needs the post-step hook, which ``"scipy"`` skips:
-    EPPLYPDE refuses that combination, so with ``solver="scipy"`` the training runs
-    on py-pde's adaptive Euler and only the readings on scipy (LSODA)."""
+    The training (a stress hold) runs on py-pde's adaptive Euler and only the
+    readings on scipy (LSODA), as when EPPLYPDE refused stress holds under scipy
+    (it runs them now, ``benchmarks/pde_solvers.py``): the recorded figures keep
+    their meaning."""
     grid = ep.make_grid(bounds, cells)
     state = ep.steady_state(model, rate, grid).field
     state = _shift(state, -ep.observables.stress(state, model) / model.modulus)
@@ -151,7 +152,7 @@ def probe_fv(
         }
     trained = ep.EPPLYPDE(model, ep.HoldStress(0.0)).solve(
         state, t_range=t_train, tracker=None, **euler
-    )
+    )[0]  # P (the state under a stress drive is [P, strain])
     out = []
     for step in steps:
         start = _shift(trained, step)

@@ -286,9 +286,9 @@ def scene_s2(quick):
         )
     sc.notes.append(
         "Times are per curve (the four curves share conditioning and training where the method allows). "
-        "py-pde's 'scipy' solver skips the post-step hook that a stress hold needs, so "
-        "EPPLYPDE refuses it for the training (issue 10 item 3): that row trains on "
-        "'euler' and reads on 'scipy'."
+        "The 'scipy' row trains on 'euler' and reads on 'scipy', as when EPPLYPDE "
+        "refused stress holds under scipy (issue 10 item 3; it runs them now, "
+        "benchmarks/pde_solvers.py)."
     )
     return sc
 

@@ -476,7 +476,7 @@ class EPPLYPDE(PDEBase):
         from .grid import steady_rate
 
         lo, hi, speed = _target_range(d, t0, t1)
-        flow = max(abs(steady_rate(self.model, s)) for s in (lo, hi))
+        flow = max(abs(steady_rate(self.model, s)) for s in {lo, hi})
         now = abs(self.shear_rate(self.prepared(state, t0), t0))
         return max(flow, now) + speed / self.model.modulus
 
@@ -499,7 +499,8 @@ class EPPLYPDE(PDEBase):
             reach = reach.oscillated(d.amplitude, d.omega)
         elif d.kind == KIND_STRESS:
             lo, hi, _ = _target_range(d, t0, t1)
-            reach = reach.creep(hi, T).creep(lo, T)
+            for s in sorted({lo, hi}, reverse=True):
+                reach = reach.creep(s, T)
         (glo, ghi), = scene_grid(m, reach=reach).axes_bounds  # fmt: skip
         (a, b), = P.grid.axes_bounds  # fmt: skip
         lo, hi = min(glo, a), max(ghi, b)
