@@ -347,6 +347,8 @@ def test_engine_order(young_foam, name, drive, T):
         (ep.HoldStress(0.0), 1.0),
         (ep.HoldStress(0.45), 10.0),
         (ep.Oscillation(0.3, 1.0), 7.0),
+        (ep.drives.StressRamp(0.05, 0.2), 8.0),
+        (ep.drives.StressOscillation(0.3, 1.5, mean=0.1), 6.0),
     ],
     ids=str,
 )

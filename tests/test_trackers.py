@@ -206,7 +206,7 @@ ONE_RUN = {
     "probe": ("ResidualStressProbe", (0.01, 1.0, 0.01, 100.0)),
     "start-up": ("StartUp", (0.1, 3.0)),
     "creep": ("Creep", (0.5, 20.0)),
-    "creep to steady flow": ("Creep", (1.5, 50.0)),
+    "creep to steady flow": ("Creep", (1.5, 20.0)),
 }
 
 
