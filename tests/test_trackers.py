@@ -226,8 +226,11 @@ def test_trackers_see_the_states_of_the_rows(young_foam, name, accuracy):
 
     kind, args = ONE_RUN[name]
     protocol = getattr(protocols, kind)(*args)
-    times = sorted(set(protocol.run(young_foam, accuracy=accuracy)["time"]))
+    base = protocol.run(young_foam, accuracy=accuracy)
+    times = sorted(set(base["time"]))
     extra = list(times[-1] * (np.arange(22) + 0.37) / 22)  # between the rows
+    if base.steps[-1].steady_from is not None:  # and where steady flow begins
+        extra.append(base.steps[-1].steady_from)
     interrupts = sorted(set(times) | set(extra))
     st = T.StressTracker(interrupts=interrupts)
     data = pde.DataTracker(

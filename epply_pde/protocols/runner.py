@@ -345,9 +345,9 @@ class Run:
 
         self._add_rows([at(t) for t in times])
         tol = TIME_RESOLUTION * max(abs(t_end), 1e-300)
-        while len(self.trackers) and t1 < self._next_action < t_end - tol:
-            # trackers due during the steady flow see it at their times
-            lat.t = self._next_action
+        while len(self.trackers) and self._next_action < t_end - tol:
+            # trackers due during the steady flow (from its start on) see it then
+            lat.t = max(self._next_action, t1)
             lat.strain = strain1 + gdot * (lat.t - t1)
             self._handle_trackers(tol, obs=at(lat.t))
         lat.t = t_end
