@@ -53,6 +53,10 @@ WIDENINGS = 6
 """The epply solver widens a too-short grid at most this many times."""
 
 
+State = ScalarField | FieldCollection
+"""What EPPLYPDE solves: P, or under a stress drive FieldCollection([P, strain])."""
+
+
 class GridEdgeWarning(UserWarning):
     """P reached the edges of the grid: the result is not that of the model."""
 
@@ -267,7 +271,7 @@ class EPPLYPDE(PDEBase):
         d, m = self.drive, self.model
         return d.kind, d.params, m.alpha, m.modulus, self.feedback
 
-    def evolution_rate(self, state, t: float = 0):
+    def evolution_rate(self, state: State, t: float = 0) -> State:
         """The right-hand side in plain numpy (the reference implementation); for a
         ``FieldCollection([P, strain])`` the strain's rate is the shear rate."""
         P_field = obs.distribution(state)
@@ -288,7 +292,7 @@ class EPPLYPDE(PDEBase):
             return FieldCollection([rate, ScalarField(state.grid, gdot)])
         return rate
 
-    def shear_rate(self, state, t: float = 0) -> float:
+    def shear_rate(self, state: State, t: float = 0) -> float:
         """The shear rate at time `t` (under a stress drive, the one that makes the
         stress follow its target, see the class docstring)."""
         d = self.drive
@@ -417,7 +421,7 @@ class EPPLYPDE(PDEBase):
         msg = f"the grid could not be widened enough in {WIDENINGS} tries"
         raise RuntimeError(msg)
 
-    def prepared(self, state, t_start: float = 0.0):
+    def prepared(self, state: State, t_start: float = 0.0) -> State:
         """The state as this PDE solves it from `t_start`: under a stress drive
         ``FieldCollection([P, strain])`` with P shifted exactly onto the target
         stress (the elastic jump, added to the strain); else `state` itself.
@@ -449,7 +453,7 @@ class EPPLYPDE(PDEBase):
             strain += delta
         return FieldCollection([P, ScalarField(P.grid, strain, label="strain")])
 
-    def stable_dt(self, state, t_range) -> float:
+    def stable_dt(self, state: State, t_range) -> float:
         """The fixed step py-pde's fixed-step solvers take by default:
         :data:`DT_SAFETY` / (the largest loss rate of a cell), with the loss rate
         r + 2|gdot|/dl + 2 alpha Y/dl^2 (decay, Koren-limited advection, noise) at
@@ -480,7 +484,9 @@ class EPPLYPDE(PDEBase):
         now = abs(self.shear_rate(self.prepared(state, t0), t0))
         return max(flow, now) + speed / self.model.modulus
 
-    def grid_needed(self, state, t_range, side: str | None = None):
+    def grid_needed(
+        self, state: State, t_range, side: str | None = None
+    ) -> tuple[tuple[float, float], int]:
         """The grid this run needs, at the resolution of `state`'s grid:
         ((lo, hi), cells). It holds where P goes (:class:`~epply_pde.grid.Reach`,
         as for a protocol) and the present grid; `side` ("lower" or "upper", where
