@@ -106,8 +106,11 @@ Point No.\tStep time\tShear rate\tStress\tViscosity\tTemperature
 def test_trios_steps_units_row_and_selection(tmp_path):
     p = write(tmp_path, "trios.txt", TRIOS)
     assert df.curves(p) == ["Flow sweep - 1", "Flow sweep - 2"]
-    with pytest.raises(df.DataFileError, match=r"holds 2 curves .*--sample"):
+    message = r"holds 2 flow curve steps \(1 'Flow sweep - 1', 2 'Flow sweep - 2'\)"
+    with pytest.raises(df.DataFileError, match=message + r".*--step N or NAME"):
         df.read_flow_curve(p)
+    assert df.read_flow_curve(p, step=2).lines == (20, 21)
+    assert df.read_flow_curve(p, step="Flow sweep - 2").step_index == 2
     c = df.read_flow_curve(p, sample="Flow sweep - 2")
     assert c.columns == ("Shear rate [1/s]", "Stress [kPa]")
     assert np.allclose(c.rates, [10, 1]) and np.allclose(c.stress, [101, 40])
@@ -443,8 +446,9 @@ def test_saos_angular_frequency_wins_and_a_bare_frequency_is_refused(tmp_path):
 def test_startup_against_strain_at_a_stated_rate(tmp_path):
     p = write(tmp_path, "s.csv", "Strain [%],Stress [Pa]\n0,0\n10,5\n20,8\n")
     s = df.read_startup(p, rate="0.5 1/s")
-    assert np.allclose(s.strain, [0, 0.1, 0.2]) and np.allclose(s.times, [0, 0.2, 0.4])
+    assert np.allclose(s.strain, [0.1, 0.2]) and np.allclose(s.times, [0.2, 0.4])
     assert s.rate == 0.5 and s.rate_source == "stated" and s.derived == ("time",)
+    assert s.dropped_rows() == ["line 2: t = 0: the start itself, not a reading"]
     with pytest.raises(df.DataFileError, match="states no start-up shear rate; give"):
         df.read_startup(p)
     with pytest.raises(
@@ -460,7 +464,7 @@ def test_startup_against_time_with_the_rate_in_a_column(tmp_path):
     )  # fmt: skip
     s = df.read_startup(p)
     assert s.rate == pytest.approx(0.1) and s.rate_source == "column 'Shear rate [1/s]'"
-    assert np.allclose(s.strain, [0, 0.1, 0.2]) and s.derived == ("strain",)
+    assert np.allclose(s.strain, [0.1, 0.2]) and s.derived == ("strain",)
     p = write(tmp_path, "v.csv", "time,rate,stress\n0,0.1,0\n1,1,3\n")
     with pytest.raises(df.DataFileError, match=r"column 'rate' varies \(0.1 to 1 "):
         df.read_startup(p)
@@ -472,14 +476,17 @@ def test_startup_against_time_with_the_rate_in_a_column(tmp_path):
 def test_creep_compliance_or_strain_at_a_stated_stress(tmp_path):
     p = write(tmp_path, "j.csv", "Time [min],Compliance [1/kPa]\n0,0\n1,2\n2,3\n")
     c = df.read_creep(p, stress="20 Pa")
-    assert np.allclose(c.times, [0, 60, 120]) and c.stress == 20
-    assert np.allclose(c.compliance, [0, 2e-3, 3e-3])
-    assert np.allclose(c.strain, [0, 0.04, 0.06]) and c.derived == ("strain",)
-    with pytest.raises(df.DataFileError, match="states no creep stress; give it"):
+    assert np.allclose(c.times, [60, 120]) and c.stress == 20
+    assert np.allclose(c.compliance, [2e-3, 3e-3]) and c.measured == "compliance"
+    assert np.allclose(c.strain, [0.04, 0.06]) and c.derived == ("strain",)
+    assert c.dropped_rows() == ["line 2: t = 0: the stress is applied, not a reading"]
+    with pytest.raises(
+        df.DataFileError, match=r"gives the creep compliance J.*--stress"
+    ):
         df.read_creep(p)
     p = write(tmp_path, "g.csv", "t,strain,stress\n0,0,10\n1,0.5,10.1\n2,0.9,9.9\n")
     c = df.read_creep(p)
-    assert c.stress == 10 and np.allclose(c.compliance, [0, 0.05, 0.09])
+    assert c.stress == 10 and np.allclose(c.compliance, [0.05, 0.09])
     p = write(tmp_path, "x.csv", "t,strain\n0,0\n2,1\n1,2\n")
     with pytest.raises(df.DataFileError, match="line 4: time 1 s is not after"):
         df.read_creep(p, stress=1)

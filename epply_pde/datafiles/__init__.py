@@ -77,10 +77,12 @@ from .read import usable
 from .relaxation import RelaxationData, read_relaxation
 from .saos import SAOSData, read_saos
 from .startup import StartUpData, read_startup
+from .steps import FIT_KINDS, StepInfo, steps, table_steps
 from .table import Column, DataFileError, Section, Table
 from .text import read_table
 
 __all__ = [
+    "FIT_KINDS",
     "Column",
     "CreepData",
     "DataFileError",
@@ -91,6 +93,7 @@ __all__ = [
     "SAOSData",
     "Section",
     "StartUpData",
+    "StepInfo",
     "Table",
     "curves",
     "read_creep",
@@ -100,6 +103,7 @@ __all__ = [
     "read_saos",
     "read_startup",
     "read_table",
+    "steps",
 ]
 
 
@@ -138,5 +142,6 @@ def curves(path, kind: str = "flow_curve", **columns) -> list[str]:
     given = {r.name: columns.get(f"{r.name}_column", named.get(r.name)) for r in roles}
     keys = getattr(module, "keys", None)
     ok = usable(table, roles, given, getattr(module, "ONE_OF", ()))
-    found = curves_of(table, ok, columns.get("sample_column"), keys)
+    chosen = [st for st in table_steps(table) if ok(st.section)]
+    found = curves_of(table, chosen, columns.get("sample_column"), keys)
     return [f[0] for f in found]

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..quantities import UNITS, lookup_unit, si_unit
-from .names import QUANTITIES, SAMPLE_NAMES, normalise
+from .names import QUANTITIES, SAMPLE_NAMES, normalise, unit_key
 from .table import Column, DataFileError, Section, Table
 
 
@@ -77,7 +75,7 @@ def unit_factor(table: Table, column: Column, quantity: str) -> tuple[float, str
             )
             raise DataFileError(msg)
         return 1.0, si_unit(q.dim), True
-    found = lookup_unit(column.unit, q.dim)
+    found = lookup_unit(unit_key(column.unit), q.dim)
     known = ", ".join(u for u in UNITS[q.dim] if u)
     if found is None:
         msg = (
@@ -103,33 +101,39 @@ def unit_factor(table: Table, column: Column, quantity: str) -> tuple[float, str
     return factor, unit, False
 
 
-def values(table: Table, section: Section, idx, column: Column, quantity: str):
+def values(table, section, idx, column, quantity, raw=None, state=None, mask=None):
     """The numbers of `column` at rows `idx` in SI; every one must be finite.
+
+    Args:
+        raw, state: the column's cells already read (:meth:`.table.Rows.numbers`)
+        mask: the rows that must hold a number (default: all); the others are nan
 
     Returns:
         (values, unit as written or assumed, whether the unit was assumed)
     """
     factor, unit, assumed = unit_factor(table, column, quantity)
+    if raw is None:
+        raw, state = section.rows.numbers(column.index, idx, section.number)
+    need = np.ones(len(raw), bool) if mask is None else np.asarray(mask, bool)
     word = QUANTITIES[quantity].word
-    out = np.empty(len(idx))
-    for n, k in enumerate(idx):
-        cell = section.rows[k][column.index]
-        v = section.number(cell)
-        where = f"{table.path} {section.at(section.lines[k])}"
-        if v is None:
+    bad = np.flatnonzero(need & ((state != 0) | ~np.isfinite(raw)))
+    if bad.size:
+        n = bad[0]
+        cell = section.rows[int(idx[n])][column.index]
+        where = f"{table.path} {section.at(int(section.lines[idx[n]]))}"
+        if state[n] != 0:
             what = "is empty" if cell == "" else f"{cell!r} is not a number"
             msg = (
                 f"{where}: {word} (column {column.header!r}) {what}; fix the value "
                 "or delete the row"
             )
-            raise DataFileError(msg)
-        if not math.isfinite(v):
+        else:
             msg = (
-                f"{where}: {word} (column {column.header!r}) is {cell}; give a finite "
-                "number or delete the row"
+                f"{where}: {word} (column {column.header!r}) is {cell}; give a "
+                "finite number or delete the row"
             )
-            raise DataFileError(msg)
-        out[n] = v * factor
+        raise DataFileError(msg)
+    out = np.where(need, raw, np.nan) * factor
     return out, unit, assumed
 
 
@@ -141,36 +145,34 @@ def sample_column(section: Section) -> Column | None:
     return None
 
 
-def curves_of(table: Table, usable, given_sample_column=None, key_columns=()):
-    """The curves in the usable sections of `table`.
+def curves_of(table: Table, steps, given_sample_column=None, key_columns=()):
+    """The curves of the chosen steps of `table`.
 
     Args:
-        usable: a predicate on sections (the reader's columns are there)
+        steps: the steps (:class:`~epply_pde.datafiles.steps.Step`) to look in
         given_sample_column: the column telling curves apart (default: detected)
         key_columns: a function section -> further columns whose values split a
             curve (the probe's step and direction)
 
     Returns:
-        [(id, section, row indices)]
+        [(id, section, row indices, step)]
     """
     out = []
-    sections = [s for s in table.sections if usable(s)]
-    for n, s in enumerate(table.sections, 1):
-        if s not in sections:
-            continue
-        label = s.title or f"section {n}"
+    for st in steps:
+        s = st.section
+        label = st.name
         col = sample_column(s)
         if given_sample_column is not None:
             col = _given(table, s, given_sample_column, "--sample-column")
         cols = [c for c in (col, *(key_columns(s) if key_columns else ())) if c]
         if not cols:
-            name = label if len(sections) > 1 else (s.title or "all")
-            out.append((name, s, list(range(len(s.rows)))))
+            name = label if len(steps) > 1 else (label if st.titled else "all")
+            out.append((name, s, st.idx, st))
             continue
-        ids = [" ".join(str(r[c.index]) for c in cols) for r in s.rows]
+        ids = [" ".join(str(s.rows[int(k)][c.index]) for c in cols) for k in st.idx]
         for sid in dict.fromkeys(ids):
-            idx = [k for k, v in enumerate(ids) if v == sid]
-            out.append((sid if len(sections) == 1 else f"{label}/{sid}", s, idx))
+            idx = st.idx[[k for k, v in enumerate(ids) if v == sid]]
+            out.append((sid if len(steps) == 1 else f"{label}/{sid}", s, idx, st))
     return out
 
 
@@ -188,7 +190,7 @@ def choose(table: Table, found, sample, what: str = "curve", flag="--sample"):
     s = str(sample)
     hit = [f for f in found if f[0] == s]
     if not hit:
-        hit = [f for f in found if f[0].split("/")[-1] == s or f[1].title == s]
+        hit = [f for f in found if f[0].split("/")[-1] == s or f[3].name == s]
     if len(hit) == 1:
         return hit[0]
     ids = ", ".join(repr(f[0]) for f in found)

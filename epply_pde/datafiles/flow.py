@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from .read import DataRecord, Role, check_positive, select
+from .read import DataRecord, Role, drop_nonpositive, select
 from .text import read_table
 
 ROLES = (Role("rate", ("rate",)), Role("stress", ("stress",)))
@@ -21,7 +21,8 @@ class FlowCurveData(DataRecord):
         stress: shear stresses [Pa]
 
     and the fields of :class:`~epply_pde.datafiles.read.DataRecord` (sample, path,
-    columns, units, assumed_units, lines, dropped_lines, drop_reasons).
+    columns, units, assumed_units, lines, dropped_lines, drop_reasons, step,
+    step_index, rows_read, parameters, notes, vendor).
     """
 
     rates: np.ndarray
@@ -37,6 +38,7 @@ def read_flow_curve(
     sample_column=None,
     positive: bool = True,
     decimal: str | None = None,
+    step=None,
 ) -> FlowCurveData:
     """Read a (shear rate, stress) flow curve from a data file.
 
@@ -44,12 +46,16 @@ def read_flow_curve(
         path: the data file (see :mod:`epply_pde.datafiles` for the formats)
         rate_column, stress_column: column names or 1-based numbers (default:
             detected from the header)
-        sample: which curve, when the file holds several (a sample id or a section
-            title; :func:`~epply_pde.datafiles.curves` lists them)
+        sample: which curve, when the file holds several (a sample id or a step
+            name; :func:`~epply_pde.datafiles.curves` lists them)
         sample_column: the column that tells curves apart (default: detected)
-        positive: require positive rates and stresses (a fit in log space needs
-            them)
+        positive: rates and stresses must be positive (a fit in log space needs
+            them): a few non-positive rows are dropped and listed, more refuse
+            the file
         decimal: the decimal mark, '.' or ',' (default: from the file)
+        step: the step to read, its 1-based number or its name
+            (:func:`~epply_pde.datafiles.steps` lists them); default: the one
+            flow-curve step of the file
 
     Raises:
         DataFileError: naming the problem and the fix
@@ -60,14 +66,17 @@ def read_flow_curve(
         {"rate": rate_column, "stress": stress_column},
         sample=sample,
         sample_column=sample_column,
+        step=step,
+        kind="flow_curve",
     )
     if positive:
-        why = (
-            "a fit in log space needs positive values; delete the row (or use "
-            "|rate|, |stress| of a reversed sweep)"
+        why = "a fit in log space needs positive values"
+        fix = (
+            f"{why}; delete the row (or use |rate|, |stress| of a reversed sweep, "
+            "or positive=False)"
         )
-        check_positive(sel, "rate", why)
-        check_positive(sel, "stress", why)
+        drop_nonpositive(sel, "rate", why, fix=fix)
+        drop_nonpositive(sel, "stress", why, fix=fix)
     return FlowCurveData(
         sel.values["rate"], sel.values["stress"], **sel.record(("rate", "stress"))
     )

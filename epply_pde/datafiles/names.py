@@ -35,54 +35,80 @@ class Quantity:
         return any(key in group for group in self.names)
 
 
-_STRAIN = ("strain", "shear strain", "gamma", "γ", "deformation")
+_STRAIN = (
+    "strain",
+    "shear strain",
+    "gamma",
+    "γ",
+    "deformation",
+    "déformation",
+    "déformation de cisaillement",
+    "scherdeformation",
+)
+# The names rheometer software writes, in the user's language too: TA TRIOS,
+# Anton Paar RheoCompass (English, French, German), Malvern/Netzsch rSpace
+# ("Shear modulus (elastic component)(Pa)", "Time (action)(s)").
 QUANTITIES = {
     q.key: q
     for q in (
         Quantity(
             "rate", "shear rate", "rate",
-            (("shear rate", "gamma dot", "gammadot", "gdot", "γ̇", "shearrate"),
+            (("shear rate", "gamma dot", "gammadot", "gdot", "γ̇", "shearrate",
+              "gradient de cisaillement", "vitesse de cisaillement",
+              "taux de cisaillement", "scherrate", "schergeschwindigkeit"),
              ("rate", "strain rate")),
         ),
         Quantity("stress", "stress", "stress",
-                 (("stress", "shear stress", "sigma", "σ"),)),
+                 (("stress", "shear stress", "sigma", "σ",
+                   "contrainte de cisaillement", "contrainte", "schubspannung",
+                   "scherspannung"),)),
         Quantity(
             "time", "time", "time",
-            (("step time", "interval time", "time since step", "time since the step"),
-             ("time", "t"), ("total time",)),
+            (("step time", "interval time", "time since step", "time since the step",
+              "time (action)", "intervalle temps", "temps intervalle",
+              "temps d'intervalle", "intervallzeit"),
+             ("time", "t", "temps", "zeit"), ("total time", "time (sequence)")),
         ),
         Quantity(
             "modulus", "relaxation modulus", "stress",
-            (("relaxation modulus", "g(t)", "gt", "g t", "relaxation modulus g(t)"),
+            (("relaxation modulus", "g(t)", "gt", "g t", "relaxation modulus g(t)",
+              "module de relaxation", "relaxationsmodul"),
              ("modulus", "shear modulus", "g")),
         ),
         Quantity(
             "storage", "storage modulus G'", "stress",
-            (("storage modulus", "g'", "g′", "gp", "g prime", "elastic modulus"),),
+            (("storage modulus", "g'", "g′", "gp", "g prime", "elastic modulus",
+              "shear modulus (elastic component)", "module de stockage",
+              "module élastique", "speichermodul"),),
         ),
         Quantity(
             "loss", "loss modulus G''", "stress",
             (("loss modulus", "g''", "g″", "g′′", "gpp", "g double prime",
-              "viscous modulus"),),
+              "viscous modulus", "shear modulus (viscous component)",
+              "module de perte", "module visqueux", "verlustmodul"),),
         ),
         Quantity(
             "omega", "angular frequency", "frequency",
-            (("angular frequency", "omega", "ω", "angular freq", "ang frequency"),),
+            (("angular frequency", "omega", "ω", "angular freq", "ang frequency",
+              "fréquence angulaire", "frequence angulaire", "pulsation",
+              "kreisfrequenz"),),
         ),
         Quantity(
             "freq", "frequency", "frequency",
-            (("frequency", "freq", "f", "oscillation frequency"),), assume_si=False,
+            (("frequency", "freq", "f", "oscillation frequency", "fréquence",
+              "frequence", "frequenz"),), assume_si=False,
         ),
         Quantity("strain", "strain", "strain", (_STRAIN,)),
         Quantity(
             "amplitude", "strain amplitude", "strain",
             (("strain amplitude", "oscillation strain", "osc strain", "amplitude",
-              "shear strain amplitude"), _STRAIN),
+              "shear strain amplitude", "complex shear strain"), _STRAIN),
         ),
         Quantity(
             "compliance", "creep compliance", "compliance",
             (("creep compliance", "compliance", "j(t)", "jt", "j t",
-              "shear compliance"), ("j",)),
+              "shear compliance", "complaisance", "complaisance de fluage",
+              "nachgiebigkeit", "kriechnachgiebigkeit"), ("j",)),
         ),
     )
 }  # fmt: skip
@@ -100,6 +126,8 @@ SAMPLE_NAMES = (
 # the probe's step strain and conditioning direction, when a column names them
 STEP_NAMES = ("step strain", "step", "step size", "step amplitude", "strain step")
 DIRECTION_NAMES = ("direction", "conditioning direction", "conditioning", "notation")
+# the column that names the step of every row (Malvern/Netzsch rSpace)
+ACTION_NAMES = ("action name", "action", "nom de l'action", "aktionsname")
 
 
 def normalise(name: str) -> str:
@@ -116,7 +144,17 @@ def known_name(key: str) -> bool:
         or key in SAMPLE_NAMES
         or key in STEP_NAMES
         or key in DIRECTION_NAMES
+        or key in ACTION_NAMES
     )
+
+
+_SUPERSCRIPTS = str.maketrans({"¹": "1", "²": "2", "³": "3", "⁻": "-", "−": "-"})
+
+
+def unit_key(unit: str) -> str:
+    """A unit as :func:`epply_pde.quantities.lookup_unit` knows it: rSpace's
+    ``s-¹`` is ``s-1``, ``Pa⁻¹`` is ``Pa-1`` (the written unit is kept for display)."""
+    return unit.translate(_SUPERSCRIPTS)
 
 
 _BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\[\]()]*?)\s*[\])]\s*$")
@@ -124,7 +162,7 @@ _BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\[\]()]*?)\s*[\])]\s*$")
 
 def _is_unit(unit: str) -> bool:
     # a bare number ("sample_1") is not a unit, though "1" is a strain's unit
-    return bool(unit) and not unit.isdigit() and lookup_unit(unit) is not None
+    return bool(unit) and not unit.isdigit() and lookup_unit(unit_key(unit)) is not None
 
 
 def split_unit(header: str) -> tuple[str, str | None]:

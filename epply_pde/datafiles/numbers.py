@@ -119,10 +119,16 @@ def decide(cells, delimiter: str | None):
         or holds only ambiguous numbers such as ``1,234`` (the message names the
         line and the fix)
     """
+    return decide_marks(((p, t, evidence(t)) for p, t in cells), delimiter)
+
+
+def decide_marks(marks, delimiter: str | None):
+    """:func:`decide` from ``(place, text, evidence)`` triples, the evidence
+    computed already (a block of clean numbers gives one triple per mark it shows:
+    :mod:`epply_pde.datafiles.fast`)."""
     shown: dict[str, tuple[str, str]] = {}
     ambiguous = None
-    for place, text in cells:
-        mark = evidence(text)
+    for place, text, mark in marks:
         if mark == "?":
             ambiguous = ambiguous or (place, text)
         elif mark is not None:

@@ -19,9 +19,8 @@ import numpy as np
 from ..quantities import lookup_unit
 from .columns import choose
 from .names import DIRECTION_NAMES, STEP_NAMES
-from .read import DataRecord, Role, check_increasing, find, take
+from .read import DataRecord, Role, check_increasing, drop_nonpositive, find, take
 from .relaxation import drop_step_row
-from .table import DataFileError
 from .text import read_table
 
 ROLES = (Role("time", ("time",)), Role("stress", ("stress",)))
@@ -134,7 +133,7 @@ def _stated(sel, label, parse, names):
 
 
 def read_probe(
-    path, *, columns=None, sample=None, sample_column=None, decimal=None
+    path, *, columns=None, sample=None, sample_column=None, decimal=None, step=None
 ) -> ProbeData:
     """Read every reading of a residual-stress-probe file.
 
@@ -145,7 +144,8 @@ def read_probe(
             time)
         sample: read only the reading with this id (default: all)
         sample_column: the column that tells readings apart (default: detected)
-        decimal: as for :func:`~epply_pde.datafiles.read_flow_curve`
+        decimal, step: as for :func:`~epply_pde.datafiles.read_flow_curve` (a
+            step reads only the readings of that step)
 
     Raises:
         DataFileError: naming the problem and the fix; in each reading the times
@@ -153,7 +153,10 @@ def read_probe(
     """
     table = read_table(path, decimal=decimal)
     given = dict(columns or {})
-    found = find(table, ROLES, given, sample_column=sample_column, keys=keys)
+    found = find(
+        table, ROLES, given, sample_column=sample_column, keys=keys, step=step,
+        many=True,
+    )  # fmt: skip
     if sample is not None:
         found = [choose(table, found, sample, "reading")]
     readings, first, dropped = [], None, []
@@ -161,12 +164,11 @@ def read_probe(
         sel = take(table, entry, ROLES, given)
         drop_step_row(sel)
         check_increasing(sel)
-        if sel.values["time"][0] <= 0:
-            msg = (
-                f"{sel.where(0)}: time {sel.values['time'][0]:g} s; reading times "
-                "are counted from the step (t = 0); delete rows at t < 0"
-            )
-            raise DataFileError(msg)
+        drop_nonpositive(
+            sel, "time", "reading times are counted from the step (t = 0)",
+            fix="reading times are counted from the step (t = 0); delete rows at "
+            "t < 0",
+        )  # fmt: skip
         label = entry[0]
         readings.append(
             ProbeReading(
@@ -175,16 +177,19 @@ def read_probe(
                 _stated(sel, label, conditioning_of, DIRECTION_NAMES),
                 sel.values["time"],
                 sel.values["stress"],
-                tuple(sel.section.lines[k] for k in sel.idx),
+                tuple(sel.section.lines[sel.idx].tolist()),
             )
         )
         first = first or sel.record(("time", "stress"))
         dropped += sel.dropped
     dropped = sorted(set(dropped))  # a section's skipped lines, once
+    lines = [n for r in readings for n in r.lines]
     record = {
         **first,
         "sample": None,
-        "lines": tuple(n for r in readings for n in r.lines),
+        "step": first["step"] if step is not None else None,
+        "rows_read": len(lines) + len(dropped),
+        "lines": tuple(lines),
         "dropped_lines": tuple(n for n, _ in dropped),
         "drop_reasons": tuple(r for _, r in dropped),
     }

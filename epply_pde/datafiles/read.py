@@ -1,9 +1,11 @@
-"""The one path every reader takes: table -> curve -> columns -> rows in SI.
+"""The one path every reader takes: table -> step -> curve -> columns -> rows in SI.
 
-A reader names its columns as :class:`Role` s; :func:`select` finds the sections
-that hold them, chooses the curve, checks the columns, drops (and records) the rows
-whose used cells are empty, and converts the values to SI. The kind modules
-(`flow`, `relaxation`, `saos`, ...) add only their own checks.
+A reader names its columns as :class:`Role` s; :func:`select` finds the steps that
+hold them (the one named by ``step=``, or the one of the reader's kind), chooses
+the curve, checks the columns, drops (and records) the rows whose used cells are
+empty, and converts the values to SI. The kind modules (`flow`, `relaxation`,
+`saos`, ...) add only their own checks; :func:`drop_nonpositive` is the one rule
+for values a kind needs positive.
 """
 
 from __future__ import annotations
@@ -12,10 +14,17 @@ import dataclasses
 
 import numpy as np
 
+from . import steps as _steps
 from .columns import choose, curves_of, find_column, values
 from .names import QUANTITIES
 from .table import Column, DataFileError, Section, Table
 from .text import read_table
+
+#: a kind drops (and lists) non-positive rows when they are at most this share
+#: of the rows (or one run at an end of the curve, at most half of it) and at
+#: least MIN_KEPT rows remain; more refuse the file
+FEW = 0.25
+MIN_KEPT = 3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,7 +55,7 @@ class DataRecord:
     """What every reader returns beside its values: where they came from.
 
     Args:
-        sample: the curve's id (sample or section), or None for a single curve
+        sample: the curve's id (sample or step), or None for a single curve
         path: the file
         columns: the headers of the columns used
         units: the units as written (or assumed) of those columns
@@ -54,6 +63,14 @@ class DataRecord:
         lines: the file line (or sheet row) of each point
         dropped_lines: the lines of the rows not used (see `drop_reasons`)
         drop_reasons: why each of `dropped_lines` was not used
+        step: the step's name (TRIOS step, RheoCompass result and interval, rSpace
+            action, sheet), or None for a file of one plain table
+        step_index: the step's 1-based number in the file (``step=``), or None
+        rows_read: the rows of the curve read: ``len(lines) + len(dropped_lines)``
+        parameters: ``(name, value as written)`` of the step's parameter lines
+        notes: what the reader did that is worth saying (a few non-positive rows
+            dropped, a note beside the table skipped)
+        vendor: the software that wrote the file, when its words show it
     """
 
     sample: str | None = None
@@ -64,6 +81,12 @@ class DataRecord:
     lines: tuple[int, ...] = ()
     dropped_lines: tuple[int, ...] = ()
     drop_reasons: tuple[str, ...] = ()
+    step: str | None = None
+    step_index: int | None = None
+    rows_read: int = 0
+    parameters: tuple[tuple[str, str], ...] = ()
+    notes: tuple[str, ...] = ()
+    vendor: str | None = None
 
     def dropped_rows(self) -> list[str]:
         """``["line 8: no stress (empty cell)", ...]``: one per dropped row."""
@@ -133,38 +156,47 @@ class Selection:
     name: str
     section: Section
     single: bool
-    idx: list[int]
+    idx: np.ndarray
     columns: dict[str, Column]
     quantity: dict[str, str]
     values: dict[str, np.ndarray]
     units: dict[str, str]
     assumed: dict[str, bool]
     dropped: list[tuple[int, str]]
+    step: _steps.Step | None = None
+    rows_read: int = 0
+    notes: list[str] = dataclasses.field(default_factory=list)
 
     def line(self, n: int) -> int:
         """The file line of the n-th kept row."""
-        return self.section.lines[self.idx[n]]
+        return int(self.section.lines[self.idx[n]])
 
     def where(self, n: int) -> str:
         return f"{self.table.path} {self.section.at(self.line(n))}"
 
     def cell(self, n: int, role: str):
-        return self.section.rows[self.idx[n]][self.columns[role].index]
+        """The n-th kept row's cell of `role` as written (a float from a sheet or
+        a numeric block: shown as ``%g``)."""
+        c = self.section.rows[int(self.idx[n])][self.columns[role].index]
+        return f"{c:g}" if isinstance(c, float) else c
 
     def drop(self, positions, reason: str) -> None:
         """Drop the kept rows at `positions`, recording `reason` for each."""
-        gone = set(int(p) for p in positions)
-        if not gone:
+        gone = np.unique(np.asarray(positions, dtype=np.int64))
+        if not gone.size:
             return
-        self.dropped += [(self.line(p), reason) for p in sorted(gone)]
-        keep = [n for n in range(len(self.idx)) if n not in gone]
-        self.idx = [self.idx[n] for n in keep]
+        lines = self.section.lines[self.idx[gone]].tolist()
+        self.dropped += [(n, reason) for n in lines]
+        keep = np.ones(len(self.idx), bool)
+        keep[gone] = False
+        self.idx = self.idx[keep]
         self.values = {k: v[keep] for k, v in self.values.items()}
 
     def record(self, roles) -> dict:
         """The fields every data object shares, for `roles` in order."""
         dropped = sorted(self.dropped)
         present = [r for r in roles if r in self.columns]
+        st = self.step
         return {
             "sample": None if self.single else self.name,
             "path": self.table.path,
@@ -173,9 +205,15 @@ class Selection:
             "assumed_units": tuple(
                 self.quantity[r] for r in present if self.assumed[r]
             ),
-            "lines": tuple(self.section.lines[k] for k in self.idx),
+            "lines": tuple(self.section.lines[self.idx].tolist()),
             "dropped_lines": tuple(n for n, _ in dropped),
             "drop_reasons": tuple(r for _, r in dropped),
+            "step": st.name if st is not None and st.titled else None,
+            "step_index": st.index if st is not None else None,
+            "rows_read": self.rows_read,
+            "parameters": self.section.parameters,
+            "notes": tuple(self.notes) + self.section.notes,
+            "vendor": self.table.vendor,
         }
 
 
@@ -211,8 +249,10 @@ def open_curve(path, roles, columns=None, *, one_of=(), decimal=None, **options)
     return select(table, roles, dict(columns or {}), one_of=one_of, **options)
 
 
-def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=()):
-    """The curves of `table` that hold the `roles` columns: [(id, section, rows)].
+def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=(),
+         step=None, kind=None, sample=None, many=False):  # fmt: skip
+    """The curves of `table` that hold the `roles` columns:
+    [(id, section, rows, step)].
 
     Args:
         table: the parsed file (:func:`~epply_pde.datafiles.read_table`)
@@ -221,11 +261,32 @@ def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=()
         sample_column: the column that tells curves apart (default: detected)
         keys: section -> further columns that split curves (see `curves_of`)
         one_of: groups of optional roles of which one must be there
+        step: the step to read (1-based number or name); default: the steps that
+            hold the columns, those of `kind` first when there are several
+        kind: the reader's data kind ("flow_curve", "saos", ...)
+        sample: the curve asked for (several steps are then allowed)
+        many: the reader reads every curve (the probe): several steps are allowed
 
     Raises:
-        DataFileError: when no section holds them, naming the columns there are
+        DataFileError: when no step holds them, naming the columns there are;
+            when several steps of the kind do and neither `step` nor `sample` says
+            which (its ``choices`` list them, one line each)
     """
-    found = curves_of(table, usable(table, roles, given, one_of), sample_column, keys)
+    all_steps = _steps.table_steps(table)
+    ok = usable(table, roles, given, one_of)
+    if step is not None:
+        chosen = [_steps.choose_step(table, all_steps, step)]
+        if not ok(chosen[0].section):
+            st = chosen[0]
+            _resolve(table, st.section, roles, given, one_of)  # raises
+    else:
+        chosen = [st for st in all_steps if ok(st.section)]
+        if len(chosen) > 1 and kind is not None:
+            mine = [st for st in chosen if _kind(table, st) == kind]
+            chosen = mine or chosen
+        if len(chosen) > 1 and sample is None and not many:
+            _several(table, chosen, kind)
+    found = curves_of(table, chosen, sample_column, keys)
     if not found:
         largest = max(table.sections, key=lambda s: len(s.rows))
         _resolve(table, largest, roles, given, one_of)  # raises, naming the columns
@@ -234,24 +295,40 @@ def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=()
     return found
 
 
+def _kind(table, st) -> str:
+    return _steps.describe(table, st).kind
+
+
+def _several(table: Table, chosen, kind) -> None:
+    """Refuse a choice between several steps, listing them."""
+    word = _steps.WORDS.get(kind, "usable") if kind else "usable"
+    names = ", ".join(f"{st.index} {st.name!r}" for st in chosen[:6])
+    more = ", ..." if len(chosen) > 6 else ""
+    msg = (
+        f"{table.path} holds {len(chosen)} {word} steps ({names}{more}); choose one "
+        f"with --step N or NAME (step=N); `epply inspect {table.path}` lists them"
+    )
+    raise DataFileError(msg, _steps.choice_lines(table, chosen))
+
+
 def select(table: Table, roles, given, *, sample=None, one_of=(), **options):
-    """Choose one curve of `table` (`sample`) and read its `roles` columns; the
-    other options are those of :func:`find`."""
-    found = find(table, roles, given, one_of=one_of, **options)
+    """Choose one curve of `table` (`step`, `sample`) and read its `roles`
+    columns; the other options are those of :func:`find`."""
+    found = find(table, roles, given, one_of=one_of, sample=sample, **options)
     entry = choose(table, found, sample)
     single = len(found) == 1 and entry[0] == "all" and entry[1].title is None
     return take(table, entry, roles, given, single, one_of)
 
 
 def take(table: Table, entry, roles, given, single=False, one_of=()) -> Selection:
-    """Read the `roles` columns of one curve ``(id, section, rows)`` in SI, dropping
-    (and recording) the rows whose required cells are empty.
+    """Read the `roles` columns of one curve ``(id, section, rows, step)`` in SI,
+    dropping (and recording) the rows whose required cells are empty.
 
     Raises:
         DataFileError: for a section with a malformed row, the same column in two
             roles, a used cell that is not a finite number
     """
-    name, section, idx = entry
+    name, section, idx, step = entry
     if section.problem:
         raise DataFileError(f"{table.path} {section.problem}")
     cols = _resolve(table, section, roles, given, one_of)
@@ -264,46 +341,102 @@ def take(table: Table, entry, roles, given, single=False, one_of=()) -> Selectio
                     f"({cols[a][0].header!r})"
                 )
                 raise DataFileError(msg)
-    dropped = [
-        (n, f"not a data row: no number ({text!r})") for n, text in section.skipped
-    ]
+    skipped = step.skipped if step is not None else section.skipped
+    dropped = list(skipped)
+    idx = np.asarray(idx, dtype=np.int64)
     required = [r.name for r in roles if r.required and r.name in cols]
     required += [r for g in one_of for r in g if r in cols]
-    keep = []
-    for k in idx:
-        empty = [r for r in required if section.rows[k][cols[r][0].index] == ""]
-        if empty:
-            words = " and ".join(QUANTITIES[cols[r][1]].word for r in empty)
-            dropped.append((section.lines[k], f"no {words} (empty cell)"))
-        else:
-            keep.append(k)
-    if not keep:
+    raw = {
+        r: section.rows.numbers(c.index, idx, section.number)
+        for r, (c, _) in cols.items()
+    }
+    empty = np.zeros(idx.size, bool)
+    for r in required:
+        empty |= raw[r][1] == 1
+    for k in np.flatnonzero(empty):
+        words = " and ".join(
+            QUANTITIES[cols[r][1]].word for r in required if raw[r][1][k] == 1
+        )
+        dropped.append((int(section.lines[idx[k]]), f"no {words} (empty cell)"))
+    keep = ~empty
+    if not keep.any():
         headers = " and ".join(repr(cols[r][0].header) for r in required)
         raise DataFileError(f"{table.path}: the columns {headers} hold no values")
     vals, units, assumed = {}, {}, {}
     for r, (col, q) in cols.items():
-        rows = (
-            keep if r in required else [k for k in keep if section.rows[k][col.index]]
+        v, state = raw[r][0][keep], raw[r][1][keep]
+        mask = None if r in required else state != 1
+        vals[r], units[r], assumed[r] = values(
+            table, section, idx[keep], col, q, v, state, mask
         )
-        v, units[r], assumed[r] = values(table, section, rows, col, q)
-        if r not in required:
-            full = np.full(len(keep), np.nan)
-            full[[keep.index(k) for k in rows]] = v
-            v = full
-        vals[r] = v
     return Selection(
-        table,
-        name,
-        section,
-        single,
-        keep,
-        {r: c for r, (c, _) in cols.items()},
-        {r: q for r, (_, q) in cols.items()},
-        vals,
-        units,
-        assumed,
-        dropped,
+        table, name, section, single, idx[keep],
+        {r: c for r, (c, _) in cols.items()}, {r: q for r, (_, q) in cols.items()},
+        vals, units, assumed, dropped, step, int(idx.size + len(skipped)),
+    )  # fmt: skip
+
+
+def drop_nonpositive(
+    sel: Selection, role: str, why: str, *, fix: str = "", sign: float = 1.0
+) -> None:
+    """Drop the rows whose `role` value is not positive (times `sign`) when they
+    are few (at most :data:`FEW` of the rows, or one run at an end of the curve
+    that is at most half of it; :data:`MIN_KEPT` left; a note says so); refuse
+    more, naming the first line and `why`.
+
+    Args:
+        why: why the kind needs them positive (the reason recorded per row)
+        fix: the fix named when refusing
+        sign: -1 where the kind needs them negative (a creep under a negative
+            stress)
+    """
+    v = sel.values[role]
+    bad = np.flatnonzero(~(sign * v > 0))
+    if not bad.size:
+        return
+    word = QUANTITIES[sel.quantity.get(role, role)].word
+    n = len(v)
+    if sign < 0:
+        word = f"{word} (under a negative load)"
+    end = _at_an_end(bad, n)
+    if n - bad.size >= MIN_KEPT and (
+        bad.size <= FEW * n or (end and 2 * bad.size <= n)
+    ):
+        sel.drop(
+            bad, f"{word} {{}} is not {'positive' if sign > 0 else 'negative'}: {why}"
+        )
+        _fill_values(sel, word, v[bad])
+        where = f", {end} of the step" if end else ""
+        sel.notes.append(
+            f"{bad.size} of {n} rows with a non-positive {word} dropped{where} ({why})"
+        )
+        return
+    k = bad[0]
+    col = sel.columns.get(role)
+    cell = sel.cell(k, role) if col is not None else f"{v[k]:g}"
+    header = f"column {col.header!r}" if col is not None else "computed"
+    msg = (
+        f"{sel.where(k)}: {word} {cell} ({header}) is not positive ({bad.size} "
+        f"such rows of {n}); {fix or why}"
     )
+    raise DataFileError(msg)
+
+
+def _at_an_end(bad: np.ndarray, n: int) -> str:
+    """'at the start' or 'at the end' if the rows `bad` are one run at an end of
+    the curve (the lowest rates of a sweep, below the instrument's resolution),
+    else ''."""
+    if bad.size == 0 or bad[-1] - bad[0] != bad.size - 1:
+        return ""
+    return "at the start" if bad[0] == 0 else ("at the end" if bad[-1] == n - 1 else "")
+
+
+def _fill_values(sel: Selection, word: str, vals) -> None:
+    """Put each dropped row's value into its reason (the last len(vals))."""
+    tail = sel.dropped[-len(vals) :]
+    sel.dropped[-len(vals) :] = [
+        (n, r.format(f"{v:g}")) for (n, r), v in zip(tail, vals)
+    ]
 
 
 def check_positive(sel: Selection, role: str, why: str) -> None:
@@ -335,39 +468,51 @@ def check_increasing(sel: Selection, role: str = "time", strict=True) -> None:
         raise DataFileError(msg)
 
 
+def drop_start(sel: Selection, reason: str) -> None:
+    """The row at t = 0 that opens a step (the step, load or start itself) is
+    not a reading: drop it, saying so."""
+    t = sel.values["time"]
+    if len(t) > 1 and t[0] == 0:
+        sel.drop([0], reason)
+
+
 def stated(sel: Selection, value, role: str, dim: str, what: str, arg: str):
     """The protocol's constant (a start-up rate, a creep stress): `value` as given
-    (a number in SI or a string with its unit), else the median of the `role`
-    column if it is constant to 5 %.
+    (a number in SI or a string with its unit), else the step's parameter line,
+    else the `role` column if it is held (:func:`~.steps.held`).
 
     Returns:
-        (value in SI, where it came from: "stated" or "column 'Shear rate'")
+        (value in SI, where it came from: "stated", "step parameter 'Stress'" or
+        "column 'Shear rate'")
 
     Raises:
         DataFileError: for no value and no such column, a column that is not
-            constant, or a value that is not a finite non-zero number
+            held, or a value that is not a finite non-zero number
     """
     from ..quantities import QuantityError, parse_quantity
 
     path = sel.table.path
+    params = _steps.stated_parameters(sel.step) if sel.step is not None else {}
     if value is not None:
         try:
             v = parse_quantity(value, dim, f"{path}: {arg}")
         except QuantityError as err:
             raise DataFileError(str(err)) from None
         source = "stated"
+    elif role in params:
+        v, source = params[role]
     elif role in sel.columns:
         col = sel.values[role]
         col = col[np.isfinite(col)]
-        v = float(np.median(col))
-        if col.size == 0 or np.ptp(col) > 0.05 * abs(v):
+        h = _steps.held(col)
+        if h is None:
+            lo, hi = (np.min(col), np.max(col)) if col.size else (np.nan, np.nan)
             msg = (
-                f"{path}: column {sel.columns[role].header!r} varies ("
-                f"{np.min(col):g} to {np.max(col):g} {sel.units[role]}); give the "
-                f"{what} with {arg}=VALUE"
+                f"{path}: column {sel.columns[role].header!r} varies ({lo:g} to "
+                f"{hi:g} {sel.units[role]}); give the {what} with {arg}=VALUE"
             )
             raise DataFileError(msg)
-        source = f"column {sel.columns[role].header!r}"
+        v, source = h, f"column {sel.columns[role].header!r}"
     else:
         msg = f"{path}: the file states no {what}; give it with {arg}=VALUE"
         raise DataFileError(msg)

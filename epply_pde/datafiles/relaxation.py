@@ -6,11 +6,19 @@ import dataclasses
 
 import numpy as np
 
-from .read import DataRecord, Role, check_increasing, check_positive, select
+from .read import (
+    DataRecord,
+    Role,
+    check_increasing,
+    drop_nonpositive,
+    drop_start,
+    select,
+)
 from .table import DataFileError
 from .text import read_table
 
 KINDS = ("modulus", "stress")
+STEP_ITSELF = "t = 0: the step itself, not a reading"
 
 
 def roles(kind: str | None = None) -> tuple[Role, ...]:
@@ -47,9 +55,7 @@ class RelaxationData(DataRecord):
 
 def drop_step_row(sel) -> None:
     """The step itself (t = 0) opens many exports: it is not a reading time."""
-    t = sel.values["time"]
-    if len(t) > 1 and t[0] == 0:
-        sel.drop([0], "t = 0: the step itself, not a reading")
+    drop_start(sel, STEP_ITSELF)
 
 
 def read_relaxation(
@@ -62,6 +68,7 @@ def read_relaxation(
     sample_column=None,
     positive: bool = True,
     decimal: str | None = None,
+    step=None,
 ) -> RelaxationData:
     """Read a relaxation curve: (time, stress) or (time, G(t)).
 
@@ -70,13 +77,14 @@ def read_relaxation(
         time_column, value_column: column names or 1-based numbers (default:
             detected; a relaxation modulus column is preferred over a stress)
         kind: "stress" or "modulus" (default: from the value column's name)
-        sample, sample_column, decimal: as for
+        sample, sample_column, decimal, step: as for
             :func:`~epply_pde.datafiles.read_flow_curve`
-        positive: require positive values (a fit in log space needs them)
+        positive: values must be positive (a fit in log space needs them): a
+            few non-positive rows are dropped and listed, more refuse the file
 
     Raises:
-        DataFileError: naming the problem and the fix; times must be positive and
-            strictly increasing
+        DataFileError: naming the problem and the fix; times must increase
+            strictly, and be positive (a few rows before the step are dropped)
     """
     sel = select(
         read_table(path, decimal=decimal),
@@ -84,19 +92,19 @@ def read_relaxation(
         {"time": time_column, "value": value_column},
         sample=sample,
         sample_column=sample_column,
+        step=step,
+        kind="relaxation",
     )
     drop_step_row(sel)
     check_increasing(sel)
-    check_positive(
-        sel, "time",
-        "reading times are counted from the step (t = 0); delete rows at t <= 0",
+    drop_nonpositive(
+        sel, "time", "reading times are counted from the step (t = 0)",
+        fix="reading times are counted from the step (t = 0); delete rows at t <= 0",
     )  # fmt: skip
     if positive:
-        why = (
-            "a fit in log space needs positive values; delete the row (or negate a "
-            "(-,+) reading)"
-        )
-        check_positive(sel, "value", why)
+        why = "a fit in log space needs positive values"
+        fix = f"{why}; delete the row (or negate a (-,+) reading)"
+        drop_nonpositive(sel, "value", why, fix=fix)
     return RelaxationData(
         sel.values["time"],
         sel.values["value"],

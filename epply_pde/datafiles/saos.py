@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from .read import DataRecord, Role, check_positive, open_curve
+from .read import DataRecord, Role, drop_nonpositive, open_curve
 
 ROLES = (
     Role("frequency", ("omega", "freq")),
@@ -41,8 +41,9 @@ class SAOSData(DataRecord):
 
 
 def read_saos(
-    path, *, columns=None, sample=None, sample_column=None, decimal=None
-) -> SAOSData:
+    path, *, columns=None, sample=None, sample_column=None, decimal=None, step=None,
+    positive: bool = True,
+) -> SAOSData:  # fmt: skip
     """Read a frequency sweep: G', G'' (and the strain amplitude) against frequency.
 
     An angular-frequency column (``Angular frequency``, ``omega``) is preferred
@@ -53,21 +54,26 @@ def read_saos(
         path: the data file
         columns: {role: column name or 1-based number} for any of "frequency",
             "storage", "loss", "strain", "time" (default: detected)
-        sample, sample_column, decimal: as for
+        sample, sample_column, decimal, step: as for
             :func:`~epply_pde.datafiles.read_flow_curve`
+        positive: G' and G'' must be positive (a fit in log space needs them): a
+            few non-positive rows (noise at the highest frequencies) are dropped
+            and listed, more refuse the file
 
     Raises:
         DataFileError: naming the problem and the fix; frequencies must be positive
     """
     sel = open_curve(
-        path,
-        ROLES,
-        columns,
-        sample=sample,
-        sample_column=sample_column,
-        decimal=decimal,
-    )
-    check_positive(sel, "frequency", "delete the row (a frequency is positive)")
+        path, ROLES, columns, sample=sample, sample_column=sample_column,
+        decimal=decimal, step=step, kind="saos",
+    )  # fmt: skip
+    drop_nonpositive(sel, "frequency", "a frequency is positive",
+                     fix="delete the row (a frequency is positive)")  # fmt: skip
+    if positive:
+        why = "a fit in log space needs positive moduli"
+        fix = f"{why}; delete the row (or read with positive=False)"
+        drop_nonpositive(sel, "storage", why, fix=fix)
+        drop_nonpositive(sel, "loss", why, fix=fix)
     return SAOSData(
         sel.values["frequency"],
         sel.values["storage"],

@@ -6,8 +6,15 @@ import dataclasses
 
 import numpy as np
 
-from .read import DataRecord, Role, check_increasing, open_curve, stated
-from .table import DataFileError
+from .read import (
+    DataRecord,
+    Role,
+    check_increasing,
+    drop_nonpositive,
+    drop_start,
+    open_curve,
+    stated,
+)
 
 ROLES = (
     Role("stress", ("stress",)),
@@ -16,6 +23,7 @@ ROLES = (
     Role("rate", ("rate",), required=False),
 )
 ONE_OF = (("strain", "time"),)
+START = "t = 0: the start itself, not a reading"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,11 +31,12 @@ class StartUpData(DataRecord):
     """A measured start-up of shear in SI units.
 
     Args:
-        times: times since the start [s]
+        times: times since the start [s], > 0 (the row at t = 0 is dropped)
         strain: strain since the start (a fraction)
-        stress: shear stress [Pa]
+        stress: shear stress [Pa], of the rate's sign
         rate: the imposed shear rate [1/s]
-        rate_source: "stated", or the column it was read from (constant to 5 %)
+        rate_source: "stated", "step parameter 'Shear rate'", or the column it
+            was read from (held: :func:`~epply_pde.datafiles.steps.held`)
         derived: which of "strain", "time" the file did not hold and were computed
             from the rate (strain = rate x time)
 
@@ -43,17 +52,18 @@ class StartUpData(DataRecord):
 
 
 def read_startup(
-    path, *, rate=None, columns=None, sample=None, sample_column=None, decimal=None
-) -> StartUpData:
+    path, *, rate=None, columns=None, sample=None, sample_column=None, decimal=None,
+    step=None,
+) -> StartUpData:  # fmt: skip
     """Read a start-up curve: stress against strain or time (or both).
 
     Args:
         path: the data file
         rate: the imposed shear rate: a number in 1/s or a string ("0.5 1/s");
-            default: a shear-rate column, if constant to 5 %
+            default: the step's parameter line, else a held shear-rate column
         columns: {role: column name or 1-based number} for any of "stress",
             "strain", "time", "rate" (default: detected)
-        sample, sample_column, decimal: as for
+        sample, sample_column, decimal, step: as for
             :func:`~epply_pde.datafiles.read_flow_curve`
 
     Raises:
@@ -61,20 +71,26 @@ def read_startup(
             increase strictly
     """
     sel = open_curve(
-        path, ROLES, columns, one_of=ONE_OF,
-        sample=sample, sample_column=sample_column, decimal=decimal,
+        path, ROLES, columns, one_of=ONE_OF, sample=sample,
+        sample_column=sample_column, decimal=decimal, step=step, kind="startup",
     )  # fmt: skip
     rate, source = stated(sel, rate, "rate", "rate", "start-up shear rate", "rate")
     derived = []
-    if "time" in sel.columns:
-        check_increasing(sel)
-        times = sel.values["time"]
-        if times[0] < 0:
-            msg = f"{sel.where(0)}: time {times[0]:g} s is before the start (t = 0)"
-            raise DataFileError(msg)
-    else:
-        times = sel.values["strain"] / rate
+    if "time" not in sel.columns:
+        sel.values["time"] = sel.values["strain"] / rate
+        sel.quantity["time"] = "time"
         derived.append("time")
+    drop_start(sel, START)
+    check_increasing(sel)
+    drop_nonpositive(
+        sel,
+        "time",
+        "times are counted from the start (t = 0)",
+        fix="times are counted from the start; delete rows at t < 0",
+    )
+    why = "a start-up's stress has its rate's sign (a fit in log space)"
+    drop_nonpositive(sel, "stress", why, sign=float(np.sign(rate)))
+    times = sel.values["time"]
     if "strain" in sel.columns:
         strain = sel.values["strain"]
     else:

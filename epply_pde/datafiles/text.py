@@ -1,4 +1,9 @@
-"""Text data files: decoding, the delimiter, quoted cells, blank and comment lines."""
+"""Text data files: decoding, the delimiter, quoted cells, blank and comment lines.
+
+The lines are scanned once; a long run of clean numeric rows is read at once by
+:mod:`epply_pde.datafiles.fast`, every other line is split here and its cells are
+kept as text for :mod:`epply_pde.datafiles.table`.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,8 @@ import re
 from collections import Counter
 from pathlib import Path
 
-from .table import DataFileError, Table, build
+from . import fast
+from .table import DataFileError, Row, Table, build
 
 
 def check_path(path: Path) -> None:
@@ -22,7 +28,14 @@ def check_path(path: Path) -> None:
 def _read_text(path: Path) -> str:
     raw = path.read_bytes()
     if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        return raw.decode("utf-16")
+        try:
+            return raw.decode("utf-16")
+        except UnicodeDecodeError as err:
+            msg = (
+                f"{path} starts as UTF-16 text but byte {err.start} is not UTF-16; "
+                "export the file again"
+            )
+            raise DataFileError(msg) from None
     if b"\x00" in raw[:4096]:
         msg = f"{path} looks like a binary file; export the data as a text table"
         raise DataFileError(msg)
@@ -36,6 +49,11 @@ def _read_text(path: Path) -> str:
 
 _QUOTED = re.compile(r'"[^"]*"')
 _WHITESPACE_FIELDS = re.compile(r'"([^"]*)"|([^ \t"]+)')
+# one line and its end, as str.splitlines splits them (its line numbers are ours)
+_LINE = re.compile(
+    r"([^\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]*)"
+    r"(\r\n|[\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029]|$)"
+)
 
 
 def _sniff(lines: list[str]) -> str | None:
@@ -64,17 +82,71 @@ def _comment(line: str) -> bool:
 def _split(line: str, delimiter: str | None) -> tuple[str, ...]:
     if delimiter is None:
         return tuple(a or b for a, b in _WHITESPACE_FIELDS.findall(line))
+    if '"' not in line:
+        return tuple(f.strip() for f in line.split(delimiter))
     fields = next(csv.reader([line], delimiter=delimiter, skipinitialspace=True))
     return tuple(f.strip() for f in fields)
 
 
-def read_table(path, decimal: str | None = None) -> Table:
+def _lines(text: str, pos: int = 0, end: int | None = None, no: int = 0):
+    """(line number, text, position after it) of each line of text[pos:end]."""
+    end = len(text) if end is None else end
+    while pos < end:
+        m = _LINE.match(text, pos, end)
+        no += 1
+        pos = m.end()
+        yield no, m.group(1), pos
+        if not m.group(2):
+            break
+
+
+def scan(text: str, delimiter: str | None, fast_path: bool = True) -> list:
+    """The file's rows (:class:`~epply_pde.datafiles.table.Row`) and clean numeric
+    runs (:class:`~epply_pde.datafiles.fast.Block`), blank and comment lines left
+    out (a blank line sets the next row's ``gap``)."""
+
+    def rows_of(start, stop, first):
+        out = []
+        for no, ln, _ in _lines(text, start, stop, first - 1):
+            if ln.strip() and not _comment(ln):
+                fields = _split(ln, delimiter)
+                out.append(Row(no, fields if any(fields) else (), ln))
+        return out
+
+    items, gap, tried = [], False, 0
+    it = _lines(text)
+    while (line := next(it, None)) is not None:
+        no, ln, pos = line
+        if not ln.strip():
+            gap = True
+            continue
+        if _comment(ln):
+            continue
+        fields = _split(ln, delimiter)
+        items.append(Row(no, fields if any(fields) else (), ln, gap))
+        gap = False
+        if not fast_path or pos < tried or '"' in ln or not fast.is_clean(fields):
+            continue
+        width = max(j + 1 for j, f in enumerate(fields) if f != "")
+        found = fast.read_run(text, pos, no + 1, delimiter, width, "line", rows_of)
+        if found is None:
+            tried = fast._run_extent(text, pos)
+            continue
+        block, cut = found
+        items.append(block)
+        it = _lines(text, cut, None, no + block.n)
+    return items
+
+
+def read_table(path, decimal: str | None = None, fast_path: bool = True) -> Table:
     """Parse a data file into sections of (header, units, rows).
 
     Args:
-        path: a text table (CSV, TSV, whitespace, TRIOS, RheoCompass) or an Excel
-            workbook (``.xlsx``; its sheets are sections)
+        path: a text table (CSV, TSV, whitespace, TRIOS, RheoCompass, rSpace) or
+            an Excel workbook (``.xlsx``; its sheets are sections)
         decimal: the decimal mark, '.' or ',' (default: decided from the file)
+        fast_path: read long runs of clean numeric rows with numpy's C reader
+            (the result is the same; False reads every row on the careful path)
 
     Raises:
         DataFileError: for a missing, binary or empty file, one without data, or
@@ -86,18 +158,14 @@ def read_table(path, decimal: str | None = None) -> Table:
         from .excel import read_workbook
 
         return read_workbook(p, decimal=decimal)
-    lines = _read_text(p).splitlines()
-    if not any(ln.strip() for ln in lines):
+    text = _read_text(p)
+    head = text[:200_000].splitlines()[:1000]
+    if not any(ln.strip() for ln in head) and not text.strip():
         msg = (
             f"{p} is empty; expected a header row naming the columns and rows "
             "of numbers"
         )
         raise DataFileError(msg)
-    delimiter = _sniff(lines)
-    rows = []
-    for no, ln in enumerate(lines, 1):
-        if not ln.strip() or _comment(ln):
-            continue  # blank and comment lines are never data, nor table ends
-        fields = _split(ln, delimiter)
-        rows.append((no, fields if any(fields) else (), ln))
-    return build(str(p), rows, delimiter, decimal)
+    delimiter = _sniff(head)
+    items = scan(text, delimiter, fast_path)
+    return build(str(p), items, delimiter, decimal, text_file=True)
