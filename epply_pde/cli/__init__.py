@@ -3,8 +3,10 @@
 Every subcommand validates its input and fails with a one-line message and a
 non-zero exit status, without a traceback. Outputs are written atomically. The
 commands live by role: :mod:`.simulate` (flow-curve, rsp, startup, creep, saos,
-laos), :mod:`.scenes` (run, materials, sweep) and :mod:`.fit`; :mod:`.common`
-holds what they share. Library modules never import this package.
+laos), :mod:`.scenes` (run, materials, sweep), :mod:`.fit` and :mod:`.inspect`
+(the steps of a data file); :mod:`.common` holds what they share, and
+:mod:`.datasource` how a fit command reads its step of a file. Library modules
+never import this package.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ __all__ = ["CLIError", "build_parser", "main"]
 
 
 def build_parser() -> Parser:
-    from . import explore, fit, fit_kinds, scenes, simulate
+    from . import explore, fit, fit_kinds, inspect, scenes, simulate
 
     parser = Parser(
         prog="epply",
@@ -29,6 +31,7 @@ def build_parser() -> Parser:
     simulate.add_commands(sub)
     scenes.add_commands(sub)
     fit_kinds.add_commands(*fit.add_commands(sub))
+    inspect.add_commands(sub)
     explore.add_commands(sub)
     return parser
 
@@ -46,6 +49,8 @@ def main(argv=None) -> int:
         return args.func(args)
     except (CLIError, ValueError, TypeError, OSError, RuntimeError) as err:
         print(f"epply: error: {err}", file=sys.stderr)
+        for line in getattr(err, "choices", ()):  # the steps to choose from
+            print(line, file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("epply: interrupted", file=sys.stderr)

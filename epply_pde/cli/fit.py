@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .. import io
 from ..fitting import FitOptions, PosteriorOptions, fit_flow_curve, fit_relaxation
+from . import datasource
 from .common import (
     CLIError,
     accuracy_from_args,
@@ -94,6 +95,7 @@ def _source(data) -> dict:
             {"line": n, "reason": r}
             for n, r in zip(data.dropped_lines, data.drop_reasons, strict=True)
         ],
+        **datasource.source(data),
     }
 
 
@@ -144,19 +146,13 @@ def _close(post) -> None:
 
 def cmd_fit_flow_curve(args) -> int:
     """``epply fit flow-curve``: read, fit, write the JSON (and the plot)."""
-    from ..datafiles import read_flow_curve
-
     _check_outputs(args)
     fixed = _parse_fix(args.fix)
     solvent = _solvent(args)
     options = _options(args)
-    data = read_flow_curve(
-        args.data,
-        rate_column=args.rate_column,
-        stress_column=args.stress_column,
-        sample=args.sample,
-        sample_column=args.sample_column,
-    )
+    data = datasource.read("flow_curve", args, rate_column=args.rate_column,
+                           stress_column=args.stress_column,
+                           sample_column=args.sample_column)  # fmt: skip
     label = f" [{data.sample}]" if data.sample else ""
     _print(
         f"{data.path}{label}: {len(data.rates)} points, "
@@ -187,7 +183,7 @@ def cmd_fit_flow_curve(args) -> int:
 
 def cmd_fit_relaxation(args) -> int:
     """``epply fit relaxation``: read, fit, write the JSON (and the plot)."""
-    from ..datafiles import read_flow_curve, read_relaxation
+    from ..datafiles import read_flow_curve
 
     _check_outputs(args)
     for flag in ("step", "rate", "t_train", "nu"):
@@ -203,7 +199,7 @@ def cmd_fit_relaxation(args) -> int:
     if args.step == 0:
         raise CLIError("--step 0 gives no reading; give the step strain (0.01 = 1 %)")
     if args.kind == "stress" and args.step is None:
-        msg = "--kind stress needs --step (the step strain; 0.01 = 1 %)"
+        msg = "--kind stress needs --step-strain (the step strain; 0.01 = 1 %)"
         raise CLIError(msg)
     fixed = _parse_fix(args.fix)
     level, rtol = accuracy_from_args(args)
@@ -214,17 +210,12 @@ def cmd_fit_relaxation(args) -> int:
     solvent = _solvent(args)
     if solvent is None:
         solvent = False  # a joint fit compares no variants yet
-    data = read_relaxation(
-        args.data,
-        time_column=args.time_column,
-        value_column=args.value_column,
-        kind=args.kind,
-        sample=args.sample,
-    )
+    data = datasource.read("relaxation", args, time_column=args.time_column,
+                           value_column=args.value_column, kind=args.kind)  # fmt: skip
     if data.kind == "stress" and args.step is None:
         msg = (
             f"{data.path}: column {data.columns[1]!r} is a stress; give the step "
-            "strain with --step (or --kind modulus if it is G(t))"
+            "strain with --step-strain (or --kind modulus if it is G(t))"
         )
         raise CLIError(msg)
     source = _source(data)
@@ -295,6 +286,7 @@ def add_commands(subparsers):
             p.add_argument(
                 "--sample", help="the curve to fit when the file holds several"
             )
+            datasource.add_step_option(p)
         p.add_argument("--json", required=True, help="output JSON of the fit")
         p.add_argument("--plot", help="optional PNG: data, fit and residuals")
         p.add_argument("--well", default="power_law", help="the well (power_law)")
@@ -347,9 +339,7 @@ def add_commands(subparsers):
     p.add_argument("--time-column", help="name or number of the time column")
     p.add_argument("--value-column", help="name or number of the stress/G(t) column")
     p.add_argument("--kind", choices=("stress", "modulus"), help="what the values are")
-    p.add_argument(
-        "--step", type=float, help="step strain (0.01 = 1 %%); default unknown"
-    )
+    datasource.add_step_strain(p, "step strain (0.01 = 1 %%); default unknown")
     p.add_argument("--rate", type=float, help="conditioning rate [1/s]; default: none")
     p.add_argument("--t-train", dest="t_train", type=float, help="training time [s]")
     p.add_argument(

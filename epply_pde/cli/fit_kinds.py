@@ -10,6 +10,7 @@ import numpy as np
 
 from ..fitting import curves as fc
 from ..fitting import fit_joint, fit_probe
+from . import datasource
 from .common import CLIError, accuracy_from_args, add_accuracy_options
 from .fit import (
     _check_outputs,
@@ -47,13 +48,16 @@ def _weights(items) -> dict:
 
 def _read(kind, path, args, sample=None):
     """(curve, source, description) of one data file of `kind`."""
-    from .. import datafiles as df
+    own = path == getattr(args, "data", None)
+
+    def load(k, **kw):  # the command's own file at its --step, or a joint's file
+        return datasource.read(k, args, None if own else path, sample=sample, **kw)
 
     if kind == "flow_curve":
-        d = df.read_flow_curve(path, sample=sample)
+        d = load("flow_curve")
         return fc.FlowCurve(d.rates, d.stress), d, f"{len(d.rates)} rates"
     if kind == "saos":
-        d = df.read_saos(path, sample=sample)
+        d = load("saos")
         w = d.omega
         text = f"{len(w)} frequencies, {w.min():.3g} to {w.max():.3g} rad/s"
         pargs = _prior_flags(args)
@@ -72,10 +76,10 @@ def _read(kind, path, args, sample=None):
         curve = fc.curve_from(d, prior=prior, times=times)
         return curve, d, text
     if kind == "startup":
-        d = df.read_startup(path, rate=args.rate, sample=sample)
+        d = load("startup", rate=args.rate)
         return fc.curve_from(d), d, f"{len(d.times)} points at {d.rate:g} 1/s"
     if kind == "creep":
-        d = df.read_creep(path, stress=args.stress, sample=sample)
+        d = load("creep", stress=args.stress)
         return fc.curve_from(d), d, f"{len(d.times)} points under {d.stress:g} Pa"
     raise CLIError(f"unknown data kind {kind!r}")  # pragma: no cover
 
@@ -218,8 +222,6 @@ def cmd_fit_kind(args) -> int:
 
 def cmd_fit_probe(args) -> int:
     """``epply fit probe FILE --rate R --t-train T``: every reading, one fit."""
-    from ..datafiles import read_probe
-
     _check_outputs(args)
     _finite(args, "nu", "rate", "t_train")
     if args.scene:
@@ -239,7 +241,7 @@ def cmd_fit_probe(args) -> int:
         raise CLIError(msg)
     if args.t_train is None or args.t_train < 0:
         raise CLIError("--t-train T (the training time [s], >= 0) is needed")
-    data = read_probe(args.data, sample=args.sample)
+    data = datasource.read("probe", args)
     readings = list(data.readings)
     if args.step is not None:  # the flags state what the file does not
         import dataclasses
@@ -341,7 +343,7 @@ def add_commands(sub, common) -> None:
     common(p)
     p.add_argument("--rate", type=float, help="conditioning rate magnitude [1/s]")
     p.add_argument("--t-train", dest="t_train", type=float, help="training time [s]")
-    p.add_argument("--step", type=float, help="the step strain, if the file lacks it")
+    datasource.add_step_strain(p, "the step strain, if the file lacks it")
     p.add_argument(
         "--scene",
         help="a scene file whose protocol is the probe: its rate, training and step "

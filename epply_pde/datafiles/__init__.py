@@ -78,7 +78,7 @@ from .relaxation import RelaxationData, read_relaxation
 from .saos import SAOSData, read_saos
 from .startup import StartUpData, read_startup
 from .steps import FIT_KINDS, StepInfo, steps, table_steps
-from .table import Column, DataFileError, Section, Table
+from .table import Column, DataFileError, Section, Table, guarded
 from .text import read_table
 
 __all__ = [
@@ -120,6 +120,7 @@ def _kinds():
     }
 
 
+@guarded
 def curves(path, kind: str = "flow_curve", **columns) -> list[str]:
     """List the ids of the curves of one kind in a file (for ``sample=``).
 

@@ -83,7 +83,8 @@ def unit_factor(table: Table, column: Column, quantity: str) -> tuple[float, str
             f"known {q.word} units are {known}"
         )
         raise DataFileError(msg)
-    dim, factor, unit = found
+    dim, factor, _ = found
+    unit = column.unit  # as written
     if dim == "ambiguous":
         msg = (
             f"{table.path}: unit {column.unit!r} of column {column.header!r} is "

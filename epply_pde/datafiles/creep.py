@@ -15,7 +15,7 @@ from .read import (
     open_curve,
     stated,
 )
-from .table import DataFileError
+from .table import DataFileError, guarded
 
 ROLES = (
     Role("time", ("time",)),
@@ -55,6 +55,7 @@ class CreepData(DataRecord):
     measured: str = "strain"
 
 
+@guarded
 def read_creep(
     path, *, stress=None, columns=None, sample=None, sample_column=None, decimal=None,
     step=None,

@@ -28,11 +28,6 @@ import numpy as np
 #: runs shorter than this stay on the careful path (it is exact and fast enough)
 MIN_RUN = 400
 
-# a character that cannot appear in a clean numeric row (letters other than e/E,
-# quotes, brackets, line separators other than CR/LF, ...)
-_NOT_CLEAN = re.compile(r"[^0-9eE+\-.,;\t \r\n]")
-# a blank (or blank-looking) line inside a run: the run stops before it
-_BLANK = re.compile(r"(?:\r\n|\n|\r(?!\n))[ \t]*(?:\r\n|\n|\r(?!\n))")
 # a clean number (one field of a clean row)
 CLEAN_NUMBER = re.compile(r"[+-]?(?:\d+(?:[.,]\d*)?|[.,]\d+)(?:[eE][+-]?\d+)?")
 
@@ -48,7 +43,6 @@ def _shows(mark: str) -> re.Pattern:
 
 
 _SHOWS = {".": _shows("."), ",": _shows(",")}
-_TOKEN = re.compile(r"[+-]?[\d.,]+(?:[eE][+-]?\d+)?")
 _TRAILING = {d: re.compile(rf"{re.escape(d)}+(?=\r\n|\n|\r|$)") for d in ";,\t"}
 
 
@@ -97,22 +91,20 @@ def _line_breaks(text: str) -> int:
     return text.count("\n") + text.count("\r") - text.count("\r\n")
 
 
+_CLEAN_BYTES = np.zeros(256, bool)
+_CLEAN_BYTES[np.frombuffer(b"0123456789eE+-.,;\t \r\n", np.uint8)] = True
+
+
 def _run_extent(text: str, pos: int) -> int:
     """The end of the clean-looking lines from `pos` (after a line break, or the
     end of the text); `pos` if there are none."""
-    m = _NOT_CLEAN.search(text, pos)
-    if m is None:
-        cut = len(text)
-    else:
-        cut = max(text.rfind("\n", pos, m.start()), text.rfind("\r", pos, m.start()))
-        cut = cut + 1 if cut >= 0 else pos
-    chunk = text[pos:cut]
-    if chunk[:1] in ("\n", "\r") or chunk.lstrip(" \t")[:1] in ("\n", "\r"):
-        return pos  # a blank line first: not a run
-    b = _BLANK.search(chunk)
-    if b is not None:
-        cut = pos + b.start() + (2 if chunk.startswith("\r\n", b.start()) else 1)
-    return cut
+    tail = np.frombuffer(text[pos:].encode("utf-8", "replace"), np.uint8)
+    bad = np.flatnonzero(~_CLEAN_BYTES[tail])
+    if not bad.size:
+        return len(text)
+    stop = pos + int(bad[0])  # the bytes before it are ASCII: one per character
+    cut = max(text.rfind("\n", pos, stop), text.rfind("\r", pos, stop))
+    return cut + 1 if cut >= 0 else pos
 
 
 def _evidence(chunk, first, mark, place, delimiter) -> tuple:
@@ -121,11 +113,13 @@ def _evidence(chunk, first, mark, place, delimiter) -> tuple:
     if mark is None:
         return ()
     seps = "\n\r \t" + (delimiter or "")
+    marks = ".," if delimiter != "," else "."
+    tok = re.compile(rf"[+-]?[\d{marks}]+(?:[eE][+-]?\d+)?")
 
     def at(k: int) -> tuple:
         line = first + _line_breaks(chunk[:k])
         start = max(chunk.rfind(c, 0, k) for c in seps) + 1
-        token = _TOKEN.match(chunk, start)
+        token = tok.match(chunk, start)
         return f"{place} {line}", token.group(0) if token else chunk[start : k + 1]
 
     m = _SHOWS[mark].search(chunk)
@@ -134,43 +128,95 @@ def _evidence(chunk, first, mark, place, delimiter) -> tuple:
     return ((*at(chunk.find(mark)), "?"),)
 
 
-def read_run(text, pos, first, delimiter, width, place, resplit) -> Block | None:
+def _strip(chunk: str, d: str | None) -> str:
+    """`chunk` with LF line ends and without trailing delimiters (empty cells
+    at a row's end are harmless)."""
+    if d in _TRAILING and (f"{d}\n" in chunk or f"{d}\r" in chunk or chunk.endswith(d)):
+        chunk = _TRAILING[d].sub("", chunk)
+    if "\r" in chunk:
+        chunk = chunk.replace("\r\n", "\n").replace("\r", "\n")
+    return chunk
+
+
+def _per_line(positions: np.ndarray, starts: np.ndarray, ends: np.ndarray):
+    """How many of the sorted byte `positions` fall in each line [start, end)."""
+    return np.searchsorted(positions, ends) - np.searchsorted(positions, starts)
+
+
+def _fields_per_line(norm: str, d: str | None) -> np.ndarray:
+    """Per line of `norm` (LF ends): its number of fields, or -1 for a blank
+    line or one with an empty field between others."""
+    b = np.frombuffer(norm.encode("ascii"), np.uint8)
+    ends = np.flatnonzero(b == 10)
+    if not norm.endswith("\n"):
+        ends = np.append(ends, b.size)
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    space = (b == 32) | (b == 9)
+    spaces = np.flatnonzero(space)
+    blank = _per_line(spaces, starts, ends) == ends - starts
+    first = np.zeros(starts.size, np.uint8)
+    inside = starts < b.size
+    first[inside] = b[starts[inside]]
+    if d is None:
+        edge = spaces[(spaces + 1 < b.size)]
+        edge = edge[~space[edge + 1] & (b[edge + 1] != 10)] + 1
+        count = _per_line(edge, starts, ends) + ~np.isin(first, (32, 9))
+        return np.where(blank, -1, count)
+    sep = np.flatnonzero(b == ord(d))
+    count = _per_line(sep, starts, ends) + 1
+    double = sep[:-1][np.diff(sep) == 1]
+    empty = blank | (first == ord(d)) | (_per_line(double, starts, ends) > 0)
+    return np.where(empty, -1, count)
+
+
+def _line_start(chunk: str, k: int) -> int:
+    """The offset of line k (0-based) in `chunk` (CR, LF or CRLF ends)."""
+    if k == 0:
+        return 0
+    o = np.frombuffer(chunk.encode("ascii"), np.uint8)
+    lf, cr = o == 10, o == 13
+    alone = cr & ~np.concatenate([lf[1:], [False]])
+    return int(np.flatnonzero(lf | alone)[k - 1]) + 1
+
+
+def read_run(text, pos, first, delimiter, width, place, resplit):
     """The block of clean rows of `width` fields that starts at `pos` (line
-    `first`), or None when it is short, mixes decimal marks, or the C reader
-    refuses it (its rows then take the careful path).
+    `first`): the run ends before the first line of another shape (an empty
+    cell, another number of fields). No block when the run is short, mixes
+    decimal marks, or the C reader refuses it: its rows take the careful path.
 
     Returns:
-        the block and the position after it, or None
+        (block, the position after it), or (None, the position before which no
+        run need be tried again)
     """
     cut = _run_extent(text, pos)
     if cut <= pos:
-        return None
+        return None, pos
+    counts = _fields_per_line(_strip(text[pos:cut], delimiter), delimiter)
+    bad = np.flatnonzero(counts != width)
+    if bad.size:
+        cut = pos + _line_start(text[pos:cut], int(bad[0]))
     chunk = text[pos:cut]
-    n = _line_breaks(chunk) + (0 if chunk.endswith(("\n", "\r")) else 1)
+    n = counts.size if not bad.size else int(bad[0])
     if n < MIN_RUN:
-        return None
+        return None, cut
     dot = "." in chunk
     comma = delimiter != "," and "," in chunk
     if dot and comma:
-        return None  # grouped numbers or mixed marks: the careful path decides
+        return None, cut  # grouped numbers or mixed marks: the careful path decides
     mark = "." if dot else ("," if comma else None)
-    body = chunk
-    d = delimiter
-    if d in _TRAILING and (f"{d}\n" in chunk or f"{d}\r" in chunk or chunk.endswith(d)):
-        body = _TRAILING[d].sub("", body)
+    body = _strip(chunk, delimiter)
     if mark == ",":
         body = body.replace(",", ".")
-    if "\r" in body:
-        body = body.replace("\r\n", "\n").replace("\r", "\n")
     try:
         values = np.loadtxt(
             io.StringIO(body), delimiter=delimiter, dtype=float, ndmin=2,
             comments=None, quotechar=None,
         )  # fmt: skip
     except (ValueError, IndexError):
-        return None
-    if values.shape != (n, width):
-        return None
+        return None, cut
+    if values.shape != (n, width) or not np.isfinite(values).all():
+        return None, cut  # (an overflow such as 1e999 is refused by the careful path)
     block = Block(
         first, values, mark, _evidence(chunk, first, mark, place, delimiter),
         lambda: resplit(pos, cut, first),

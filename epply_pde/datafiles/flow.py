@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from .read import DataRecord, Role, drop_nonpositive, select
+from .table import guarded
 from .text import read_table
 
 ROLES = (Role("rate", ("rate",)), Role("stress", ("stress",)))
@@ -29,6 +30,7 @@ class FlowCurveData(DataRecord):
     stress: np.ndarray
 
 
+@guarded
 def read_flow_curve(
     path,
     *,

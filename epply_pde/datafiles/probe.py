@@ -21,6 +21,7 @@ from .columns import choose
 from .names import DIRECTION_NAMES, STEP_NAMES
 from .read import DataRecord, Role, check_increasing, drop_nonpositive, find, take
 from .relaxation import drop_step_row
+from .table import guarded
 from .text import read_table
 
 ROLES = (Role("time", ("time",)), Role("stress", ("stress",)))
@@ -132,6 +133,7 @@ def _stated(sel, label, parse, names):
     return parse(label)
 
 
+@guarded
 def read_probe(
     path, *, columns=None, sample=None, sample_column=None, decimal=None, step=None
 ) -> ProbeData:

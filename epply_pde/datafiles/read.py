@@ -302,8 +302,8 @@ def _kind(table, st) -> str:
 def _several(table: Table, chosen, kind) -> None:
     """Refuse a choice between several steps, listing them."""
     word = _steps.WORDS.get(kind, "usable") if kind else "usable"
-    names = ", ".join(f"{st.index} {st.name!r}" for st in chosen[:6])
-    more = ", ..." if len(chosen) > 6 else ""
+    names = ", ".join(f"{st.index} {st.name!r}" for st in chosen[:3])
+    more = ", ..." if len(chosen) > 3 else ""
     msg = (
         f"{table.path} holds {len(chosen)} {word} steps ({names}{more}); choose one "
         f"with --step N or NAME (step=N); `epply inspect {table.path}` lists them"
@@ -317,7 +317,25 @@ def select(table: Table, roles, given, *, sample=None, one_of=(), **options):
     found = find(table, roles, given, one_of=one_of, sample=sample, **options)
     entry = choose(table, found, sample)
     single = len(found) == 1 and entry[0] == "all" and entry[1].title is None
-    return take(table, entry, roles, given, single, one_of)
+    sel = take(table, entry, roles, given, single, one_of)
+    kind = options.get("kind")
+    if kind is not None and options.get("step") is not None:
+        _check_kind(table, entry[3], kind, sel)
+    return sel
+
+
+def _check_kind(table: Table, st, kind: str, sel: Selection) -> None:
+    """A step asked for by number or name that is not of the reader's kind: an
+    amplitude or time sweep read as a frequency sweep is refused; another kind is
+    read as asked, with a note."""
+    info = _steps.describe(table, st)
+    if info.kind == kind or info.kind == "unknown":
+        return
+    what = f"step {st.index} ({st.name!r}) is {_steps.a(info.kind)} ({info.why})"
+    if kind == "saos" and info.kind in ("amplitude_sweep", "time_sweep"):
+        msg = f"{table.path}: {what}: {_steps.NOT_FITTED[info.kind]}"
+        raise DataFileError(msg)
+    sel.notes.append(f"{what}; read as {_steps.a(kind)}, as asked")
 
 
 def take(table: Table, entry, roles, given, single=False, one_of=()) -> Selection:
@@ -405,7 +423,7 @@ def drop_nonpositive(
         sel.drop(
             bad, f"{word} {{}} is not {'positive' if sign > 0 else 'negative'}: {why}"
         )
-        _fill_values(sel, word, v[bad])
+        _fill_values(sel, [_shown(sel, role, x) for x in v[bad]])
         where = f", {end} of the step" if end else ""
         sel.notes.append(
             f"{bad.size} of {n} rows with a non-positive {word} dropped{where} ({why})"
@@ -413,7 +431,7 @@ def drop_nonpositive(
         return
     k = bad[0]
     col = sel.columns.get(role)
-    cell = sel.cell(k, role) if col is not None else f"{v[k]:g}"
+    cell = _shown(sel, role, v[k])
     header = f"column {col.header!r}" if col is not None else "computed"
     msg = (
         f"{sel.where(k)}: {word} {cell} ({header}) is not positive ({bad.size} "
@@ -431,12 +449,25 @@ def _at_an_end(bad: np.ndarray, n: int) -> str:
     return "at the start" if bad[0] == 0 else ("at the end" if bad[-1] == n - 1 else "")
 
 
-def _fill_values(sel: Selection, word: str, vals) -> None:
-    """Put each dropped row's value into its reason (the last len(vals))."""
-    tail = sel.dropped[-len(vals) :]
-    sel.dropped[-len(vals) :] = [
-        (n, r.format(f"{v:g}")) for (n, r), v in zip(tail, vals)
-    ]
+def _fill_values(sel: Selection, shown: list[str]) -> None:
+    """Put each dropped row's value into its reason (the last len(shown))."""
+    tail = sel.dropped[-len(shown) :]
+    sel.dropped[-len(shown) :] = [(n, r.format(v)) for (n, r), v in zip(tail, shown)]
+
+
+def _shown(sel: Selection, role: str, value: float) -> str:
+    """A value for a message, in the column's unit (the same words on the fast
+    and the careful path: ``-0.0011696 MPa``)."""
+    if role not in sel.columns:
+        return f"{value:g}"
+    unit = sel.units.get(role) or ""
+    return f"{value / _factor(sel, role):g} {unit}".strip()
+
+
+def _factor(sel: Selection, role: str) -> float:
+    from .columns import unit_factor
+
+    return unit_factor(sel.table, sel.columns[role], sel.quantity[role])[0]
 
 
 def check_positive(sel: Selection, role: str, why: str) -> None:
@@ -447,7 +478,7 @@ def check_positive(sel: Selection, role: str, why: str) -> None:
         n = bad[0]
         word = QUANTITIES[sel.quantity[role]].word
         msg = (
-            f"{sel.where(n)}: {word} {sel.cell(n, role)} (column "
+            f"{sel.where(n)}: {word} {_shown(sel, role, v[n])} (column "
             f"{sel.columns[role].header!r}) is not positive ({bad.size} such rows); "
             f"{why}"
         )

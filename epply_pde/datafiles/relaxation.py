@@ -14,7 +14,7 @@ from .read import (
     drop_start,
     select,
 )
-from .table import DataFileError
+from .table import DataFileError, guarded
 from .text import read_table
 
 KINDS = ("modulus", "stress")
@@ -58,6 +58,7 @@ def drop_step_row(sel) -> None:
     drop_start(sel, STEP_ITSELF)
 
 
+@guarded
 def read_relaxation(
     path,
     *,

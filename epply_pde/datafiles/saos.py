@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 
 from .read import DataRecord, Role, drop_nonpositive, open_curve
+from .table import guarded
 
 ROLES = (
     Role("frequency", ("omega", "freq")),
@@ -40,6 +41,7 @@ class SAOSData(DataRecord):
     times: np.ndarray | None = None
 
 
+@guarded
 def read_saos(
     path, *, columns=None, sample=None, sample_column=None, decimal=None, step=None,
     positive: bool = True,

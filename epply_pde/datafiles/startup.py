@@ -15,6 +15,7 @@ from .read import (
     open_curve,
     stated,
 )
+from .table import guarded
 
 ROLES = (
     Role("stress", ("stress",)),
@@ -51,6 +52,7 @@ class StartUpData(DataRecord):
     derived: tuple[str, ...]
 
 
+@guarded
 def read_startup(
     path, *, rate=None, columns=None, sample=None, sample_column=None, decimal=None,
     step=None,

@@ -37,7 +37,7 @@ import numpy as np
 
 from .columns import find_column, unit_factor
 from .names import ACTION_NAMES, QUANTITIES, normalise
-from .table import DataFileError, Section, Table
+from .table import DataFileError, Section, Table, guarded
 
 FIT_KINDS = ("flow_curve", "saos", "relaxation", "startup", "creep")
 """The kinds `epply fit` fits (its commands: flow-curve, saos, relaxation, ...)."""
@@ -53,6 +53,14 @@ WORDS = {
     "probe": "residual stress probe",
     "unknown": "unknown",
 }
+
+
+def a(kind: str) -> str:
+    """The kind's words with their article: 'an amplitude sweep'."""
+    word = WORDS[kind]
+    return f"{'an' if word[0] in 'aeiou' else 'a'} {word}"
+
+
 NOT_FITTED = {
     "amplitude_sweep": "an amplitude sweep is not fitted: EP-PLY's SAOS fit needs a "
     "frequency sweep in the linear regime",
@@ -367,6 +375,7 @@ def describe(table: Table, step: Step) -> StepInfo:
     )  # fmt: skip
 
 
+@guarded
 def steps(path, decimal: str | None = None) -> list[StepInfo]:
     """The steps of a data file, each with its detected kind, columns, units, row
     counts, parameters and held quantities.

@@ -12,6 +12,8 @@ and qualifier rows, points marked invalid.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import inspect
 import re
 from collections.abc import Sequence
 
@@ -34,6 +36,30 @@ class DataFileError(ValueError):
     def __init__(self, message: str, choices: Sequence[str] = ()):
         super().__init__(message)
         self.choices = tuple(choices)
+
+
+def guarded(func):
+    """A reader whose unexpected failures are one-line :class:`DataFileError` s
+    naming the file (a fault of the reader: the message says to report it)."""
+    signature = inspect.signature(func)
+
+    @functools.wraps(func)
+    def read(*args, **kwargs):
+        signature.bind(*args, **kwargs)  # a wrong call stays a TypeError
+        try:
+            return func(*args, **kwargs)
+        except (DataFileError, MemoryError, RecursionError):
+            raise
+        except Exception as err:
+            path = args[0] if args else kwargs.get("path")
+            what = " ".join(f"{type(err).__name__}: {err}".split())[:200]
+            msg = (
+                f"{path}: cannot be read ({what}); this is a fault of epply-pde's "
+                "reader: please report it with the file"
+            )
+            raise DataFileError(msg) from err
+
+    return read
 
 
 @dataclasses.dataclass(frozen=True)
@@ -647,8 +673,11 @@ def _section(o: _Open, place, whitespace, spreadsheet, mark) -> Section:
         wide = re.split(r"\s{2,}|\t", o.head.raw.strip())
         if len(wide) == most:
             header = wide
-    width = len(header) if o.head else most
     problem, notes = None, list(o.notes)
+    if spreadsheet and o.head:
+        header, stray = _header_notes(o, header, place)
+        notes += stray
+    width = len(header) if o.head else most
     if o.head and extents and (spreadsheet or all(e > width for e in extents)):
         width = max(width, most)  # unnamed columns
         notes += _beyond(o, len(header), place, spreadsheet)
@@ -672,6 +701,33 @@ def _section(o: _Open, place, whitespace, spreadsheet, mark) -> Section:
         o.title, columns, rows, lines, tuple(o.skipped), problem, place, mark,
         tuple(o.parameters), tuple(notes), o.head.no if o.head else 0,
     )  # fmt: skip
+
+
+def _header_notes(o: _Open, header: list, place) -> tuple[list, list[str]]:
+    """A sheet's header cells after a gap with no data under them are notes
+    beside the table (``measured by J.`` in F1), not columns: skipped, said."""
+    filled = [j for j, h in enumerate(header) if h != ""]
+    if not filled:
+        return header, []
+    end = filled[0]
+    while end < len(header) and header[end] != "":
+        end += 1
+    used = set()
+    for x in o.data:
+        if isinstance(x, Block):
+            used.update(range(x.width))
+        else:
+            used.update(j for j, c in enumerate(x.fields) if c != "")
+    out, notes = list(header), []
+    for j in range(end, len(header)):
+        if header[j] != "" and j not in used:
+            where = f"{place.removesuffix(' row')} cell {column_letter(j)}{o.head.no}"
+            notes.append(f"{where}: {str(header[j])[:40]!r} beside the header (no "
+                         "data under it), skipped")  # fmt: skip
+            out[j] = ""
+    while out and out[-1] == "":
+        out.pop()
+    return out, notes
 
 
 def _beyond(o: _Open, named: int, place, spreadsheet) -> list[str]:

@@ -13,7 +13,7 @@ from collections import Counter
 from pathlib import Path
 
 from . import fast
-from .table import DataFileError, Row, Table, build
+from .table import DataFileError, Row, Table, build, guarded
 
 
 def check_path(path: Path) -> None:
@@ -128,16 +128,16 @@ def scan(text: str, delimiter: str | None, fast_path: bool = True) -> list:
         if not fast_path or pos < tried or '"' in ln or not fast.is_clean(fields):
             continue
         width = max(j + 1 for j, f in enumerate(fields) if f != "")
-        found = fast.read_run(text, pos, no + 1, delimiter, width, "line", rows_of)
-        if found is None:
-            tried = fast._run_extent(text, pos)
+        block, cut = fast.read_run(text, pos, no + 1, delimiter, width, "line", rows_of)
+        if block is None:
+            tried = cut
             continue
-        block, cut = found
         items.append(block)
         it = _lines(text, cut, None, no + block.n)
     return items
 
 
+@guarded
 def read_table(path, decimal: str | None = None, fast_path: bool = True) -> Table:
     """Parse a data file into sections of (header, units, rows).
 

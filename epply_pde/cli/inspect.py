@@ -1,0 +1,154 @@
+"""``epply inspect FILE``: the steps of a data file, the kind of each, and the
+``epply fit`` command that fits each fittable step, complete as printed."""
+
+from __future__ import annotations
+
+import shlex
+import textwrap
+from pathlib import Path
+
+COMMANDS = {
+    "flow_curve": "flow-curve",
+    "saos": "saos",
+    "relaxation": "relaxation",
+    "startup": "startup",
+    "creep": "creep",
+}
+UNITS = {"stress": "Pa", "rate": "1/s", "strain": "", "frequency": "rad/s"}
+# the held quantities worth saying for each kind
+RELEVANT = {
+    "creep": ("stress",), "startup": ("rate",), "relaxation": ("strain",),
+    "saos": ("strain",), "amplitude_sweep": ("frequency",),
+    "time_sweep": ("frequency", "strain"), "unknown": ("stress", "rate", "strain"),
+}  # fmt: skip
+
+
+def _held(info) -> str:
+    parts = []
+    for q, v, src in info.held:
+        if q not in RELEVANT.get(info.kind, ()):
+            continue
+        unit = UNITS.get(q, "")
+        parts.append(f"{q} {v:.4g}{' ' + unit if unit else ''} ({src})")
+    return "; ".join(parts)
+
+
+def fit_command(path: str, info, relaxation_kind=None, decimal=None):
+    """The ``epply fit`` command of one step, and what it still needs (empty if
+    it runs as printed).
+
+    Returns:
+        (argv list, [missing values]) or None for a kind that is not fitted
+    """
+    cmd = COMMANDS.get(info.kind)
+    if cmd is None:
+        return None
+    stem = Path(path).stem
+    argv = ["epply", "fit", cmd, path, "--step", str(info.index),
+            "--json", f"{stem}_step{info.index}_{info.kind}.json"]  # fmt: skip
+    if decimal is not None:
+        argv += ["--decimal", decimal]
+    missing = []
+    if info.kind == "startup" and info.held_value("rate") is None:
+        argv += ["--rate", "RATE"]
+        missing.append("RATE: the start-up's shear rate [1/s]")
+    if info.kind == "creep" and info.held_value("stress") is None:
+        argv += ["--stress", "STRESS"]
+        missing.append("STRESS: the creep stress [Pa]")
+    if info.kind == "relaxation" and relaxation_kind == "stress":
+        strain = info.held_value("strain")
+        if strain is None:
+            argv += ["--step-strain", "STRAIN"]
+            missing.append("STRAIN: the step strain (0.01 = 1 %)")
+        else:
+            argv += ["--step-strain", f"{strain:.6g}"]
+    return argv, missing
+
+
+def _columns(info) -> str:
+    cols = ", ".join(
+        h for h, _ in info.columns if h and not h.startswith("column ") and h[-1] != ":"
+    )
+    return textwrap.fill(cols, 96, initial_indent="    columns: ",
+                         subsequent_indent="      ")  # fmt: skip
+
+
+def describe(path: str, table, infos, decimal=None) -> list[str]:
+    """The lines ``epply inspect`` prints."""
+    from ..datafiles.steps import NOT_FITTED, WORDS
+
+    vendor = f"{table.vendor} export" if table.vendor else "table"
+    sep = {"\t": "tab", ";": "';'", ",": "','", None: "spaces or cells"}
+    head = (
+        f"{path}: {vendor}, {len(infos)} step{'s' * (len(infos) != 1)}; "
+        f"{sep.get(table.delimiter, repr(table.delimiter))}-separated, decimal mark "
+        f"{table.decimal!r}"
+    )
+    out = [head]
+    for info in infos:
+        first, last = info.lines
+        out.append(f"step {info.index}: {info.name!r}: {WORDS[info.kind]}; {info.why}")
+        rows = f"    {info.rows} rows (lines {first}-{last})"
+        if info.dropped:
+            rows += f", {info.dropped} not data (invalid points, lines without numbers)"
+        out.append(rows)
+        if held := _held(info):
+            out.append(f"    held: {held}")
+        if info.parameters:
+            params = "; ".join(f"{k} = {v}" for k, v in info.parameters)
+            out.append(f"    parameters: {params}")
+        out.append(_columns(info))
+        out += _fit_lines(path, table, info, NOT_FITTED, decimal)
+    return out
+
+
+def _fit_lines(path, table, info, not_fitted, decimal) -> list[str]:
+    kind = _relaxation_kind(table, info) if info.kind == "relaxation" else None
+    made = fit_command(path, info, kind, decimal)
+    if made is None:
+        return [f"    not fitted: {not_fitted.get(info.kind, 'not a fittable kind')}"]
+    argv, missing = made
+    line = f"    fit: {shlex.join(argv)}"
+    if missing:
+        line += f"   (give {'; '.join(missing)}: the file does not state it)"
+    return [line]
+
+
+def _relaxation_kind(table, info) -> str:
+    """'modulus' if the step holds G(t), else 'stress'."""
+    from ..datafiles.columns import find_column
+    from ..datafiles.steps import table_steps
+
+    st = table_steps(table)[info.index - 1]
+    return (
+        "modulus" if find_column(table, st.section, "modulus", None, "") else "stress"
+    )
+
+
+def cmd_inspect(args) -> int:
+    """``epply inspect FILE``: print the steps and their fit commands."""
+    from ..datafiles.steps import describe as step_info
+    from ..datafiles.steps import table_steps
+    from ..datafiles.text import read_table
+
+    table = read_table(args.data, decimal=args.decimal)
+    infos = [step_info(table, st) for st in table_steps(table)]
+    for line in describe(args.data, table, infos, args.decimal):
+        print(line)
+    return 0
+
+
+def add_commands(subparsers) -> None:
+    """Register ``epply inspect``."""
+    p = subparsers.add_parser(
+        "inspect",
+        help="list the steps of a data file, their kinds and their fit commands",
+    )
+    p.add_argument(
+        "data", help="data file (CSV, TSV, TRIOS, RheoCompass, rSpace, .xlsx)"
+    )
+    p.add_argument(
+        "--decimal", choices=(".", ","),
+        help="the file's decimal mark (default: decided from the file)",
+    )  # fmt: skip
+    p.set_defaults(func=cmd_inspect)
