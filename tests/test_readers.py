@@ -91,6 +91,9 @@ def test_trios_metadata_never_reaches_number_parsing():
     ]
     assert [s.rows for s in info] == [29, 29, 223]
     assert not info[0].fittable and info[1].fittable
+    # the amplitude sweep has shear-rate and stress columns too: not a flow curve
+    assert df.curves(TRIOS) == ["Flow ramp - 3"]
+    assert df.curves(TRIOS, "saos") == ["Frequency sweep - 2"]
 
 
 def test_trios_frequency_sweep_values_units_and_the_negative_loss():

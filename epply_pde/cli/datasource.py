@@ -14,6 +14,7 @@ strain; that is ``--step-strain`` now, and a ``--step`` that can only be a strai
 from __future__ import annotations
 
 import argparse
+import math
 
 from .common import note
 
@@ -40,11 +41,14 @@ class _StepAction(argparse.Action):
     def __call__(self, parser, namespace, values, option_string=None):
         dest = getattr(namespace, "step_strain_dest", None)
         if dest and _strain_like(values):
+            strain = float(values)
+            setattr(namespace, dest, strain)
+            if not (math.isfinite(strain) and strain != 0):
+                return  # refused by the command, in one line
             note(
                 f"--step {values} is the step strain: that is --step-strain now "
                 "(--step chooses a step of the file); the old use goes in 0.3"
             )
-            setattr(namespace, dest, float(values))
             return
         setattr(namespace, self.dest, values)
 
@@ -78,14 +82,16 @@ def _reader(kind: str):
     }[kind]  # fmt: skip
 
 
-def read(kind: str, args, path=None, **options):
-    """The record of `kind` from ``args.data`` (or `path`) at ``--step``.
+def read(data_kind: str, args, path=None, /, **options):
+    """The record of `data_kind` from ``args.data`` (or `path`) at ``--step``.
 
     Args:
-        kind: "flow_curve", "relaxation", "saos", "startup", "creep" or "probe"
+        data_kind: "flow_curve", "relaxation", "saos", "startup", "creep" or
+            "probe"
         args: the parsed command line (``data``, ``data_step``, ``sample``)
         path: another file than ``args.data`` (a joint fit's curves: no --step)
-        options: the reader's other keywords (columns, rate=, stress=, ...)
+        options: the reader's other keywords (columns, rate=, stress=, the
+            relaxation's kind=, ...)
 
     Raises:
         DataFileError: as the reader (its ``choices`` list the steps to choose)
@@ -94,7 +100,7 @@ def read(kind: str, args, path=None, **options):
     step = getattr(args, "data_step", None) if mine else None
     options.setdefault("sample", getattr(args, "sample", None) if mine else None)
     options.setdefault("decimal", getattr(args, "decimal", None) if mine else None)
-    return _reader(kind)(path or args.data, step=step, **options)
+    return _reader(data_kind)(path or args.data, step=step, **options)
 
 
 def source(data) -> dict:

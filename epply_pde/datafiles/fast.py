@@ -95,14 +95,21 @@ _CLEAN_BYTES = np.zeros(256, bool)
 _CLEAN_BYTES[np.frombuffer(b"0123456789eE+-.,;\t \r\n", np.uint8)] = True
 
 
-def _run_extent(text: str, pos: int) -> int:
+def _run_extent(text: str, pos: int, window: int = 1 << 20) -> int:
     """The end of the clean-looking lines from `pos` (after a line break, or the
-    end of the text); `pos` if there are none."""
-    tail = np.frombuffer(text[pos:].encode("utf-8", "replace"), np.uint8)
-    bad = np.flatnonzero(~_CLEAN_BYTES[tail])
-    if not bad.size:
-        return len(text)
-    stop = pos + int(bad[0])  # the bytes before it are ASCII: one per character
+    end of the text); `pos` if there are none. Read a window at a time: the
+    memory it takes does not grow with the file."""
+    stop = len(text)
+    for start in range(pos, len(text), window):
+        piece = np.frombuffer(
+            text[start : start + window].encode("utf-8", "replace"), np.uint8
+        )
+        bad = np.flatnonzero(~_CLEAN_BYTES[piece])
+        if bad.size:
+            stop = start + int(bad[0])  # the bytes before it are ASCII
+            break
+    if stop == len(text):
+        return stop
     cut = max(text.rfind("\n", pos, stop), text.rfind("\r", pos, stop))
     return cut + 1 if cut >= 0 else pos
 
@@ -143,12 +150,11 @@ def _per_line(positions: np.ndarray, starts: np.ndarray, ends: np.ndarray):
     return np.searchsorted(positions, ends) - np.searchsorted(positions, starts)
 
 
-def _fields_per_line(norm: str, d: str | None) -> np.ndarray:
-    """Per line of `norm` (LF ends): its number of fields, or -1 for a blank
-    line or one with an empty field between others."""
-    b = np.frombuffer(norm.encode("ascii"), np.uint8)
+def _fields_per_line(b: np.ndarray, d: str | None) -> np.ndarray:
+    """Per line of the bytes `b` (LF ends): its number of fields, or -1 for a
+    blank line or one with an empty field between others."""
     ends = np.flatnonzero(b == 10)
-    if not norm.endswith("\n"):
+    if b.size and b[-1] != 10:
         ends = np.append(ends, b.size)
     starts = np.concatenate([[0], ends[:-1] + 1])
     space = (b == 32) | (b == 9)
@@ -192,12 +198,15 @@ def read_run(text, pos, first, delimiter, width, place, resplit):
     cut = _run_extent(text, pos)
     if cut <= pos:
         return None, pos
-    counts = _fields_per_line(_strip(text[pos:cut], delimiter), delimiter)
-    bad = np.flatnonzero(counts != width)
-    if bad.size:
-        cut = pos + _line_start(text[pos:cut], int(bad[0]))
     chunk = text[pos:cut]
-    n = counts.size if not bad.size else int(bad[0])
+    data = _strip(chunk, delimiter).encode("ascii")
+    counts = _fields_per_line(np.frombuffer(data, np.uint8), delimiter)
+    bad = np.flatnonzero(counts != width)
+    n = int(bad[0]) if bad.size else counts.size
+    if bad.size:  # the run ends before the first line of another shape
+        cut = pos + _line_start(chunk, n)
+        chunk = text[pos:cut]
+        data = None
     if n < MIN_RUN:
         return None, cut
     dot = "." in chunk
@@ -205,13 +214,14 @@ def read_run(text, pos, first, delimiter, width, place, resplit):
     if dot and comma:
         return None, cut  # grouped numbers or mixed marks: the careful path decides
     mark = "." if dot else ("," if comma else None)
-    body = _strip(chunk, delimiter)
-    if mark == ",":
-        body = body.replace(",", ".")
+    if mark == "," or data is None:
+        body = _strip(chunk, delimiter)
+        data = (body.replace(",", ".") if mark == "," else body).encode("ascii")
+        del body
     try:
         values = np.loadtxt(
-            io.StringIO(body), delimiter=delimiter, dtype=float, ndmin=2,
-            comments=None, quotechar=None,
+            io.BytesIO(data), delimiter=delimiter, dtype=float, ndmin=2,
+            comments=None, quotechar=None, encoding="ascii",
         )  # fmt: skip
     except (ValueError, IndexError):
         return None, cut

@@ -281,9 +281,8 @@ def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=()
             _resolve(table, st.section, roles, given, one_of)  # raises
     else:
         chosen = [st for st in all_steps if ok(st.section)]
-        if len(chosen) > 1 and kind is not None:
-            mine = [st for st in chosen if _kind(table, st) == kind]
-            chosen = mine or chosen
+        if sample is None:
+            chosen = prefer_kind(table, chosen, kind)
         if len(chosen) > 1 and sample is None and not many:
             _several(table, chosen, kind)
     found = curves_of(table, chosen, sample_column, keys)
@@ -295,8 +294,18 @@ def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=()
     return found
 
 
-def _kind(table, st) -> str:
-    return _steps.describe(table, st).kind
+def prefer_kind(table: Table, chosen: list, kind: str | None, loose=False) -> list:
+    """Of several steps that hold a reader's columns, those of its kind (a TRIOS
+    amplitude sweep has a shear-rate and a stress column too, but it is not a
+    flow curve); if there are none, or with `loose`, those of no kind the columns
+    tell as well; if there are none of those either, all of them."""
+    if len(chosen) < 2 or kind is None:
+        return chosen
+    kinds = [_steps.describe(table, st).kind for st in chosen]
+    exact = [st for st, k in zip(chosen, kinds) if k == kind]
+    if exact and not loose:
+        return exact
+    return [st for st, k in zip(chosen, kinds) if k in (kind, "unknown")] or chosen
 
 
 def _several(table: Table, chosen, kind) -> None:
