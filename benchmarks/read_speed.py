@@ -56,6 +56,7 @@ print(json.dumps({"rows": len(d.rates), "wall": t, "cpu": c,
 
 
 def write_csv(path: Path, n: int) -> None:
+    """`n` rows of a Herschel-Bulkley flow curve with 1 % noise, as ``%.6g``."""
     rng = np.random.default_rng(0)
     rates = np.geomspace(1e-3, 1e3, n)
     stress = 12 + 4 * rates**0.45 * (1 + 0.01 * rng.standard_normal(n))
@@ -76,6 +77,7 @@ def baseline(rev: str, where: Path) -> Path:
 
 
 def run(path: Path, mode: str, package: Path) -> dict:
+    """One read in a fresh process: its rows, seconds, peak memory, error."""
     env = {"PYTHONPATH": str(package), "OPENBLAS_NUM_THREADS": "1",
            "PATH": "/usr/bin:/bin"}  # fmt: skip
     out = subprocess.run(  # in the file's folder: not this checkout's package
@@ -86,6 +88,7 @@ def run(path: Path, mode: str, package: Path) -> dict:
 
 
 def main() -> None:
+    """Print the table: rows, reader, wall and CPU seconds, peak MB, error."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", nargs="+", type=float, default=[1e4, 1e5, 1e6])
     ap.add_argument("--baseline", default="34b74f6", help="the commit to compare")

@@ -68,14 +68,17 @@ class Block:
 
     @property
     def n(self) -> int:
+        """int: its number of rows."""
         return int(self.values.shape[0])
 
     @property
     def width(self) -> int:
+        """int: its number of fields per row."""
         return int(self.values.shape[1])
 
     @property
     def lines(self) -> np.ndarray:
+        """The file line of each row."""
         return self.first + np.arange(self.n)
 
 

@@ -222,6 +222,7 @@ class _Columns:
     values: dict
 
     def has(self, q: str) -> bool:
+        """Whether the step has a column of `q` with a number in it."""
         return q in self.values and np.isfinite(self.values[q]).any()
 
     def held(self, q: str):
@@ -232,6 +233,7 @@ class _Columns:
         return None if v is None else (v, f"column {self.found[q].header!r}")
 
     def varies(self, q: str) -> bool:
+        """Whether the step has a column of `q` that is not held."""
         return self.has(q) and self.held(q) is None
 
 

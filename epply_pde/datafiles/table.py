@@ -418,6 +418,7 @@ class _State:
     vendor: str | None = None
 
     def close(self) -> None:
+        """End the open table, if any."""
         if self.cur is not None:
             self.opened.append(self.cur)
         self.cur, self.last_data = None, False

@@ -90,6 +90,7 @@ class Context:
     interval: str | None = None
 
     def update(self, key: str, fields) -> None:
+        """Take a title line: a new test resets its result and interval."""
         text = [str(f) for f in fields if f != ""]
         value = " ".join(text[1:2]).strip() or None
         if key == "test":
@@ -100,6 +101,7 @@ class Context:
             self.interval = value
 
     def title(self) -> str | None:
+        """``test / result / interval n``, or None outside RheoCompass titles."""
         parts = [self.test, self.result]
         if self.interval:
             parts.append(f"interval {self.interval}")
@@ -120,6 +122,7 @@ def parameters(fields) -> list[tuple[str, str]]:
 
 
 def invalid_reason(fields) -> str:
+    """The drop reason of a point marked invalid, quoting its cells."""
     text = ", ".join(str(f) for f in fields if f != "")[:60]
     return f"marked invalid by the instrument software ({text!r})"
 
