@@ -135,6 +135,7 @@ def test_trios_creep_stress_from_the_held_column_and_the_load_row():
     c = df.read_creep(CREEP)
     assert c.stress == pytest.approx(500) and "Stress [MPa]" in c.stress_source
     assert t[0] == 0 and c.dropped_lines == (rows[0][0],)
+    assert c.drop_reasons == ("t = 0: the stress is applied, not a reading",)
     assert np.array_equal(c.times, t[1:]) and np.allclose(c.strain, strain[1:])
     compliance = column(header, rows, "Compliance")[1:] * 1e-6  # 1/MPa
     assert np.allclose(c.compliance, compliance)
@@ -420,6 +421,14 @@ def test_inspect_prints_runnable_fit_commands(capsys, tmp_path, monkeypatch, pat
         d = datasource.read(kind, args, **extra)
         assert d.step_index == int(argv[argv.index("--step") + 1])
         assert d.path == str(path) and len(d.lines) > 3
+
+
+def test_inspect_names_what_the_file_does_not_state(capsys):
+    """A compliance without a stress: the command holds a placeholder, and says
+    what to give."""
+    [line] = [ln for ln in _inspect(capsys, MUCUS) if "fit: " in ln]
+    assert "epply fit creep" in line and "--stress STRESS" in line
+    assert "(give STRESS: the creep stress [Pa]: the file does not state it)" in line
 
 
 def test_inspect_then_fit_a_flow_curve_end_to_end(capsys, tmp_path, monkeypatch):

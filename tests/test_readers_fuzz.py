@@ -1,5 +1,6 @@
 """A fuzz harness for the readers (issue 21): any text, bytes or workbook gives
-either a record or a one-line DataFileError, never another exception."""
+either a record or a one-line DataFileError, never another exception (nor a
+fault that the readers' guard turned into one)."""
 
 import numpy as np
 import pytest
@@ -45,6 +46,8 @@ def read_everything(path) -> None:
             out = read(path)
         except df.DataFileError as err:
             assert "\n" not in str(err), str(err)
+            # the readers' guard turns a fault into a refusal; the fuzz wants none
+            assert "fault of epply-pde's reader" not in str(err), str(err)
             continue
         if isinstance(out, df.FlowCurveData):
             assert len(out.rates) == len(out.lines) == len(out.stress)
