@@ -423,6 +423,21 @@ def test_inspect_prints_runnable_fit_commands(capsys, tmp_path, monkeypatch, pat
         assert d.path == str(path) and len(d.lines) > 3
 
 
+def test_inspect_gives_one_command_per_sample(capsys, tmp_path, monkeypatch):
+    """A step that a sample column splits into curves: one command per curve,
+    each reading its own."""
+    from epply_pde.cli import build_parser
+    from epply_pde.cli.datasource import read as datafiles_read
+
+    p = tmp_path / "s.csv"
+    p.write_text("sample,rate,stress\na,1,2\na,2,3\na,4,5\nb,1,4\nb,2,5\nb,4,7\n")
+    lines = [ln.split("fit: ")[1] for ln in _inspect(capsys, p) if "fit: " in ln]
+    assert [shlex.split(ln)[-1] for ln in lines] == ["a", "b"]
+    for line, want in zip(lines, ([2, 3, 5], [4, 5, 7])):
+        args = build_parser().parse_args(shlex.split(line)[1:])
+        assert np.array_equal(datafiles_read("flow_curve", args).stress, want)
+
+
 def test_inspect_names_what_the_file_does_not_state(capsys):
     """A compliance without a stress: the command holds a placeholder, and says
     what to give."""

@@ -33,7 +33,7 @@ def _held(info) -> str:
     return "; ".join(parts)
 
 
-def fit_command(path: str, info, relaxation_kind=None, decimal=None):
+def fit_command(path: str, info, relaxation_kind=None, decimal=None, sample=None):
     """The ``epply fit`` command of one step, and what it still needs (empty if
     it runs as printed).
 
@@ -46,6 +46,9 @@ def fit_command(path: str, info, relaxation_kind=None, decimal=None):
     stem = Path(path).stem
     argv = ["epply", "fit", cmd, path, "--step", str(info.index),
             "--json", f"{stem}_step{info.index}_{info.kind}.json"]  # fmt: skip
+    if sample is not None:
+        argv += ["--sample", sample]
+        argv[argv.index("--json") + 1] = f"{stem}_step{info.index}_{_safe(sample)}.json"
     if decimal is not None:
         argv += ["--decimal", decimal]
     missing = []
@@ -65,6 +68,11 @@ def fit_command(path: str, info, relaxation_kind=None, decimal=None):
     return argv, missing
 
 
+def _safe(text: str) -> str:
+    """A sample id as a file-name part."""
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in text)[:40]
+
+
 def _columns(info) -> str:
     cols = ", ".join(
         h for h, _ in info.columns if h and not h.startswith("column ") and h[-1] != ":"
@@ -78,11 +86,13 @@ def describe(path: str, table, infos, decimal=None) -> list[str]:
     from ..datafiles.steps import NOT_FITTED, WORDS
 
     vendor = f"{table.vendor} export" if table.vendor else "table"
-    sep = {"\t": "tab", ";": "';'", ",": "','", None: "spaces or cells"}
+    sep = {"\t": "tab-separated", ";": "';'-separated", ",": "','-separated"}
+    layout = sep.get(table.delimiter, "columns aligned by spaces")
+    if str(path).lower().endswith((".xlsx", ".xlsm")):
+        vendor, layout = "workbook", "cells"
     head = (
-        f"{path}: {vendor}, {len(infos)} step{'s' * (len(infos) != 1)}; "
-        f"{sep.get(table.delimiter, repr(table.delimiter))}-separated, decimal mark "
-        f"{table.decimal!r}"
+        f"{path}: {vendor}, {len(infos)} step{'s' * (len(infos) != 1)}; {layout}, "
+        f"decimal mark {table.decimal or 'per sheet'!r}"
     )
     out = [head]
     for info in infos:
@@ -103,15 +113,28 @@ def describe(path: str, table, infos, decimal=None) -> list[str]:
 
 
 def _fit_lines(path, table, info, not_fitted, decimal) -> list[str]:
-    kind = _relaxation_kind(table, info) if info.kind == "relaxation" else None
-    made = fit_command(path, info, kind, decimal)
-    if made is None:
+    """The fit command of a step (one per sample when a sample column splits it),
+    or why it is not fitted."""
+    if info.kind not in COMMANDS:
         return [f"    not fitted: {not_fitted.get(info.kind, 'not a fittable kind')}"]
-    argv, missing = made
-    line = f"    fit: {shlex.join(argv)}"
-    if missing:
-        line += f"   (give {'; '.join(missing)}: the file does not state it)"
-    return [line]
+    kind = _relaxation_kind(table, info) if info.kind == "relaxation" else None
+    out = []
+    for sample in _samples(table, info):
+        argv, missing = fit_command(path, info, kind, decimal, sample)
+        line = f"    fit: {shlex.join(argv)}"
+        if missing:
+            line += f"   (give {'; '.join(missing)}: the file does not state it)"
+        out.append(line)
+    return out
+
+
+def _samples(table, info) -> list:
+    """[None], or the sample ids of a step that a sample column splits."""
+    from ..datafiles.columns import curves_of
+    from ..datafiles.steps import table_steps
+
+    found = curves_of(table, [table_steps(table)[info.index - 1]])
+    return [f[0] for f in found] if len(found) > 1 else [None]
 
 
 def _relaxation_kind(table, info) -> str:
