@@ -76,10 +76,7 @@ def epply(*args) -> list[str]:
 
 def baseline(path) -> tuple[float, float]:
     """(wall, CPU) of importing the package and reading the file in a process."""
-    code = (
-        "import epply_pde, epply_pde.datafiles as d; "
-        f"d.read_table({str(path)!r})"
-    )
+    code = f"import epply_pde, epply_pde.datafiles as d; d.read_table({str(path)!r})"
     _, wall, cpu, _, _ = run([sys.executable, "-c", code])
     return wall, cpu
 
@@ -88,7 +85,7 @@ def case(name, command, path, flags, out: Path) -> dict:
     stem = out / name.replace(" ", "_").replace("/", "per")
     js, png = stem.with_suffix(".json"), stem.with_suffix(".png")
     argv = epply("fit", command, path, *flags, "--json", js, "--plot", png, "--force")
-    code, wall, cpu, stdout, stderr = run(argv)
+    code, wall, cpu, _, stderr = run(argv)
     row = {"name": name, "command": " ".join(argv[3:]).replace(str(ROOT) + "/", ""),
            "code": code, "wall": wall, "cpu": cpu}  # fmt: skip
     if code != 0:
@@ -109,8 +106,10 @@ def case(name, command, path, flags, out: Path) -> dict:
 
 
 def table(rows) -> str:
-    head = ("| data | rows | wall s | CPU s | EP-PLY rms | variant | best closed form "
-            "(rms) | EP-PLY at least as close |\n|---|---|---|---|---|---|---|---|")
+    head = (
+        "| data | rows | wall s | CPU s | EP-PLY rms | variant | best closed form "
+        "(rms) | EP-PLY at least as close |\n|---|---|---|---|---|---|---|---|"
+    )
     lines = [head]
     for r in rows:
         if r["code"] != 0:
@@ -145,7 +144,9 @@ def main(argv=None) -> int:
                   f"{r['cpu']:.1f} s CPU (import and read alone: {bw:.1f} s wall, "
                   f"{bc:.1f} s CPU)", flush=True)  # fmt: skip
             for ref in r.get("references", []):
-                print(f"    {ref[0]:<30} rms {ref[1]:.4g}  k {ref[2]}  BIC {ref[3]:.1f}")
+                print(
+                    f"    {ref[0]:<30} rms {ref[1]:.4g}  k {ref[2]}  BIC {ref[3]:.1f}"
+                )
             for s in r.get("comparison", []):
                 print(f"    {s}")
             if r["code"] != 0:
