@@ -118,8 +118,8 @@ def test_saos_compares_the_solvent_by_default_and_keeps_it(tmp_path, gel_saos):
     assert d["options"]["solvent"] == "compare"
     assert d["options"]["command"]["solvent"] == "compare"
     mc = d["model_choice"]
-    assert set(mc["variants"]) == {"no_solvent", "solvent"}
-    assert mc["chosen"] == "solvent"
+    assert {"no_solvent", "solvent"} <= set(mc["variants"])
+    assert mc["chosen"].startswith("solvent")
     assert abs(d["parameters"]["eta_s"]["value"] - 0.5) < 0.1
     assert d["rms_log_residual"] < 0.02
 
@@ -287,7 +287,8 @@ def test_progress_says_what_each_rms_is_and_times_show(rest_relaxation):
     assert starts and all("at 'fast'" in ln for ln in starts)
     assert not any(re.search(r" in 0\.0 s", ln) for ln in lines)
     assert any("on all rows" in ln for ln in lines)
-    final = next(ln for ln in res.summary().splitlines() if "rms log residual" in ln)
+    final = next(ln for ln in res.summary().splitlines()
+                 if ln.startswith("  rms log residual"))  # fmt: skip
     assert "on every row" in final and "the reported fit" in final
     for s in res.to_dict()["starts"]:
         assert s["rms_at"] in ("fast", "default") and s["seconds"] >= 0

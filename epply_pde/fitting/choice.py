@@ -50,6 +50,14 @@ class VariantSpec:
     held: dict
     solvent: bool
     aged: bool = False
+    nu_free: bool = False
+
+
+def nu_freed(spec: VariantSpec) -> VariantSpec:
+    """The variant with nu free (where "auto" holds it at 2)."""
+    return dataclasses.replace(spec, name=f"{spec.name}_nu_free",
+                               description=f"{spec.description}, nu free",
+                               nu_free=True)  # fmt: skip
 
 
 def ages(curve) -> bool:

@@ -24,6 +24,10 @@ from .problem import Problem
 
 __all__ = ["multistart", "polish", "refine", "refine_to_check"]
 
+#: what a model evaluation may raise where it cannot be computed
+UNCOMPUTABLE = (ArithmeticError, ValueError, RuntimeError)
+#: the residual of every point at such a parameter point
+FAILED_RESIDUAL = 1e3
 #: evaluations of each start before the best is polished to convergence
 SHORT_POLISH = 4
 #: the differenced Jacobian columns are computed afresh at every this many points
@@ -151,7 +155,15 @@ def _least_squares(problem: Problem, x0, max_nfev, ftol, refresh):
 
     def fun(x):
         last.clear()
-        last[x.tobytes()] = parts = problem.parts(x)
+        try:
+            parts = problem.parts(x)
+        except UNCOMPUTABLE as err:
+            # a point where the model cannot be computed (an engine failure in
+            # a corner of the box) costs more than any other: the step is refused
+            # and the trust region shrinks
+            problem.failures.append(f"{type(err).__name__}: {err}")
+            return np.full(problem.n_residuals, FAILED_RESIDUAL)
+        last[x.tobytes()] = parts
         return problem.stack(parts)
 
     def jac(x):

@@ -33,10 +33,12 @@ class FitOptions:
 
     Args:
         well: the well ("power_law": nu, eps; "top_hat": tau, eps; "smoothed": ...)
-        nu: the well incline: "auto" (default) or None fits it (a flow curve's
-            shape fixes it; a relaxation or a sweep alone, through the spread of
-            yield rates, less well: its error says how well); a number holds it
-            there (2 is the paper's value)
+        nu: the well incline: "auto" (default) fits it with a flow curve (its
+            shape fixes it); otherwise holds it at 2, the paper's value, and, for
+            curves computed exactly (SAOS, a relaxation from rest or aged), refits
+            the chosen variant once with nu free, which BIC keeps only if the
+            data show nu (through the spread of yield rates); None fits it; a
+            number holds it there
         fixed: parameters held, e.g. ``{"l0": 0.65}``; ``{"eta_s": 1.4}`` holds a
             known solvent viscosity [Pa s]
         bounds: search bounds in natural units, e.g. ``{"nu": (1, 3)}``

@@ -33,10 +33,10 @@ import numpy as np
 
 from ..cache import ResultCache
 from ..wells import well_parameters
-from .choice import VariantSpec, ages, information_criteria, variants
+from .choice import VariantSpec, ages, information_criteria, nu_freed, variants
 from .curves import Curve, FlowCurve, curve_from
 from .optimise import multistart, polish, refine_to_check, run_many, seconds
-from .options import FitOptions, resolve_options, statistical_ftol
+from .options import NU_DEFAULT, FitOptions, resolve_options, statistical_ftol
 from .parameters import NEAR_BOUND, PARAMETERS, Space, widened
 from .problem import Problem
 from .readings import accuracy_name, fit_accuracy
@@ -154,6 +154,11 @@ def fit(
         label = f"{spec.name}: " if len(specs) > 1 else ""
         fits[spec.name] = fit_variant(ctx, spec, list(fits.values()), label)
     chosen = min(fits.values(), key=lambda v: (v.bic, v.spec.name))
+    if frees_nu(ctx, chosen):
+        spec = nu_freed(chosen.spec)
+        specs = [*specs, spec]
+        fits[spec.name] = fit_variant(ctx, spec, list(fits.values()), f"{spec.name}: ")
+        chosen = min(fits.values(), key=lambda v: (v.bic, v.spec.name))
     if opts.widen_bounds:
         fits[chosen.spec.name] = chosen = retry_wider(ctx, chosen)
     converge_predictions(ctx, chosen)
@@ -270,6 +275,22 @@ def curve_keys(curves) -> list[str]:
     return out
 
 
+def frees_nu(ctx: FitContext, chosen: VariantFit) -> bool:
+    """Whether to try the chosen variant once more with nu free: "auto" holds nu
+    at 2 without a flow curve, and curves that are exact (SAOS, a relaxation from
+    rest or aged) are cheap to refit from the optimum; time-stepped ones keep 2
+    (their cost, and nu shows little in a start-up or a creep)."""
+    opts = ctx.options
+    return (
+        opts.nu == "auto"
+        and opts.compare_nu is None
+        and "nu" in dict(chosen.problem.space.fixed)
+        and "nu" not in opts.fixed
+        and ctx.flow is None
+        and not stepped(chosen.problem)
+    )
+
+
 def stepped(problem) -> bool:
     """Whether any of the problem's curves is time-stepped."""
     return any(c.time_stepped for c in problem.curves)
@@ -285,13 +306,18 @@ def curves_for(ctx: FitContext, spec: VariantSpec) -> tuple:
 
 def free_parameters(curves, opts, spec) -> tuple[tuple[str, ...], dict, bool]:
     """(the parameters to free, the held values, whether s is freed): the well's
-    shape (nu included unless the options hold it), l0, tau0 and S; s when a
-    curve sees S and s apart; eta_s in a solvent variant; the curves' own (a
-    fitted waiting time)."""
+    shape, l0, tau0 and S; s when a curve sees S and s apart; eta_s in a solvent
+    variant; the curves' own (a fitted waiting time). nu "auto" is fitted with a
+    flow curve (its shape fixes it) and held at 2, the paper's value, otherwise
+    (see :func:`frees_nu` for the one refit with it free)."""
     shape = well_parameters(opts.well)
     held = {**opts.fixed, **spec.held}
-    if "nu" in shape and "nu" not in held and opts.nu not in ("auto", None):
-        held["nu"] = opts.nu
+    flow = any(c.label == "flow_curve" for c in curves)
+    if "nu" in shape and "nu" not in held:
+        if opts.nu not in ("auto", None):
+            held["nu"] = opts.nu
+        elif opts.nu == "auto" and not flow and not spec.nu_free:
+            held["nu"] = NU_DEFAULT
     flow = any(c.label == "flow_curve" for c in curves)
     others = [c for c in curves if c.label != "flow_curve"]
     strain = any(c.separates_strain for c in others) or (flow and bool(others))

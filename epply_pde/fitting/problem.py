@@ -74,6 +74,8 @@ class Problem:
     nodes_per_decade: float = 3.0
     offset: object = None
     cache: ResultCache | None = dataclasses.field(default=None, compare=False)
+    #: the evaluations that could not be computed (the optimiser's note)
+    failures: list = dataclasses.field(default_factory=list, compare=False)
 
     def __getstate__(self):
         state = dict(self.__dict__)
@@ -199,9 +201,15 @@ class Problem:
             xs[j] += d
             return curve.evaluate(self.natural(xs), ctx)[0]
 
-        if central:
-            return (shifted(h) - shifted(-h)) / (2 * h)
-        return (shifted(h) - r) / h
+        from .optimise import UNCOMPUTABLE
+
+        try:
+            if central:
+                return (shifted(h) - shifted(-h)) / (2 * h)
+            return (shifted(h) - r) / h
+        except UNCOMPUTABLE as err:  # the other side, where the model computes
+            self.failures.append(f"{type(err).__name__}: {err}")
+            return (r - shifted(-h)) / h
 
     def is_log(self, name: str) -> bool:
         return PARAMETERS[name][0] == "log"

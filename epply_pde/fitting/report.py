@@ -164,6 +164,12 @@ def _notes(ctx, vf) -> list[str]:
         )
     if ctx.hb is not None:
         notes += _flow_notes(ctx, vf)
+    if vf.problem.failures:
+        notes.append(
+            f"{len(vf.problem.failures)} model evaluations in the search could not be "
+            f"computed (first: {vf.problem.failures[0]}); the search stepped around "
+            "them"
+        )
     return notes + vf.notes
 
 

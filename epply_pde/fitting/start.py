@@ -46,8 +46,16 @@ def base_guess(curves, hb=None) -> dict[str, float]:
     guess["t_wait"] = 10 * max(c.span()[1] for c in curves)
     if hb is not None:
         guess["nu"] = float(np.clip(1.0 / hb.n - 1.0, 0.15, 5.0))
-        guess["tau0"] = 1.0 / hb.rate_scale
-        guess["stress_scale"] = hb.sigma_y / 0.4
+        flow = next(c for c in curves if c.label == "flow_curve")
+        # without a yield stress (a Newtonian or power-law curve) HB is k rate^n:
+        # the scales are then the data's own, at their geometric middle
+        plateau = hb.sigma_y > 1e-3 * float(np.min(flow.stress))
+        rate = hb.rate_scale if plateau else 0.0
+        if not (math.isfinite(rate) and rate > 0):
+            rate = float(np.exp(np.mean(np.log(flow.rates))))
+        guess["tau0"] = 1.0 / rate
+        sigma = hb.sigma_y if plateau else float(np.min(flow.stress))
+        guess["stress_scale"] = sigma / 0.4
         guess["eps"] = 1e-5 if not others else guess["eps"]
     if others:
         first = others[0]
@@ -129,7 +137,7 @@ def screen(problem: Problem, x, table=None) -> tuple[float, list]:
         elif _stress_is_a_factor(problem):
             x = _profile_offset(problem, x)
         r = problem.residuals(x)
-    except (ValueError, ArithmeticError, FloatingPointError) as err:
+    except (ValueError, ArithmeticError, RuntimeError) as err:
         return math.inf, [repr(err)]
     cost = float(0.5 * r @ r)
     return (cost if math.isfinite(cost) else math.inf), x.tolist()
