@@ -269,8 +269,9 @@ def test_used_plus_dropped_is_every_row_read_for_every_kind(tmp_path):
                                              for row in arr) + "\n")  # fmt: skip
         record = reader(f)
         curve = curve_from(record)
-        # the reader's own drops and the fit's: every row of the file, once
-        gone = [n for n, _ in curve.dropped] + list(record.dropped_lines)
+        # the reader's own drops and the fit's, each row once: every row of the file
+        gone = [n for n, _ in curve.dropped]
+        assert len(set(gone)) == len(gone), name
         assert curve.x.size + len(gone) == len(arr), name
         assert 5 in gone, name  # the header is line 1: the 4th row is line 5
 

@@ -9,6 +9,7 @@ shaving-foam relaxation (examples/data/README.md); each is fitted once per sessi
 
 import json
 import math
+import re
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -153,7 +154,9 @@ def test_relaxation_from_rest_errors_are_calibrated():
     fits = []
     for seed in range(12):
         noise = np.exp(0.01 * np.random.default_rng(seed).standard_normal(t.size))
-        fit = fit_relaxation(t, clean * noise, options=QUICK.replace(seed=seed))
+        # the rest-state fit at the paper's nu (no aged or nu-free variant)
+        opts = QUICK.replace(seed=seed, nu=2.0, state="rest")
+        fit = fit_relaxation(t, clean * noise, options=opts)
         within(fit, {"l0": 0.8, "stress_scale": 30.0})
         life = fit.derived["relaxation_time"]
         assert abs(life.value - 22.0 / 0.007) < 3 * life.error
@@ -267,7 +270,9 @@ def test_seeded_and_executor_runs_are_identical():
     for other in (again, pooled):
         for name, p in serial.parameters.items():
             assert other.parameters[name].value == p.value
-    assert sum(ln.startswith("start ") for ln in lines) == 3
+    # every start of every variant is reported (three per screened variant)
+    starts = [ln for ln in lines if re.search(r"(^|: )start \d/3 ", ln)]
+    assert len(starts) % 3 == 0 and starts
 
 
 # ----------------------------------------------------------------- real data
@@ -321,10 +326,13 @@ def test_foam_relaxation_converges_and_says_what_is_undetermined():
     assert 100 < life.value < 5000  # G(t) falls off beyond ~300 s
     # the modulus is the short-time plateau of G(t) (175 Pa at 0.4 s)
     assert 100 < fit.derived["modulus"].value < 200
-    # a rest state relaxes almost exponentially; the foam's G(t) is stretched:
-    # the fit is only fair (about 11 %) and l0 runs to its bound
-    assert 0.05 < fit.rms_log_residual < 0.2
-    assert fit.parameters["l0"].at_bound
+    # the foam's G(t) is stretched: at nu = 2 the rest state relaxes almost
+    # exponentially and the fit is only fair (about 11 %); refitted with nu free
+    # (a wide spread of yield rates, nu < 1), BIC keeps it and the fit is close
+    nu2 = fit.model_choice.variants["no_solvent"]
+    assert 0.05 < nu2.rms_log_residual < 0.2
+    assert fit.model_choice.chosen.endswith("nu_free")
+    assert fit.rms_log_residual < 0.05 and fit.value("nu") < 1.0
 
 
 # ---------------------------------------------------------------------- CLI
@@ -391,8 +399,12 @@ def test_cli_fit_relaxation_and_no_overwrite(tmp_path, capsys):
     assert code == 0, err
     fit = json.loads(out.read_text())
     assert fit["probe"]["step"] is None and fit["probe"]["rate_per_s"] == 0
-    assert fit["parameters"]["nu"] == {**fit["parameters"]["nu"], "value": 2.0}
-    assert fit["parameters"]["nu"]["fixed"]
+    # nu is held at 2 in the variants compared, then freed once; the JSON says
+    # which variant the parameters are of
+    variants = fit["model_choice"]["variants"]
+    assert any(name.endswith("nu_free") for name in variants)
+    nu = fit["parameters"]["nu"]
+    assert nu["fixed"] != fit["model_choice"]["chosen"].endswith("nu_free")
     before = out.read_text()
     code, _, err = run(capsys, "fit", "relaxation", FOAM, "--json", out)
     assert code == 2 and "exists; pass --force" in err and out.read_text() == before

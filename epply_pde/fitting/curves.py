@@ -1084,7 +1084,14 @@ def _usable(record, checks) -> tuple[np.ndarray, tuple]:
     return keep, dropped
 
 
-def _with_dropped(curve, dropped):
+def _with_dropped(curve, dropped, record=None):
+    """The curve with every row it does not use listed: the reader's drops
+    (``record.dropped_rows``) and the fit's, by line."""
+    if record is not None:
+        mine = {n for n, _ in dropped}
+        read = [(n, r) for n, r in zip(record.dropped_lines, record.drop_reasons)
+                if n not in mine]  # fmt: skip
+        dropped = tuple(sorted([*read, *dropped]))
     _set(curve, dropped=dropped)
     return curve
 
@@ -1096,7 +1103,7 @@ def _flow_from(record, weight, stated):
     keep, dropped = _usable(record, [(record.rates, "rate", LOG_AXIS),
                                      (record.stress, "stress", LOG_AXIS)])  # fmt: skip
     curve = FlowCurve(record.rates[keep], record.stress[keep], weight)
-    return _with_dropped(curve, dropped)
+    return _with_dropped(curve, dropped, record)
 
 
 def _saos_from(record, weight, stated):
@@ -1109,7 +1116,7 @@ def _saos_from(record, weight, stated):
     curve = SAOSCurve(record.omega[keep], record.storage[keep], record.loss[keep],
                       weight, stated.get("prior", ()),
                       None if times is None else np.asarray(times)[keep])  # fmt: skip
-    return _with_dropped(curve, dropped)
+    return _with_dropped(curve, dropped, record)
 
 
 def _startup_from(record, weight, stated):
@@ -1119,7 +1126,7 @@ def _startup_from(record, weight, stated):
         (s, "stress", "not of the rate's sign: a log residual needs it"),
     ])  # fmt: skip
     curve = StartUpCurve(record.times[keep], record.stress[keep], record.rate, weight)
-    return _with_dropped(curve, dropped)
+    return _with_dropped(curve, dropped, record)
 
 
 def _creep_from(record, weight, stated):
@@ -1130,7 +1137,7 @@ def _creep_from(record, weight, stated):
         (g, "strain", "not of the stress's sign: a log residual needs it"),
     ])  # fmt: skip
     curve = CreepCurve(record.times[keep], record.strain[keep], record.stress, weight)
-    return _with_dropped(curve, dropped)
+    return _with_dropped(curve, dropped, record)
 
 
 def _relaxation_from(record, weight, stated):
@@ -1154,4 +1161,4 @@ def _relaxation_from(record, weight, stated):
         )
     keep, dropped = _usable(record, checks)
     curve = RelaxationCurve(record.times[keep], v[keep], probe, record.kind, weight)
-    return _with_dropped(curve, dropped)
+    return _with_dropped(curve, dropped, record)

@@ -67,7 +67,9 @@ def base_guess(curves, hb=None) -> dict[str, float]:
 
 def candidates(curves, guess, fixed, count, rng, strain_free) -> list[dict]:
     """The base `guess` and `count - 1` seeded random candidates around it
-    (natural values; the `fixed` ones held)."""
+    (natural values; the `fixed` ones held; a waiting time drawn only where a
+    curve fits one, so that the other draws stay the same)."""
+    aged = any("t_wait" in c.takes for c in curves)
     others = [c for c in curves if c.label != "flow_curve"]
     flow = any(c.label == "flow_curve" for c in curves)
     out = [{**guess, **fixed}]
@@ -81,7 +83,8 @@ def candidates(curves, guess, fixed, count, rng, strain_free) -> list[dict]:
         c["eps"] = _log_uniform(rng, *eps)
         c["tau"] = _log_uniform(rng, 0.1, 10)
         c["width"] = _log_uniform(rng, 0.01, 0.3)
-        c["t_wait"] = guess["t_wait"] * _log_uniform(rng, 0.01, 100)
+        if "t_wait" not in fixed and aged:  # drawn only where it is fitted
+            c["t_wait"] = guess["t_wait"] * _log_uniform(rng, 0.01, 100)
         if strain_free:
             c["strain_scale"] = _log_uniform(rng, 0.01, 1.0)
         if flow:  # the flow curve sees tau0/s and S
