@@ -219,7 +219,7 @@ def test_creep_fit_fast_path_agrees_with_the_check_accuracy_path(creep_data):
     """The optimiser at "fast" (the default) and at the check accuracy
     "default" reach the same parameters within a tenth of their errors, and the
     reported rms is the model recomputed at the check accuracy from scratch."""
-    from epply_pde.fitting import CreepCurve, readings
+    from epply_pde.fitting import CreepCurve
 
     t, strain, stress = creep_data
     fast = fit_creep(t, strain, stress=stress, options=QUICK)

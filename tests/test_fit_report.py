@@ -19,8 +19,6 @@ from epply_pde.cli import build_parser, main
 from epply_pde.cli.fit import fit_options
 from epply_pde.fitting import (
     FitOptions,
-    RelaxationCurve,
-    SAOSCurve,
     StartUpCurve,
     fit,
     fit_relaxation,
@@ -193,7 +191,8 @@ def test_a_bound_the_data_do_not_see_is_said_so():
     not determine eps, and it is printed as undetermined."""
     m = ep.EPPLY.from_params("power_law", nu=2.0, eps=0.0, l0=0.6)
     g = np.geomspace(1e-2, 1e2, 16)
-    s = 10 * ep.flow_curve(m, g) * np.exp(0.01 * np.random.default_rng(2).standard_normal(16))
+    noise = np.exp(0.01 * np.random.default_rng(2).standard_normal(16))
+    s = 10 * ep.flow_curve(m, g) * noise
     res = ep.fitting.fit_flow_curve(g, s, options=FitOptions(starts=2, solvent=False))
     eps = res.parameters["eps"]
     assert not eps.determined, eps
