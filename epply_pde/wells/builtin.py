@@ -228,21 +228,28 @@ class Smoothed(Well):
         z = (np.abs(np.asarray(x, float)) - 1.0) / self.width
         return self.eps + 0.5 * (1.0 + np.tanh(z)) / self.tau
 
-    def _half_integral(self, y):
-        """Integral of the step part over [0, y] for y >= 0 (times 2 tau)."""
+    def _step_integral(self, lo, hi):
+        """The integral of (1 + tanh((x - 1)/w))/2 over [lo, hi], 0 <= lo <= hi:
+        (w/2) [softplus(u(hi)) - softplus(u(lo))], u = 2(x - 1)/w, with the linear
+        part of softplus on the far side taken exactly. Its error is relative to
+        its own size (a difference of ln cosh antiderivatives erred by ~1e-16
+        absolutely, 2.5e-8 e-folds once divided by tau gdot = 2e-9)."""
         w = self.width
-
-        def lncosh(z):
-            az = np.abs(z)
-            return az + np.log1p(np.exp(-2.0 * az)) - math.log(2.0)
-
-        return y + w * (lncosh((y - 1.0) / w) - lncosh(-1.0 / w))
+        ua, ub = 2.0 * (lo - 1.0) / w, 2.0 * (hi - 1.0) / w
+        # log1p(exp(-|u|)) is the part of softplus beyond max(u, 0)
+        ta, tb = np.log1p(np.exp(-np.abs(ua))), np.log1p(np.exp(-np.abs(ub)))
+        linear = np.maximum(ub, 0.0) - np.maximum(ua, 0.0)
+        both_out = ua >= 0
+        linear = np.where(both_out, 2.0 * (hi - lo) / w, linear)
+        return 0.5 * w * (linear + tb - ta)
 
     def integral(self, a, b):
         lo, hi, sign = _ordered(a, b)
-        step = np.sign(hi) * self._half_integral(np.abs(hi))
-        step = step - np.sign(lo) * self._half_integral(np.abs(lo))
-        exact = self.eps * (hi - lo) + step / (2.0 * self.tau)
+        # split at 0 into pieces of one sign, mirrored onto x >= 0
+        pos_lo, pos_hi = np.maximum(lo, 0.0), np.maximum(hi, 0.0)
+        neg_lo, neg_hi = np.maximum(-hi, 0.0), np.maximum(-lo, 0.0)
+        step = self._step_integral(pos_lo, pos_hi) + self._step_integral(neg_lo, neg_hi)
+        exact = self.eps * (hi - lo) + step / self.tau
         # for very short intervals the difference of antiderivatives cancels: use
         # Gauss-Legendre on the (smooth) rate instead
         short = (hi - lo) < 1e-2 * self.width
@@ -294,9 +301,15 @@ def _power_piece(u, v, m):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _lncosh(z):  # pragma: no cover - compiled
-    az = abs(z)
-    return az + math.log1p(math.exp(-2.0 * az)) - math.log(2.0)
+def _step_integral(lo, hi, w):  # pragma: no cover - compiled
+    """Smoothed._step_integral (the same formula, see there), 0 <= lo <= hi."""
+    ua, ub = 2.0 * (lo - 1.0) / w, 2.0 * (hi - 1.0) / w
+    ta, tb = math.log1p(math.exp(-abs(ua))), math.log1p(math.exp(-abs(ub)))
+    if ua >= 0.0:
+        linear = 2.0 * (hi - lo) / w
+    else:
+        linear = max(ub, 0.0)
+    return 0.5 * w * (linear + tb - ta)
 
 
 @nb.njit(cache=True)
@@ -339,14 +352,9 @@ def _smoothed_integral(p, ly, la, lb):  # pragma: no cover - compiled
         s += 8.0 * _smoothed_kernel(c, p)
         tot = s * h / 9.0
     else:
-        base = _lncosh(-1.0 / w)
-        hb = abs(b) + w * (_lncosh((abs(b) - 1.0) / w) - base)
-        ha = abs(a) + w * (_lncosh((abs(a) - 1.0) / w) - base)
-        if b < 0:
-            hb = -hb
-        if a < 0:
-            ha = -ha
-        tot = eps * (b - a) + (hb - ha) / (2.0 * tau)
+        step = _step_integral(max(a, 0.0), max(b, 0.0), w)
+        step += _step_integral(max(-b, 0.0), max(-a, 0.0), w)
+        tot = eps * (b - a) + step / tau
     return sign * ly * tot
 
 
