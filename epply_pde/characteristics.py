@@ -55,6 +55,13 @@ GL_ORDERS = {8: 1e-14, 6: 1e-11, 5: 3e-8}
 KAPPA = {8: 2.0, 6: 2.0, 5: 2.5}
 N_CHEB = 16
 MAX_SERIES = 14
+# near a point where the rate is not analytic (the power law's kink for a
+# fractional nu, the smoothed well's complex poles) a panel is at most GRADE times
+# its distance to it, unless it decays less than ROUGH times the rule's error:
+# GL_ORDERS holds only where the integrand is analytic on a few panel widths
+# (a panel touching the kink of nu = 0.1 had cost 1.1e-7 at gdot = 100)
+GRADE = 0.3
+ROUGH = 100.0
 
 
 def _gauss(n):
@@ -161,12 +168,60 @@ def _refine_geometric(edges, points, levels=12):
     return np.unique(np.concatenate([edges, extra]))
 
 
+def singularities(well, ly: float) -> tuple[float, float, bool]:
+    """(sx, sy, outer): the rate of a built-in well is analytic but at
+    +-sx +- i sy (in units of l; sx = inf: nowhere but at its breaks, and for
+    plugin wells, unknown); `outer`: only on the pieces outside [-sx, sx]. The
+    power law's (|x| - 1)^nu is singular at its kink unless nu is a whole number
+    (inside the well it is the constant eps); the smoothed well's tanh has poles
+    at |x| = 1 +- i pi w / 2."""
+    from .wells.builtin import KERNEL_POWER_LAW, KERNEL_SMOOTHED
+
+    kind = well.kernel_id
+    if kind == KERNEL_POWER_LAW and well.nu != round(well.nu):
+        return ly, 0.0, True
+    if kind == KERNEL_SMOOTHED:
+        return ly, 0.5 * math.pi * well.width * ly, False
+    return math.inf, 0.0, False
+
+
+def gap(a, b, sx: float, sy: float, outer: bool = False):
+    """The distance from the panels [a, b] to the nearest point +-sx +- i sy (see
+    :func:`singularities`)."""
+    d = np.full(np.shape(a), np.inf)
+    for c in (-sx, sx):
+        with np.errstate(invalid="ignore"):
+            dx = np.minimum(np.abs(a - c), np.abs(b - c))
+        dx = np.where((a <= c) & (c <= b), 0.0, dx)
+        d = np.minimum(d, np.hypot(dx, sy))
+    if outer:
+        d = np.where((-sx <= a) & (b <= sx), np.inf, d)
+    return d
+
+
+def inside(a, b, x):
+    """The points `x` of the panels [a, b] moved just inside their ends (by 1e-13
+    of the panel, and more than round-off): the rate of a well that jumps at a
+    break is that of the panel's side there, not the other's (a top hat's outer
+    panel from l_y took the inner rate at its first node, and the slow manifold's
+    series turned that jump into a spurious odd stress: 10% and of the wrong sign
+    at eps = 2.9, gdot = 2e-6)."""
+    inset = np.maximum(1e-13 * (b - a), 1e-15 * np.maximum(1.0, np.abs(a) + np.abs(b)))
+    lo, hi = a + inset, b - inset
+    mid = 0.5 * (a + b)
+    return np.where(lo < hi, np.clip(x, lo, hi), mid)
+
+
 class _Problem:
     """The ODE Q' = -k Q + f of one rate, with the helpers the panels need."""
 
-    def __init__(self, model: EPPLY, shear_rate: float, kappa: float = 2.0):
+    def __init__(
+        self, model: EPPLY, shear_rate: float, kappa: float = 2.0, rough=1e-12
+    ):
         self.model = model
         self.kappa = kappa
+        self.rough = rough
+        self.sing = singularities(model.well, model.l_y)
         self.g = float(shear_rate)
         self.l0 = model.l0
         self.src = SOURCE_TAIL * model.l0
@@ -224,7 +279,7 @@ class _Problem:
             width = b - a
             # the rate and its scale at the ends and the middle, in one batch
             pts = np.stack([a, 0.5 * (a + b), b])
-            rs = self.model.rate(pts)
+            rs = self.model.rate(inside(a[None, :], b[None, :], pts))
             rmin, rmax = rs.min(axis=0), rs.max(axis=0)
             dk = self.dK(a, b)
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -233,8 +288,9 @@ class _Problem:
             with np.errstate(invalid="ignore", over="ignore"):
                 stiff = (rmin / self.g * sc >= STIFF) & (dk >= SLOW_DECAY)
             smooth = ratio <= RATIO
-            slow = stiff & smooth & (width <= 2.0 * sc)
-            bumpy = ~smooth & (dk > 1e-3)
+            near = width > GRADE * gap(a, b, *self.sing)
+            slow = stiff & smooth & (width <= 2.0 * sc) & ~near
+            bumpy = (~smooth & (dk > 1e-3)) | (near & (dk > self.rough))
             in_src = (b > -self.src) & (a < self.src)
             with np.errstate(invalid="ignore"):
                 need = np.ceil(np.minimum(dk / self.kappa, 1e6))
@@ -285,7 +341,7 @@ def _slow(prob: _Problem, a, b):
     """Panel terms and Chebyshev values of Q_s on slow-manifold panels."""
     width = (b - a)[:, None]
     s = a[:, None] + width * _CH_U  # (P, n), s[:, 0] = a, s[:, -1] = b
-    r = prob.model.rate(s)
+    r = prob.model.rate(inside(a[:, None], b[:, None], s))
     inv_k = prob.g / r
     deriv = _CH_D[None, :, :] / width[:, :, None]  # d/ds on each panel
 
@@ -354,7 +410,7 @@ class _Solution:
     def __init__(self, model: EPPLY, shear_rate: float, rtol: float = 1e-14):
         order = _gl_order(rtol)
         self.gl = _GL[order]
-        prob = _Problem(model, shear_rate, KAPPA[order])
+        prob = _Problem(model, shear_rate, KAPPA[order], ROUGH * GL_ORDERS[order])
         edges, slow = prob.panels()
         a, b = edges[:-1], edges[1:]
         E = np.empty(len(a))
