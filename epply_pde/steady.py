@@ -23,7 +23,7 @@ from .characteristics import (
 )
 from .model import EPPLY
 from .noise import steady as noisy
-from .steady_kernels import MARCH_RTOL_MIN, march_moments
+from .steady_kernels import MARCH_RTOL_MIN, march_stress
 
 MARCH_MIN_RATES = 8
 """'auto' marches from this many rates on: below, the panels (~2 ms a rate) cost
@@ -33,7 +33,6 @@ steady state (a probe's conditioning, a grid's tail) should not pay."""
 __all__ = ["SteadyState", "flow_curve", "make_grid", "rest_state", "steady_state"]
 
 METHODS = ("auto", "march", "panels")
-SMALL_STRESS = 1e-3  # |sigma|/(G l_y) below which the march hands a rate over
 
 
 def steady_state(
@@ -67,13 +66,19 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         model: the material
         shear_rates: the rates (either sign, not zero)
         rtol: the relative accuracy asked for; the cost falls as it loosens (the
-            march: ~0.05 ms a rate at 1e-6, ~0.3 ms at 1e-8, for the power law
-            nu = 2; see benchmarks/flow_curve_speed.py)
+            march: ~0.08 ms a rate at 1e-6, ~0.12 ms at 1e-8, for the power law
+            nu = 2; see benchmarks/flow_curve_speed.py). A stress that is a small
+            difference of large parts (eps > 0 at gdot << eps) is met to about
+            max(rtol, 1e-16 int|l|P / |int lP|) (round-off; ~1e-16 r(0)/gdot)
         method: "auto" (the march for a built-in well at rtol >= 3e-10 and at
             least :data:`MARCH_MIN_RATES` rates, else the panels), "march" (the
             compiled one-pass march, :mod:`epply_pde.steady_kernels`; built-in
-            wells), or "panels"
-            (:mod:`epply_pde.characteristics`, ~2 ms a rate whatever `rtol`)
+            wells), or "panels" (:mod:`epply_pde.characteristics`, ~2 ms a rate
+            whatever `rtol`). Where the march cannot meet `rtol` (a rate too stiff
+            for it, a small stress that is the difference of large parts, or any
+            result that is not a finite positive state) the panels serve the
+            rate: every method holds over the whole box the fits accept
+            (tests/test_steady_box.py).
 
     Raises:
         ValueError: for a rate outside the range computed correctly
@@ -100,13 +105,12 @@ def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.nda
         )
         raise ValueError(msg)
     if march and (model.well.symmetric or np.all(gs > 0)):
-        m0, m1, panels = march_moments(model, np.abs(gs), rtol)
-        # the march's error is absolute, ~rtol l_y: where the stress is a small odd
-        # part (eps > 0 at low rates) the panels serve it to relative accuracy
-        ok = (panels > 0) & (np.abs(m1) >= SMALL_STRESS * model.l_y * np.abs(m0))
-        out[ok] = np.sign(gs[ok]) * model.modulus * m1[ok] / m0[ok]
-        todo = ~ok
-    for i in np.nonzero(todo)[0]:  # plugin wells, and rates too stiff to march
+        # where the march cannot meet rtol (too stiff, or a small stress that is
+        # the difference of large parts) it leaves the rate to the panels
+        sig, served = march_stress(model, np.abs(gs), rtol)
+        out[served] = np.sign(gs[served]) * model.modulus * sig[served]
+        todo = ~served
+    for i in np.nonzero(todo)[0]:  # plugin wells, and rates the march left
         out[i] = panel_steady_state(model, gs[i], rtol=rtol).stress
     for i in np.nonzero(~(np.sign(out) == np.sign(gs)))[0]:  # nan, wrong sign
         check_stress(model, gs[i], out[i])
