@@ -55,15 +55,16 @@ def top_hat_stress(l0, gdot, tau=1.0, eps=0.0):
     def seg(l_from, length, rate):
         """(survival, time integral, strain-time integral) over a straight segment."""
         T = length / gdot
-        S = math.exp(-rate * T)
-        if rate * T < 1e-8:
-            I0 = T
-            I1 = l_from * T + gdot * T**2 / 2
+        x = rate * T
+        S = math.exp(-x)
+        if x < 1e-3:  # the series, free of the cancellation in (I0 - T S)/rate
+            I0 = T * (1 - x / 2 + x**2 / 6 - x**3 / 24 + x**4 / 120)
+            J = T**2 * (1 / 2 - x / 3 + x**2 / 8 - x**3 / 30 + x**4 / 144)
         else:
-            I0 = -math.expm1(-rate * T) / rate
-            # int_0^T (l_from + gdot t) e^{-rate t} dt
-            I1 = l_from * I0 + gdot * (I0 - T * S) / rate
-        return S, I0, I1
+            I0 = -math.expm1(-x) / rate
+            J = (I0 - T * S) / rate  # int_0^T t e^{-rate t} dt
+        # int_0^T (l_from + gdot t) e^{-rate t} dt
+        return S, I0, l_from * I0 + gdot * J
 
     def AB(s):
         A = B = 0.0

@@ -263,17 +263,18 @@ def test_zero_rate_still_refused_towards_the_rest_state():
 
 
 def test_a_wrong_signed_stress_is_refused_not_returned(monkeypatch):
-    """The last guard: a stress not of the rate's sign (or nan) raises."""
+    """The last guard: a stress not of the rate's sign (or nan) raises. (A march
+    that returns one leaves the rate to the panels: tests/test_steady_box.py.)"""
     import epply_pde.steady as st
+    from epply_pde.characteristics import SteadyState
 
-    def broken(model, g, rtol):
-        n = len(g)
-        return np.ones(n), -np.ones(n), np.ones(n, np.int64)
+    def broken(model, g, grid=None, *, rtol=1e-14):
+        return SteadyState(g, -1.0, 1.0)
 
-    monkeypatch.setattr(st, "march_moments", broken)
+    monkeypatch.setattr(st, "panel_steady_state", broken)
     m = ep.EPPLY.from_params("power_law", nu=2.0, l0=0.65)
     with pytest.raises(RuntimeError, match=r"shear_rate=2 came out -1.0, not finite"):
-        ep.flow_curve(m, [2.0], rtol=1e-6, method="march")
+        ep.flow_curve(m, [2.0], rtol=1e-6, method="panels")
 
 
 @pytest.mark.parametrize("rtol", [0.5, 2.0, 1e-16])
