@@ -204,6 +204,12 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
         tend[i] = h * t1 * q1[i]
         e1s[i] = e1
     det = (1.0 - a11) * (1.0 - a22) - a12 * a21
+    if not det > 0.0:
+        # a step so long that every node decays completely: 1 - a11 and 1 - a22
+        # cancel to round-off and the system is singular; reject the step
+        for i in range(n):
+            out[i] = P[i]
+        return Y0, Y0, math.inf
     yh = ((1.0 - a22) * b1 + a12 * b2) / det
     y1 = (a21 * b1 + (1.0 - a11) * b2) / det
     # the end state: survivors decay exactly; the reborn part is rescaled so that

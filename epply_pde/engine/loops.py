@@ -47,6 +47,11 @@ from .kernels import (
 
 EDGE_MASS = 1e-11  # mass allowed in the outer cells before the domain counts as short
 EDGE_CELLS = 16  # the outer cells watched for that mass
+PATH_REACH = 0.25
+"""A step of a stress hold whose predicted or corrected path moves the nodes by
+more than this fraction of the lattice is rejected before its rates are taken
+(a very long step's corrector can predict a path far off the lattice, where P0
+vanishes on every node)."""
 
 
 @nb.njit(cache=True)
@@ -205,6 +210,7 @@ def moving_loop(
     steps = 0
     rejected = 0
     width = min(EDGE_CELLS, max(1, n // 4))
+    reach = PATH_REACH * n * dl  # a step whose path goes further is rejected
     # with jumps, steps end where nodes sit on a jump: take the rates there as the
     # limits on the side the nodes move into (start) or come from (end)
     crossing = dkind == KIND_RATE and jumps.shape[0] > 0 and dp[0] != 0.0
@@ -244,6 +250,9 @@ def moving_loop(
         dh, d1 = path(dkind, dp, t, hh, rate0, slope)
         err = 0.0
         for _ in range(2 if dkind == KIND_STRESS else 1):
+            if not abs(d1) < reach:  # the path leaves the lattice (or is nan)
+                err = math.inf
+                break
             if flat and l0 > 0.0:  # the rates stay those at the start
                 _post_hop_recurrence(l0, x0 + dh, dl, qh)
                 _post_hop_recurrence(l0, x0 + d1 - side, dl, q1)
@@ -274,7 +283,7 @@ def moving_loop(
                 _, _, err = collocation_step(
                     P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, hh, dl, out, kappa
                 )
-            if dkind != KIND_STRESS:
+            if dkind != KIND_STRESS or err == math.inf:
                 break
             # correct the path with the end rate the collocation solution implies
             _, g1 = control_law(out, r1, q1, x0 + d1, dl)

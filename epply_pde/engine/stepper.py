@@ -22,7 +22,7 @@ from .kernels import (
     step_factor,
 )
 from .lattice import Lattice
-from .loops import moving_loop, relax_loop
+from .loops import PATH_REACH, moving_loop, relax_loop
 
 ACTIVE = 1e-30  # cells below this fraction of the largest P (and P0) are inactive
 ORDER = {"relax": 4, "shear": 4, "hold": 3, "oscillation": 3, "noise": 2}
@@ -136,6 +136,9 @@ class Engine:
         # False: the numpy reference loop throughout (plugin wells always run it)
         self.compiled = True
         self.interpreted_steps = None
+        # (t, rate): from time t on the state is stationary and the strain grows
+        # at `rate` (see :meth:`advance`); None: time-step throughout
+        self.settled: tuple[float, float] | None = None
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a
@@ -151,12 +154,28 @@ class Engine:
 
     def observables(self, lat: Lattice) -> dict[str, float]:
         """time, strain, stress, shear rate, yield rate and mass of the state."""
-        return observables(self.model, self.drive, lat)
+        out = observables(self.model, self.drive, lat)
+        if self.settled is not None and lat.t >= self.settled[0]:
+            out["shear_rate"] = float(self.settled[1])  # the steady rate, exactly
+        return out
 
     def advance(self, lat: Lattice, t_end: float) -> None:
-        """Advance `lat` in place to `t_end`."""
+        """Advance `lat` in place to `t_end`.
+
+        Once the time reaches ``settled[0]`` (when set) the state is stationary:
+        P stays, and the strain grows at the steady rate ``settled[1]``, exactly
+        (the caller vouches for it, e.g. :func:`epply_pde.protocols.long.settle_time`).
+        """
         if t_end <= lat.t:
             return
+        if self.settled is not None:
+            t_s, rate = self.settled
+            if lat.t < t_s < t_end:
+                self.advance(lat, t_s)
+            if lat.t >= t_s:
+                lat.strain += rate * (t_end - lat.t)
+                lat.t = t_end
+                return
         d = self.drive
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
@@ -255,6 +274,9 @@ class Engine:
             slope = (rate0 - rate_prev) / h_prev if h_prev > 0 else 0.0
             dh, d1 = path(d.kind, d.params, lat.t, h, rate0, slope)
             for _ in range(2 if d.kind == KIND_STRESS else 1):
+                if not abs(d1) < PATH_REACH * n * dl:  # leaves the lattice, or nan
+                    err = math.inf
+                    break
                 xh, x1 = x + dh, x + d1
                 rh, qh = node_arrays(model, xh, dl)
                 r1, q1 = node_arrays(model, x1 - side, dl)
@@ -273,7 +295,7 @@ class Engine:
                         lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out,
                         kappa,
                     )  # fmt: skip
-                if d.kind != KIND_STRESS:
+                if d.kind != KIND_STRESS or err == math.inf:
                     break
                 # correct the path with the end rate the collocation solution implies
                 g1 = control_law(out, r1, q1, lat.x0 + d1, dl)[1]

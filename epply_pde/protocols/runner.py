@@ -37,19 +37,28 @@ from ..engine import (
     lattice_from_field,
 )
 from ..engine.stepper import observables
-from ..grid import FLOWS_FAR, Reach, check_stiffness, scene_grid
+from ..grid import Reach, check_stiffness, scene_grid
 from ..model import EPPLY
 from ..response import survivor_stress
 from ..steady import steady_state
 from ..trackers import COLUMNS, kymograph_storage
 from .grammar import parse_step
+from .long import (
+    FLOW_TOL,
+    LONG_SHEAR,
+    TIME_RESOLUTION,
+    check_steps,
+    flows_far_stress,
+    hold_steady_rate,
+    settle_time,
+    shear_for,
+)
 from .result import Result, Snapshot, StepRecord
 from .steps import Record, Step
 
 _logger = logging.getLogger(__name__)
 
 INITIAL_STATES = ("rest", "post_hop")
-TIME_RESOLUTION = 2e-9  # relative: times closer than this are the same event
 WIDENINGS = 6  # a step that needs more widenings of the grid fails
 
 
@@ -282,17 +291,23 @@ class Run:
         t0 = self.lat.t
         t_end = t0 + duration
         times = t0 + record.offsets(duration)
+        t_settled = settle_time(self.model, self.lat, t0) if steady_tol else math.inf
         if (
             not steady_tol
             or self.kymograph is not None
             or not self._flows_far(stress, duration)
         ):
-            self._evolve_at(drive, duration, times)
+            settle = None
+            if t_settled < t_end:  # stationary long before the end (see .long)
+                settle = (t_settled, hold_steady_rate(self.model, stress))
+            self._evolve_at(drive, duration, times, settle=settle)
             return
         ly = self.model.l_y
         prev = None
+        near = []  # chunk ends whose flow is within FLOW_TOL of the exact one
         t = t0
         while t < t_end:
+            strain0, t_chunk = self.lat.strain, t
             gdot = hold_rate(self.model, self.lat)
             chunk = max(t - t0, ly / abs(gdot) if gdot != 0 else math.inf)
             stop = t_end if chunk >= t_end - t else t + chunk
@@ -309,7 +324,30 @@ class Run:
                 if np.all(np.abs(now - prev) <= steady_tol * np.abs(now)):
                     self._continue_steady_flow(now[0], t_end, times[times > t])
                     return
+            if t < t_end and (t >= t_settled or self._near_steady(
+                stress, (self.lat.strain - strain0) / (t - t_chunk), now[1], near
+            )):  # fmt: skip
+                rate = hold_steady_rate(self.model, stress)
+                self._continue_steady_flow(rate, t_end, times[times > t])
+                return
             prev = now
+
+    def _near_steady(self, stress, mean_rate, yield_rate, near: list) -> bool:
+        """Whether the last two of at least 8 chunks of a hold flowing far ended
+        within FLOW_TOL of its exact steady flow (chunk-mean rate, yield rate): a
+        steady flow whose time-stepped rate is noisier than steady_tol."""
+        near.append(None)
+        if len(near) < 8:
+            return False
+        if not hasattr(self, "_exact_flow") or self._exact_flow[0] != stress:
+            rate = hold_steady_rate(self.model, stress)
+            y = steady_state(self.model, rate, rtol=1e-7).yield_rate if rate else 0.0
+            self._exact_flow = (stress, rate, y)
+        _, rate, y = self._exact_flow
+        near[-1] = abs(mean_rate - rate) <= FLOW_TOL * abs(rate) and abs(
+            yield_rate - y
+        ) <= FLOW_TOL * abs(y)
+        return bool(near[-1] and near[-2])
 
     def _flows_far(self, stress, duration) -> bool:
         """Whether steady flow at `stress` would strain the material by more than
@@ -320,9 +358,8 @@ class Run:
         m = self.model
         if stress == 0 or (stress < 0 and not m.well.symmetric):
             return False
-        rate = math.copysign(FLOWS_FAR * m.l_y / duration, stress)
         # the flow curve is monotonic: above sigma(rate) the steady rate is faster
-        return abs(stress) > abs(steady_state(m, rate, rtol=1e-7).stress)
+        return abs(stress) > flows_far_stress(m, duration)
 
     def _continue_steady_flow(self, gdot, t_end, times) -> None:
         """Steady flow from now to `t_end`: rows at `times`, then the end state."""
@@ -346,17 +383,29 @@ class Run:
 
     # -------------------------------------------------------------- time stepping
     def evolve(self, drive, duration: float, record) -> None:
-        """Advance under `drive` for `duration`, recording at `record`'s times."""
-        self._evolve_at(drive, duration, self.lat.t + record.offsets(duration))
+        """Advance under `drive` for `duration`, recording at `record`'s times
+        (a long shear, or a relaxation long after it settles, continued exactly
+        once steady: :mod:`.long`)."""
+        t0 = self.lat.t
+        rest = drive.kind == KIND_RATE and drive.rate == 0.0
+        t_settled = settle_time(self.model, self.lat, t0)
+        ly = self.model.l_y
+        far = drive.kind == KIND_RATE and abs(drive.rate) * duration > LONG_SHEAR * ly
+        if far and not rest and self.kymograph is None:
+            shear_for(self, drive, duration, record, t_settled)
+            return
+        settle = (t_settled, 0.0) if rest and t_settled < t0 + duration else None
+        self._evolve_at(drive, duration, t0 + record.offsets(duration), settle=settle)
 
-    def _evolve_at(self, drive, duration: float, times, keep=None) -> None:
+    def _evolve_at(self, drive, duration: float, times, keep=None, settle=None):
         """Advance under `drive` for `duration`, recording at the absolute `times`
-        (of which only those in `keep` are kept, if given)."""
+        (of which only those in `keep` are kept, if given); `settle`: (time,
+        rate) from which the state is stationary (:attr:`Engine.settled`)."""
         t0 = self.lat.t
         start = self.lat.copy()
         for _ in range(WIDENINGS):
             try:
-                rows = self._solve(drive, t0, duration, times)
+                rows = self._solve(drive, t0, duration, times, settle)
                 break
             except DomainError as err:
                 self._widen(err, start)
@@ -373,25 +422,31 @@ class Run:
                 row["stress"] = float(s)
         if keep is not None:
             keep = np.asarray(keep, float)
-            scale = 1e-12 * max(1.0, abs(t0 + duration))
-            rows = [r for r in rows if np.any(np.abs(keep - r["time"]) <= scale)]
+            rows = [
+                r
+                for r in rows
+                if np.any(np.abs(keep - r["time"]) <= 1e-12 * max(1.0, abs(r["time"])))
+            ]
         self._add_rows(rows)
 
-    def _solve(self, drive, t0, duration, times):
+    def _solve(self, drive, t0, duration, times, settle=None):
         """Step the engine from event to event: record times, trackers, the end."""
         lat = self.lat
         lat.anchor = lat.x0  # report on the nodes' own grid during the step
         self._drive = drive
         engine = Engine(self.model, drive, Controls(rtol=self.accuracy.rtol))
+        engine.settled = settle
         frame_grid = self.node_grid()
         frames = self._start_frames(frame_grid)
         t_end = t0 + duration
         times = np.asarray(times, float)
-        tol = TIME_RESOLUTION * max(abs(t_end), 1e-300)
         rows = []
         k = 0
         try:
             while True:
+                # events closer than this are one; relative to the time now, not to
+                # the step's end, so that a long step keeps its early records apart
+                tol = TIME_RESOLUTION * max(abs(lat.t), 1e-300)
                 while k < len(times) and times[k] <= lat.t + tol:
                     rows.append(engine.observables(lat))
                     if frames is not None:
@@ -529,6 +584,7 @@ class Protocol:
         self.steps = [parse_step(s) for s in steps]
         if not self.steps:
             raise ValueError("a protocol needs at least one step")
+        check_steps(self.steps)
         _check_initial(initial)
         self.initial = initial
 

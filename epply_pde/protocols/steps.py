@@ -78,7 +78,9 @@ class Record:
             return np.linspace(0.0, duration, int(self.points) + 1)
         first = self.first if self.first is not None else min(1e-3, duration / 10)
         first = min(first, duration)
-        n = max(2, int(math.ceil(self.points * math.log10(duration / first))) + 1)
+        # the logarithms apart: duration / first overflows near the float range
+        decades = math.log10(duration) - math.log10(first)
+        n = max(2, int(math.ceil(self.points * decades)) + 1)
         return np.concatenate([[0.0], np.geomspace(first, duration, n)])
 
 

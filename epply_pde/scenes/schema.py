@@ -59,6 +59,7 @@ from ..accuracy import LEVELS
 from ..model import EPPLY
 from ..protocols import Protocol, parse_step, step_table
 from ..protocols.grammar import StepError
+from ..protocols.long import check_steps
 from ..quantities import QuantityError, parse_quantity, si_unit
 from ..units import Scaling
 from ..wells import available_wells, well_parameters
@@ -260,6 +261,10 @@ class Scene:
                 steps.append(parse_step(entry, scaling=scaling, where=at))
             except StepError as err:
                 raise SceneError(str(err)) from None
+        try:
+            check_steps(steps, where=pw, scaling=scaling)
+        except ValueError as err:
+            raise SceneError(str(err)) from None
         run_options = _run_options(data, where)
         data = copy.deepcopy(dict(data))
         if "preset" in data.get("run", {}):  # the old key, noted once: keep the new
