@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import io
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -25,12 +27,21 @@ class OutputExistsError(FileExistsError):
     """The output exists and overwriting was not allowed."""
 
 
-def check_writable(path, *, force: bool = True) -> Path:
+def check_writable(path, *, force: bool = True, probe: bool = False) -> Path:
     """Return `path` as a Path after checking that it may be written.
+
+    Args:
+        path: the output file
+        force: whether an existing file may be replaced
+        probe: also create (and remove) a temporary file beside it, so that a
+            folder that cannot be written (read-only, no permission, a full or
+            read-only file system) is found now, not after the work
 
     Raises:
         OutputExistsError: if it exists and `force` is false
-        NotADirectoryError: if its folder is missing or not a folder
+        IsADirectoryError, NotADirectoryError: if it is a folder, or its folder
+            is a file
+        PermissionError: (probe) if its folder cannot be written, with the fix
     """
     p = Path(path)
     if p.exists() and not force:
@@ -40,12 +51,85 @@ def check_writable(path, *, force: bool = True) -> Path:
         msg = f"{p} is a folder; give a file name"
         raise IsADirectoryError(msg)
     parent = p.parent if str(p.parent) else Path(".")
-    if not parent.exists():
-        parent.mkdir(parents=True, exist_ok=True)
-    elif not parent.is_dir():
+    if parent.exists() and not parent.is_dir():
         msg = f"{parent} is not a folder"
         raise NotADirectoryError(msg)
+    if probe:
+        check_folder_writable(parent)
+    elif not parent.exists():
+        parent.mkdir(parents=True, exist_ok=True)
     return p
+
+
+def check_folder_writable(folder) -> Path:
+    """Create `folder` if needed and check that a file can be written in it (a
+    temporary file, removed at once).
+
+    Raises:
+        PermissionError: one line naming the folder, why, and the fix
+    """
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=TEMP_PREFIX, dir=folder)
+        os.close(fd)
+        os.unlink(tmp)
+    except OSError as err:
+        why = err.strerror or type(err).__name__
+        msg = (
+            f"cannot write in {folder} ({why}); choose an output folder you can "
+            "write, or change its permissions"
+        )
+        raise PermissionError(msg) from None
+    return folder
+
+
+def check_space(folder, nbytes: float, what: str = "the outputs") -> None:
+    """Refuse before the work if the file system of `folder` has less free space
+    than `nbytes` (with a 10 % and 1 MB margin).
+
+    Raises:
+        DiskFullError: (an OSError, ENOSPC) one line with the sizes and the fix
+    """
+    here = Path(folder).absolute()
+    while not here.exists() and here != here.parent:
+        here = here.parent
+    free = shutil.disk_usage(here).free
+    need = 1.1 * float(nbytes) + 2**20
+    if need > free:
+        msg = (
+            f"{what} need about {_size(need)}, but only {_size(free)} is free on "
+            f"the file system of {folder}; free some space or write elsewhere"
+        )
+        raise DiskFullError(errno.ENOSPC, msg)
+
+
+class DiskFullError(OSError):
+    """No room for the outputs (ENOSPC): the message is one line with the fix."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
+def _size(nbytes: float) -> str:
+    for unit in ("B", "kB", "MB", "GB"):
+        if nbytes < 1e3 or unit == "GB":
+            return f"{nbytes:.3g} {unit}"
+        nbytes /= 1e3
+    return f"{nbytes:.3g} TB"  # pragma: no cover
+
+
+FULL = (errno.ENOSPC, errno.EDQUOT)
+"""The errors of a full file system (no space; quota exceeded)."""
+
+
+def full_disk_error(err: OSError, path) -> OSError:
+    """The one-line error of a write that found the file system full."""
+    msg = (
+        f"the file system is full writing {path}; the files written before are "
+        "kept as they were; free some space (or write elsewhere) and run again"
+    )
+    return DiskFullError(err.errno, msg)
 
 
 TEMP_PREFIX = ".epply-tmp-"
@@ -62,9 +146,14 @@ def atomic_path(path, *, force: bool = True, suffix: str | None = None):
     the temporary file is removed.
     """
     p = check_writable(path, force=force)
-    fd, tmp = tempfile.mkstemp(
-        prefix=TEMP_PREFIX, suffix=(suffix or ".tmp")[:16], dir=p.parent or "."
-    )
+    try:
+        fd, tmp = tempfile.mkstemp(
+            prefix=TEMP_PREFIX, suffix=(suffix or ".tmp")[:16], dir=p.parent or "."
+        )
+    except OSError as err:
+        if err.errno in FULL:
+            raise full_disk_error(err, p) from None
+        raise
     os.close(fd)
     try:
         yield Path(tmp)
@@ -72,9 +161,11 @@ def atomic_path(path, *, force: bool = True, suffix: str | None = None):
         with open(tmp, "rb") as f:
             os.fsync(f.fileno())
         os.replace(tmp, p)
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(err, OSError) and err.errno in FULL:
+            raise full_disk_error(err, p) from None
         raise
 
 

@@ -58,6 +58,7 @@ import numpy as np
 
 from . import io
 from .scenes import SceneError, load_scene
+from .scenes.outputs import FolderLock
 
 __all__ = [
     "SweepError",
@@ -410,34 +411,112 @@ def sweep(
             raise SweepError(msg)
     columns = _column_names(base, grid)
     keys = [_point_key(s, accuracy, rtol, times) for s in scenes]
-
+    rows = _table_rows(scenes[0], times) * len(points)
+    _check_size(len(points), rows)
     folder = Path(out) if out is not None else None
-    planned = {}
-    if folder is not None:
-        if folder.exists() and not folder.is_dir():
-            raise SweepError(f"{folder} is a file; give an output folder")
-        planned = {
-            "csv": folder / "sweep.csv",
-            "summary": folder / "summary.csv",
-            "json": folder / "sweep.json",
-        }
-        if parquet:
-            planned["parquet"] = folder / "sweep.parquet"
-            try:
-                import pyarrow  # noqa: F401
-            except ImportError:
-                msg = "parquet output needs pyarrow: pip install 'epply-pde[parquet]'"
-                raise SweepError(msg) from None
-        for path in planned.values():
-            io.check_writable(path, force=force)
-        (folder / "points").mkdir(parents=True, exist_ok=True)
+    if folder is None:
+        return _run(base, grid, scenes, points, keys, columns, None, {}, times,
+                    accuracy, rtol, executor, workers, log)  # fmt: skip
+    planned = _planned(folder, parquet, force, rows, len(points))
+    with FolderLock(folder, "sweep"):
+        return _run(base, grid, scenes, points, keys, columns, folder, planned,
+                    times, accuracy, rtol, executor, workers, log)  # fmt: skip
 
+
+MAX_POINTS = 100_000
+"""The most points a sweep may have (each is a run; more is refused up front)."""
+MAX_TABLE_ROWS = 5_000_000
+"""The most rows the merged table may have (points x recorded times; it is held
+in memory and written as CSV): more is refused up front."""
+
+
+def _table_rows(scene, times) -> int:
+    """Rows a point adds to the tidy table: the times, or its last step's record."""
+    from .protocols.long import step_offsets
+
+    if times is not None:
+        return len(times)
+    offsets = step_offsets(scene.steps[-1])
+    return 1 if offsets is None else len(offsets)
+
+
+def _check_size(points: int, rows: int) -> None:
+    if points > MAX_POINTS:
+        msg = (
+            f"the grid has {points} points, more than the limit of {MAX_POINTS}; "
+            "sweep a coarser grid, or split it into several sweeps"
+        )
+        raise SweepError(msg)
+    if rows > MAX_TABLE_ROWS:
+        msg = (
+            f"the sweep would record {rows} rows (points x times), more than the "
+            f"limit of {MAX_TABLE_ROWS}; give fewer --times or a coarser grid"
+        )
+        raise SweepError(msg)
+
+
+def _planned(folder: Path, parquet: bool, force: bool, rows: int, points: int):
+    """The sweep's files in `folder`, checked before any work: the folder can be
+    written, existing outputs only with `force`, room for the table and points."""
+    if folder.exists() and not folder.is_dir():
+        raise SweepError(f"{folder} is a file; give an output folder")
+    planned = {
+        "csv": folder / "sweep.csv",
+        "summary": folder / "summary.csv",
+        "json": folder / "sweep.json",
+    }
+    if parquet:
+        planned["parquet"] = folder / "sweep.parquet"
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            msg = "parquet output needs pyarrow: pip install 'epply-pde[parquet]'"
+            raise SweepError(msg) from None
+    for path in planned.values():  # OutputExistsError without force
+        io.check_writable(path, force=force)
+    try:
+        io.check_folder_writable(folder)
+        io.check_space(folder, rows * 90.0 * (2 if parquet else 1) + points * 4e3)
+    except OSError as err:
+        raise SweepError(str(err)) from None
+    return planned
+
+
+def _reuse(folder, keys, points, log) -> dict[int, dict]:
+    """The points an earlier run finished (``points/<key>.json``); a file that is
+    damaged (unreadable, or not the record of its point) is computed again."""
     results: dict[int, dict] = {}
+    if folder is None:
+        return results
+    (folder / "points").mkdir(parents=True, exist_ok=True)
     for k, key in enumerate(keys):
-        path = folder / "points" / f"{key}.json" if folder is not None else None
-        if path is not None and path.is_file():
-            with contextlib.suppress(OSError, ValueError):
-                results[k] = json.loads(path.read_text())
+        path = folder / "points" / f"{key}.json"
+        if not path.is_file():
+            continue
+        try:
+            res = json.loads(path.read_text())
+            _check_point(res, points[k])
+        except (OSError, ValueError, TypeError, KeyError) as err:
+            if log is not None:
+                log(f"  point {k + 1}: {path.name} is damaged ({err}); computed again")
+            continue
+        results[k] = res
+    return results
+
+
+def _check_point(res, params) -> None:
+    """Raise ValueError unless `res` is a finished point's record for `params`."""
+    t, s = np.asarray(res["time_s"], float), np.asarray(res["stress_Pa"], float)
+    if res["params"] != params or t.ndim != 1 or t.shape != s.shape or not t.size:
+        raise ValueError("not the record of this point")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(s))):
+        raise ValueError("non-finite values")
+
+
+def _run(base, grid, scenes, points, keys, columns, folder, planned, times,
+         accuracy, rtol, executor, workers, log) -> SweepResult:  # fmt: skip
+    """Evaluate the points not done before, merge, write (see :func:`sweep`)."""
+    results = _reuse(folder, keys, points, log)
     reused = len(results)
     todo = [k for k in range(len(points)) if k not in results]
     if log is not None:
@@ -447,6 +526,8 @@ def sweep(
             f"{len(todo)} to compute, {reused} done before"
         )
 
+    start = _time.perf_counter()
+
     def finished(k: int, res: dict) -> None:
         res = {"params": points[k], "scene": base.name, **res}
         results[k] = res
@@ -455,9 +536,12 @@ def sweep(
         if log is not None:
             t, s = res["time_s"], res["stress_Pa"]
             i = int(np.argmax(s))
+            done = len(results) - reused
+            left = (_time.perf_counter() - start) / done * (len(todo) - done)
             log(
                 f"  point {k + 1}/{len(points)} {_describe(points[k])}: max "
-                f"{s[i]:.6g} Pa at {t[i]:.4g} s ({res['wall_time']:.2f} s)"
+                f"{s[i]:.6g} Pa at {t[i]:.4g} s ({res['wall_time']:.2f} s; "
+                f"{done}/{len(todo)} done, ~{left:.0f} s left)"
             )
 
     kw = {"accuracy": accuracy, "rtol": rtol, "times": times}
@@ -590,6 +674,15 @@ def _merge(points, results, columns):
 
 
 def _write(folder, planned, table, summary, base, grid, columns, kw) -> dict:
+    """Write the set: sweep.json (which lists the files) is removed first and
+    written last, so a folder with a sweep.json holds one complete sweep; the
+    files an earlier sweep listed and this one does not write are removed."""
+    earlier = _earlier_files(planned["json"])
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(planned["json"])
+    for name in earlier - {p.name for p in planned.values()}:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(folder / name)
     files = {}
     for role, tab in (("csv", table), ("summary", summary)):
         cols = list(tab)
@@ -612,10 +705,22 @@ def _write(folder, planned, table, summary, base, grid, columns, kw) -> dict:
         "times_s": kw["times"],
         "recorded": "the stress during the last step of the protocol",
         "tau0_s": base.scaling.tau0,
+        "files": sorted(p.name for p in files.values()),
     }
     io.write_text(planned["json"], json.dumps(meta, indent=1) + "\n")
     files["json"] = planned["json"]
     return files
+
+
+def _earlier_files(path: Path) -> set[str]:
+    """The files an earlier sweep's sweep.json lists (plain names only)."""
+    try:
+        names = json.loads(path.read_text()).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        names = []
+    if not isinstance(names, list):
+        return set()
+    return {n for n in names if isinstance(n, str) and "/" not in n and n[:1] != "."}
 
 
 # ------------------------------------------------------------------------- dask

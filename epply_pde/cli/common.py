@@ -10,6 +10,7 @@ import argparse
 import math
 import re
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -208,17 +209,38 @@ FIGURES = ("plot", "kymograph", "corner")
 """The output flags that name an image: their format is checked before a run."""
 
 
-def check_outputs(args, *names) -> None:
-    """Check every output a command will write before it computes anything."""
-    for name in names:
-        path = getattr(args, name, None)
-        if path:
-            io.check_writable(path, force=args.force)
-            if name in FIGURES:
-                try:
-                    io.figure_format(path, "--" + name)
-                except ValueError as e:
-                    raise CLIError(str(e)) from None
+def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> None:
+    """Check every output a command writes, before it computes anything.
+
+    The one check of every writing command (simulations, ``run``, ``sweep`` and
+    the fits): each file named by the flags `names` (and each of `paths`) may be
+    written (it exists only with ``--force``; its folder exists or can be made,
+    and a file can really be created there: read-only folders and file systems
+    are found now), a figure has an image format matplotlib writes, an output
+    `folder` can be written, and the file system has room for `nbytes` (what is
+    known of the outputs' size) and a margin.
+
+    Raises:
+        CLIError: one line naming the output, what is wrong and the fix
+    """
+    force = getattr(args, "force", False)
+    targets = [(f"--{n}", getattr(args, n, None)) for n in names]
+    targets += [("output", p) for p in paths]
+    try:
+        for flag, path in targets:
+            if not path:
+                continue
+            io.check_writable(path, force=force, probe=True)
+            if flag.lstrip("-") in FIGURES:
+                io.figure_format(path, flag)
+        if folder is not None:
+            io.check_folder_writable(folder)
+        files = [Path(p).parent for _, p in targets if p]
+        where = Path(folder) if folder is not None else (files[0] if files else None)
+        if where is not None:
+            io.check_space(where, nbytes)
+    except (ValueError, OSError) as e:
+        raise CLIError(str(e)) from None
 
 
 def write_table(args, header, columns) -> None:

@@ -48,10 +48,7 @@ def _posterior_paths(args) -> dict:
 
 
 def _check_outputs(args) -> None:
-    check_outputs(args, "json", "plot")
-    for path in _posterior_paths(args).values():
-        io.check_writable(path, force=args.force)
-    check_outputs(args, "corner")
+    check_outputs(args, "json", "plot", "corner", paths=_posterior_paths(args).values())
     if not args.posterior and (args.samples or args.corner):
         raise CLIError("--samples and --corner need --posterior")
 

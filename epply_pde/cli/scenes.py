@@ -7,7 +7,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import CLIError, accuracy_from_args, add_accuracy_options, note
+from .common import (
+    CLIError,
+    accuracy_from_args,
+    add_accuracy_options,
+    check_outputs,
+    note,
+)
 
 
 def add_commands(sub) -> None:
@@ -71,6 +77,7 @@ def cmd_run(args) -> int:
         raise CLIError("give --resume or --force, not both")
     scene = load_scene(args.scene)
     folder = Path(args.out or scene.output["folder"])
+    check_outputs(args, folder=folder)  # run_scene checks the rest before it runs
     print(f"{scene.name}: {scene.model.describe()}")
     print(
         f"  tau0 {scene.scaling.tau0:g} s, stress scale "
@@ -140,6 +147,7 @@ def cmd_sweep(args) -> int:
         raise CLIError(f"--workers {args.workers} must be at least 1")
     scene = load_scene(args.scene)
     out = Path(args.out or f"{scene.name}_sweep")
+    check_outputs(args, folder=out)  # sweep checks the rest before it runs
     kw = {
         "out": out,
         "workers": args.workers,

@@ -24,6 +24,7 @@ without bound.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 
@@ -144,8 +145,10 @@ until the run ends); more is refused before the run, with the fix."""
 MAX_CYCLES = 1e5
 """The most cycles an oscillation may last: each takes at least 16 time steps, and
 no periodic state is continued exactly."""
-CLOCK_MARGIN = 10.0
-"""A step's records must lie this many clock resolutions apart (see check_steps)."""
+CLOCK_MARGIN = 1.0
+"""A step's records must lie this many event resolutions (TIME_RESOLUTION times
+the time) apart (see check_steps)."""
+BIG = sys.float_info.max
 
 
 def step_offsets(step) -> np.ndarray | None:
@@ -199,6 +202,12 @@ def check_steps(steps, *, where: str = "", scaling=None) -> None:
             raise ValueError(msg)
         gap = float(np.min(np.diff(offsets))) if len(offsets) > 1 else step.duration
         end = t + step.duration
+        if not math.isfinite(end):
+            msg = (
+                f"{name}: the protocol lasts beyond the float range ({BIG:g} model "
+                "units); shorten its steps"
+            )
+            raise ValueError(msg)
         if t > 0 and not gap > CLOCK_MARGIN * TIME_RESOLUTION * end:
             when = f"{scaling.time_s(t):g} s" if scaling else f"t = {t:g}"
             msg = (

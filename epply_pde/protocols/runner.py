@@ -417,7 +417,8 @@ class Run:
         if rest and m.well.symmetric and not m.alpha:  # (noise: no survivor sum)
             # the exact survivor sum: reborn elements are symmetric at zero rate
             dt = np.array([row["time"] for row in rows]) - t0
-            exact = survivor_stress(self.model, start.x, start.P * start.dl, dt)
+            with np.errstate(over="ignore"):  # r t beyond the float range: e^-inf
+                exact = survivor_stress(self.model, start.x, start.P * start.dl, dt)
             for row, s in zip(rows, exact):
                 row["stress"] = float(s)
         if keep is not None:
@@ -447,7 +448,7 @@ class Run:
                 # events closer than this are one; relative to the time now, not to
                 # the step's end, so that a long step keeps its early records apart
                 tol = TIME_RESOLUTION * max(abs(lat.t), 1e-300)
-                while k < len(times) and times[k] <= lat.t + tol:
+                while k < len(times) and times[k] - lat.t <= tol:
                     rows.append(engine.observables(lat))
                     if frames is not None:
                         frames.append(ScalarField(frame_grid, lat.on_grid()), lat.t)
@@ -456,7 +457,7 @@ class Run:
                 if lat.t >= t_end - tol:
                     break
                 nxt = min(times[k] if k < len(times) else t_end, t_end)
-                if lat.t + tol < self._next_action < nxt - tol:
+                if self._next_action - lat.t > tol and nxt - self._next_action > tol:
                     nxt = self._next_action
                 engine.advance(lat, nxt)
         finally:

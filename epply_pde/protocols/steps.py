@@ -79,9 +79,12 @@ class Record:
         first = self.first if self.first is not None else min(1e-3, duration / 10)
         first = min(first, duration)
         # the logarithms apart: duration / first overflows near the float range
-        decades = math.log10(duration) - math.log10(first)
-        n = max(2, int(math.ceil(self.points * decades)) + 1)
-        return np.concatenate([[0.0], np.geomspace(first, duration, n)])
+        lo, hi = math.log10(first), math.log10(duration)
+        n = max(2, int(math.ceil(self.points * (hi - lo))) + 1)
+        with np.errstate(over="ignore"):  # 10**hi may round past the float range
+            t = np.minimum(10.0 ** np.linspace(lo, hi, n), duration)
+        t[0], t[-1] = first, duration
+        return np.concatenate([[0.0], t])
 
 
 LOG = Record()

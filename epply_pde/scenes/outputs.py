@@ -16,9 +16,13 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io as _bytes
 import json
 import os
 import shutil
+import socket
+import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +30,7 @@ import numpy as np
 from .. import io
 from ..engine import Lattice
 from ..protocols import Result, Snapshot, StepRecord
-from .schema import YIELD_STRESS_WELLS, Scene, fail
+from .schema import Scene, fail, known_yield_stress
 
 UNFINISHED = ".unfinished"
 LOCK = ".epply-lock"
@@ -38,16 +42,20 @@ COMMIT = "commit.json"
 
 
 class FolderLock:
-    """An exclusive lock on an output folder while a run writes it.
+    """An exclusive lock on an output folder while a run (or a sweep) writes it.
 
-    A second run on the same folder fails at once with :class:`SceneError`
-    naming the folder and the pid that holds it. The lock is released when the
-    run ends, by any path, or when its process dies (SIGKILL included).
+    A second writer of the same folder fails at once with :class:`SceneError`
+    naming the holder: its pid, host and start time. The lock (``fcntl.flock`` on
+    ``<folder>/.epply-lock``) is released when the run ends, by any path, or when
+    its process dies (SIGKILL included): a lock file left by a killed run is then
+    stale, and the next run takes it over, saying so (a warning naming the run
+    that left it).
     """
 
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path, what: str = "run"):
         self.folder = Path(folder)
         self.path = self.folder / LOCK
+        self.what = what
         self._fd = None
 
     def __enter__(self):
@@ -61,20 +69,28 @@ class FolderLock:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
-                holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+                holder = _holder(os.read(fd, 4096))
                 os.close(fd)
                 fail(
                     str(self.folder),
-                    f"another epply run (pid {holder}) is writing this folder; wait "
-                    "for it to finish, or give another --out",
+                    f"another epply {holder} is writing this folder; wait for it "
+                    "to finish, or give another --out",
                 )
             # the file may have been removed by the holder just before we locked it
             if (
                 os.path.exists(self.path)
                 and os.stat(self.path).st_ino == os.fstat(fd).st_ino
             ):
+                left = os.read(fd, 4096)
+                if left.strip():  # a holder that died without releasing it
+                    warnings.warn(
+                        f"{self.folder}: took over the lock left by epply "
+                        f"{_holder(left)}, which ended without releasing it",
+                        stacklevel=2,
+                    )
                 os.ftruncate(fd, 0)
-                os.write(fd, str(os.getpid()).encode())
+                os.lseek(fd, 0, os.SEEK_SET)
+                os.write(fd, _me(self.what))
                 self._fd = fd
                 return self
             os.close(fd)
@@ -89,6 +105,30 @@ class FolderLock:
             os.close(self._fd)  # releases the lock
             self._fd = None
         return False
+
+
+def _me(what: str) -> bytes:
+    """What the lock file says of its holder (one line of JSON)."""
+    info = {
+        "pid": os.getpid(),
+        "host": socket.gethostname(),
+        "started": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+        "what": what,
+    }
+    return (json.dumps(info) + "\n").encode()
+
+
+def _holder(text: bytes) -> str:
+    """The holder of a lock, in words: "run (pid 12, host h, started ...)"."""
+    raw = text.decode(errors="replace").strip()
+    try:
+        info = json.loads(raw)
+        return (
+            f"{info.get('what', 'run')} (pid {info['pid']}, host {info['host']}, "
+            f"started {info['started']})"
+        )
+    except (ValueError, KeyError, TypeError):
+        return f"run (pid {raw or '?'})"  # a lock of an older version: its pid
 
 
 # ----------------------------------------------------------- the checkpoint
@@ -124,17 +164,73 @@ def save_checkpoint(path: Path, result: Result, meta: dict) -> None:
         snapshots=[[s.label, s.time, s.step] for s in result.snapshots],
         info=result.info,
     )
+    meta["kymographs"] = {  # the finished frames files, verified on resume
+        name: _frames(path.parent / name)
+        for s in result.steps
+        if (path.parent / (name := f"kymograph_step{s.index}.h5")).exists()
+    }
     arrays["meta"] = np.array(json.dumps(meta, default=float))
+    buf = _bytes.BytesIO()
+    np.savez(buf, **arrays)
+    data = _sealed(buf.getvalue())
+    if path.exists():  # the one before stays, in case this one is damaged later
+        os.replace(path, path.with_name(PREVIOUS))
     with io.atomic_path(path, suffix=".npz") as tmp:
-        np.savez(tmp, **arrays)
+        tmp.write_bytes(data)
+
+
+SEAL = b"epply-checkpoint-sha256:"
+"""A checkpoint is an ordinary npz whose zip comment is this marker and the
+SHA-256 (hex) of every byte before the zip's end record: np.load still reads it,
+and a truncated or altered file is told at once."""
+PREVIOUS = "checkpoint.previous.npz"
+_END = 22  # the zip's end-of-central-directory record, without its comment
+
+
+def _sealed(data: bytes) -> bytes:
+    """An npz (no comment yet) with its seal as the zip comment."""
+    if data[-_END : -_END + 4] != b"PK\x05\x06" or data[-2:] != b"\0\0":
+        raise ValueError("not an npz without comment")  # pragma: no cover
+    body = data[:-_END]
+    comment = SEAL + hashlib.sha256(body).hexdigest().encode()
+    return body + data[-_END:-2] + len(comment).to_bytes(2, "little") + comment
+
+
+class DamagedCheckpoint(ValueError):
+    """A checkpoint whose bytes do not match its checksum (truncated, altered)."""
+
+
+def read_checkpoint(path: Path) -> bytes:
+    """The npz bytes of a checkpoint, verified against its trailer.
+
+    Raises:
+        DamagedCheckpoint: naming the file and what is wrong
+    """
+    blob = Path(path).read_bytes()
+    n = len(SEAL) + 64
+    end = len(blob) - n - _END
+    if (
+        end < 0
+        or blob[end : end + 4] != b"PK\x05\x06"
+        or blob[-n:][: len(SEAL)] != SEAL
+    ):
+        raise DamagedCheckpoint(f"{path} is truncated or not a checkpoint")
+    if hashlib.sha256(blob[:end]).hexdigest().encode() != blob[-64:]:
+        raise DamagedCheckpoint(f"{path} does not match its checksum")
+    return blob
 
 
 def load_checkpoint(path: Path, model, protocol, staging: Path):
-    """The Result (and the stored meta) of a checkpoint."""
+    """The Result (and the stored meta) of a checkpoint, verified first (its
+    checksum, and those of the kymograph files of its steps).
+
+    Raises:
+        DamagedCheckpoint: for a checkpoint or kymograph file that fails them
+    """
     from pde import CartesianGrid
     from pde.storage import FileStorage
 
-    with np.load(path) as z:
+    with np.load(_bytes.BytesIO(read_checkpoint(path))) as z:
         meta = json.loads(str(z["meta"]))
         x0, dl, anchor, strain, t = z["lattice"].tolist()
         lat = Lattice(z["P"].copy(), x0, dl, anchor, strain=strain, t=t)
@@ -144,6 +240,8 @@ def load_checkpoint(path: Path, model, protocol, staging: Path):
             Snapshot(label, time, step, z[f"snap{j}_x"], z[f"snap{j}_P"])
             for j, (label, time, step) in enumerate(meta["snapshots"])
         ]
+    for name, frames in meta.get("kymographs", {}).items():
+        _check_frames(staging / name, frames)
     cols["step"] = cols["step"].astype(int)
     steps = []
     for rec in meta["steps"]:
@@ -189,6 +287,26 @@ def planned_outputs(scene: Scene, folder: Path) -> dict[str, Path]:
         if has_relax and scene.output["png"]:
             out["kymograph_png"] = folder / "kymograph.png"
     return out
+
+
+FIGURE_BYTES = 400_000  # a generous PNG of the run or of its kymograph
+
+
+def estimated_bytes(scene: Scene, cells: int) -> float:
+    """What a run of `scene` on `cells` cells writes, at most about: the CSV rows,
+    the kymograph frames (8 bytes a cell), two checkpoints (rows, state and two
+    snapshots a step) and the figures; the check before the run compares it with
+    the free space."""
+    from ..protocols.long import step_offsets
+
+    frames = [len(o) for s in scene.steps if (o := step_offsets(s)) is not None]
+    rows = sum(frames) + len(scene.steps) + 1
+    out = rows * 220.0 if scene.output["csv"] else 0.0  # result.csv and reading.csv
+    if scene.output["kymograph"]:
+        out += sum(frames) * (cells + 1) * 8.0
+    out += 2 * (rows * 7 * 8.0 + cells * 8.0 * (1 + 4 * len(scene.steps)))
+    out += 2 * FIGURE_BYTES if scene.output["png"] else 0.0
+    return out + len(scene.to_toml()) * 2 + 65_536
 
 
 def physical_table(result, scaling) -> dict[str, np.ndarray]:
@@ -248,10 +366,9 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
                 old.close()
             _stamp_kymograph(made[key], scene, i)
             result.kymographs[i] = FileStorage(made[key], write_mode="read_only")
-    if "png" in planned:
-        io.save_figure(_plot_scene(scene, result), target("png"))
-    if "kymograph_png" in planned:
-        io.save_figure(_plot_kymograph(scene, result), target("kymograph_png"))
+    for role, plot in (("png", _plot_scene), ("kymograph_png", _plot_kymograph)):
+        if role in planned:
+            _save_closed(plot(scene, result), target(role))
     io.write_text(target("scene"), scene.to_toml())
     for storage in result.kymographs.values():  # before the files move
         if hasattr(storage, "close"):
@@ -275,9 +392,16 @@ def apply_commit(folder: Path, staging: Path) -> None:
     Safe to repeat after an interruption (it completes the move)."""
     commit = json.loads((staging / COMMIT).read_text())
     build = staging / "out"
+    earlier = _listed(folder / "summary.json")
+    if earlier:  # kept with the commit: an interrupted one finds them there
+        commit["earlier"] = sorted(set(commit.get("earlier", [])) | earlier)
+        io.write_text(staging / COMMIT, json.dumps(commit))
     with contextlib.suppress(FileNotFoundError):
         os.unlink(folder / "summary.json")  # the folder holds no complete set now
     names = [n for n in commit["files"] if n != "summary.json"]
+    for name in set(commit.get("earlier", [])) - set(names):  # the earlier run's
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(folder / name)
     for name in names:
         for src in (build / name, staging / name):  # built, or streamed (kymographs)
             if src.exists():
@@ -289,6 +413,34 @@ def apply_commit(folder: Path, staging: Path) -> None:
     if (build / "summary.json").exists():
         os.replace(build / "summary.json", folder / "summary.json")
     shutil.rmtree(staging, ignore_errors=True)
+
+
+def _frames(path: Path) -> int:
+    """The frames in a kymograph file (-1 if it cannot be read as one)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            n = f["data"].shape[0]
+            return n if f["times"].shape[0] == n else -1
+    except Exception:  # h5py raises OSError, KeyError, RuntimeError, ...
+        return -1
+
+
+def _check_frames(path: Path, frames: int) -> None:
+    """Raise DamagedCheckpoint unless `path` is a readable kymograph file holding
+    `frames` frames (a truncated HDF5 file does not open, or holds fewer)."""
+    if frames < 0 or _frames(path) != frames:
+        raise DamagedCheckpoint(f"{path} is missing, truncated or not the run's")
+
+
+def _listed(summary: Path) -> set[str]:
+    """The files an earlier run's summary.json lists (its whole set), if any."""
+    try:
+        files = json.loads(summary.read_text()).get("files", {})
+    except (OSError, ValueError, AttributeError):
+        return set()
+    return {n for n in files if isinstance(n, str) and "/" not in n and n[:1] != "."}
 
 
 def _digest(path: Path) -> dict:
@@ -352,11 +504,7 @@ def _summary(scene, result, files) -> dict:
         "tau0_s": sc.tau0,
         "stress_scale_Pa": sc.stress_scale,
         "strain_scale": sc.strain_scale,
-        "model_yield_stress": (
-            scene.model_yield_stress
-            if scene.model.well.name in YIELD_STRESS_WELLS
-            else None
-        ),
+        "model_yield_stress": known_yield_stress(scene.model),
         "steps": [
             {
                 "index": r.index,
@@ -384,6 +532,16 @@ def _summary(scene, result, files) -> dict:
     return out
 
 
+def _save_closed(fig, path: Path) -> None:
+    """Save a figure and close it (a sweep of runs would otherwise keep them all)."""
+    from ..plotting import _pyplot
+
+    try:
+        io.save_figure(fig, path)
+    finally:
+        _pyplot().close(fig)
+
+
 def _plot_scene(scene, result):
     """Stress [Pa] against the time since each step's start [s], step by step."""
     from ..plotting import _pyplot
@@ -403,7 +561,10 @@ def _plot_scene(scene, result):
     ax.set_xlabel("time since the step start (s)")
     ax.set_ylabel("stress (Pa)")
     ax.set_title(f"{scene.name}: {result.model.describe()}", fontsize=7)
-    ax.legend(fontsize=7)
+    if ax.lines:
+        ax.legend(fontsize=7)
+    else:  # only jumps: nothing evolves in time
+        ax.text(0.5, 0.5, "no time-stepped step", ha="center", transform=ax.transAxes)
     return fig
 
 

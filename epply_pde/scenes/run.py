@@ -9,10 +9,13 @@ and writes the outputs as one consistent set (:mod:`.outputs`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io as _bytes
 import json
 import os
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +27,16 @@ from .materials import load_scene
 from .outputs import (
     CHECKPOINT,
     COMMIT,
+    PREVIOUS,
     UNFINISHED,
+    DamagedCheckpoint,
     FolderLock,
     apply_commit,
+    estimated_bytes,
     load_checkpoint,
     physical_table,
     planned_outputs,
+    read_checkpoint,
     save_checkpoint,
     write_outputs,
 )
@@ -139,8 +146,7 @@ def run_scene(
             trackers.append(LivePlotTracker(live))
         result = protocol.run(scene.model, accuracy=acc, tracker=trackers)
         return SceneResult(scene, result, None, {}, 0)
-    if folder.exists() and not folder.is_dir():
-        fail(str(folder), "is a file; give an output folder with --out")
+    grid = _check_before_work(scene, protocol, acc, folder, live, resume)
     with FolderLock(folder):
         staging = folder / UNFINISHED
         if (staging / COMMIT).exists():  # a set was interrupted while moving in
@@ -148,7 +154,7 @@ def run_scene(
         planned = planned_outputs(scene, folder)
         partial = None
         if resume:
-            partial = _resumable(scene, protocol, staging, manifest)
+            partial = _resumable(scene, protocol, staging, manifest, log)
         else:
             if staging.exists():
                 if not force:
@@ -189,6 +195,7 @@ def run_scene(
                 kymograph=kymograph,
                 on_step=checkpoint,
                 resume=partial,
+                grid=None if partial is not None else grid,
             )
         except KeyboardInterrupt:
             _keep_partial_kymograph(staging)
@@ -197,7 +204,32 @@ def run_scene(
     return SceneResult(scene, result, folder, files, done)
 
 
-def _resumable(scene, protocol, staging: Path, manifest: dict):
+def _check_before_work(scene, protocol, acc, folder: Path, live, resume: bool):
+    """Every check of the outputs that can be made before the run: the folder
+    can be written, the live plot has an image format, and the file system has
+    room for the outputs (:func:`.outputs.estimated_bytes`). Returns the grid the
+    run will take (None on a resume, which brings its own).
+
+    Raises:
+        SceneError: one line naming the output, what is wrong and the fix
+    """
+    if folder.exists() and not folder.is_dir():
+        fail(str(folder), "is a file; give an output folder with --out")
+    try:
+        if live:
+            io.figure_format(live, "live_plot")
+        io.check_folder_writable(folder)
+        grid = None if resume else protocol.grid_for(scene.model, acc)
+        cells = grid.num_cells if grid is not None else acc.max_cells
+        io.check_space(
+            folder, estimated_bytes(scene, cells), f"the outputs of {scene.name}"
+        )
+    except (ValueError, OSError) as err:
+        fail("", str(err))
+    return grid
+
+
+def _resumable(scene, protocol, staging: Path, manifest: dict, log=None):
     """The partial Result to resume from (None: nothing completed yet)."""
     where = str(staging.parent)
     path = staging / "manifest.json"
@@ -221,25 +253,40 @@ def _resumable(scene, protocol, staging: Path, manifest: dict):
                 f"{manifest[key]!r}; resume with --{key} {old.get(key)} or start "
                 "afresh with --force",
             )
-    if not (staging / CHECKPOINT).is_file():
-        return None
-    try:
-        partial, _ = load_checkpoint(
-            staging / CHECKPOINT, scene.model, protocol, staging
-        )
-    except (OSError, ValueError, KeyError) as err:
+    found = [f for f in (staging / CHECKPOINT, staging / PREVIOUS) if f.is_file()]
+    damaged = []
+    for f in found:  # the newest that verifies
+        try:
+            partial, _ = load_checkpoint(f, scene.model, protocol, staging)
+        except (DamagedCheckpoint, OSError, ValueError, KeyError, TypeError) as err:
+            damaged.append(str(err).replace(f"{f} ", "") if f.name in str(err) else err)
+            continue
+        if damaged:
+            note = (
+                f"{staging / CHECKPOINT} is damaged ({damaged[0]}); resuming from the "
+                f"checkpoint before it: step {len(partial.steps)} runs again"
+            )
+            (log or _warn)(f"  {note}")
+        return partial
+    if damaged:
         fail(
-            str(staging / CHECKPOINT), f"is damaged ({err}); start afresh with --force"
+            str(staging / CHECKPOINT),
+            f"is damaged ({damaged[0]}) and no earlier checkpoint verifies; start "
+            "afresh with --force",
         )
-    return partial
+    return None
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message.strip(), stacklevel=3)
 
 
 def _keep_partial_kymograph(staging: Path) -> None:
     """Keep the frames of the interrupted step (the first one the checkpoint does
     not hold) as ``kymograph_step<i>_partial.h5``; a resume runs that step anew."""
     completed = 0
-    if (staging / CHECKPOINT).exists():
-        with np.load(staging / CHECKPOINT) as z:
+    with contextlib.suppress(DamagedCheckpoint, OSError, ValueError, KeyError):
+        with np.load(_bytes.BytesIO(read_checkpoint(staging / CHECKPOINT))) as z:
             completed = len(json.loads(str(z["meta"]))["steps"])
     f = staging / f"kymograph_step{completed}.h5"
     if f.exists():

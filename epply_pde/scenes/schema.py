@@ -55,7 +55,10 @@ import math
 import warnings
 from collections.abc import Mapping
 
+import numpy as np
+
 from ..accuracy import LEVELS
+from ..io import figure_format
 from ..model import EPPLY
 from ..protocols import Protocol, parse_step, step_table
 from ..protocols.grammar import StepError
@@ -68,6 +71,7 @@ __all__ = [
     "Scene",
     "SceneError",
     "dumps_toml",
+    "known_yield_stress",
     "model_yield_stress",
 ]
 
@@ -157,6 +161,27 @@ def model_yield_stress(model, where="") -> float:
     Raises:
         SceneError: for wells whose yield stress has no closed form
     """
+    value = known_yield_stress(model)
+    if value is not None:
+        return value
+    if model.alpha > 0:
+        fail(
+            where,
+            "sigma_y needs the model yield stress; with alpha > 0 it is known in "
+            "closed form only for HL (top_hat, l0 = 0, eps = 0, alpha < l_y^2/2); "
+            "give stress_scale (Pa per model stress unit)",
+        )
+    fail(
+        where,
+        f"sigma_y needs the model yield stress, known in closed form only for "
+        f"the wells {', '.join(YIELD_STRESS_WELLS)}; for well "
+        f"{model.well.name!r} give stress_scale (Pa per model stress unit)",
+    )
+
+
+def known_yield_stress(model) -> float | None:
+    """The model yield stress of :func:`model_yield_stress`, or None where it has
+    no closed form (other wells; noise other than HL's)."""
     from ..analytic import yield_stress
 
     if model.alpha > 0:  # with noise: HL's closed form (top hat, rebirth at 0)
@@ -166,20 +191,11 @@ def model_yield_stress(model, where="") -> float:
             y = hl.yield_stress(model.alpha, l_y=model.l_y, modulus=model.modulus)
             if y > 0:
                 return float(y)
-        fail(
-            where,
-            "sigma_y needs the model yield stress; with alpha > 0 it is known in "
-            "closed form only for HL (top_hat, l0 = 0, eps = 0, alpha < l_y^2/2); "
-            "give stress_scale (Pa per model stress unit)",
-        )
+        return None
     if model.well.name not in YIELD_STRESS_WELLS:
-        fail(
-            where,
-            f"sigma_y needs the model yield stress, known in closed form only for "
-            f"the wells {', '.join(YIELD_STRESS_WELLS)}; for well "
-            f"{model.well.name!r} give stress_scale (Pa per model stress unit)",
-        )
-    return float(model.modulus * model.l_y * yield_stress(model.l0 / model.l_y))
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):  # l0 = 0: the limit
+        return float(model.modulus * model.l_y * yield_stress(model.l0 / model.l_y))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -469,8 +485,13 @@ def _run_options(data, where) -> dict:
     run.setdefault("rtol", None)
     if not isinstance(run.setdefault("progress", False), bool):
         fail(rw, f"progress = {run['progress']!r} must be true or false")
-    if "live_plot" in run and not isinstance(run["live_plot"], str):
-        fail(rw, f"live_plot = {run['live_plot']!r} must be a file name")
+    if "live_plot" in run:
+        if not isinstance(run["live_plot"], str) or not run["live_plot"].strip():
+            fail(rw, f"live_plot = {run['live_plot']!r} must be a file name")
+        try:
+            figure_format(run["live_plot"], "live_plot")
+        except ValueError as err:
+            fail(rw, str(err))
     run.setdefault("live_plot", None)
     return run
 
