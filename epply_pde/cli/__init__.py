@@ -9,6 +9,7 @@ holds what they share. Library modules never import this package.
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 
@@ -34,7 +35,7 @@ def build_parser() -> Parser:
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    note(str(message))
+    note(" ".join(str(message).split()))
 
 
 def main(argv=None) -> int:
@@ -45,13 +46,28 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
         return args.func(args)
     except (CLIError, ValueError, TypeError, OSError, RuntimeError) as err:
-        print(f"epply: error: {err}", file=sys.stderr)
+        print(f"epply: error: {one_line(err)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("epply: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:  # a bug: still one line (EPPLY_TRACEBACK=1 shows it)
+        if os.environ.get("EPPLY_TRACEBACK"):
+            raise
+        print(
+            f"epply: error: internal error ({type(err).__name__}: {one_line(err)}); "
+            "please report it with the command (EPPLY_TRACEBACK=1 shows where)",
+            file=sys.stderr,
+        )
+        return 2
     finally:
         warnings.showwarning = old
+
+
+def one_line(err: BaseException) -> str:
+    """The message of `err` on one line (some libraries, h5py among them, put
+    newlines in theirs)."""
+    return " ".join(str(err).split()) or type(err).__name__
 
 
 if __name__ == "__main__":  # pragma: no cover

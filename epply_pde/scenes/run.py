@@ -200,6 +200,10 @@ def run_scene(
         except KeyboardInterrupt:
             _keep_partial_kymograph(staging)
             raise
+        except OSError as err:  # the kymograph stream found the disk full
+            if err.errno in io.FULL:
+                raise io.full_disk_error(err, staging) from None
+            raise
         files = write_outputs(scene, result, folder, staging, planned)
     return SceneResult(scene, result, folder, files, done)
 
