@@ -72,7 +72,8 @@ def survivor_stress(model: EPPLY, x, weights, times, shift: float = 0.0):
     y = np.asarray(x, float) + float(shift)
     r, wy = model.rate(y), y * np.asarray(weights, float)
     t = np.asarray(times, float)
-    return model.modulus * _chunked(t, lambda tc: np.exp(-np.outer(tc, r)) @ wy)
+    with np.errstate(over="ignore"):  # r t beyond the float range: exp(-inf) = 0
+        return model.modulus * _chunked(t, lambda tc: np.exp(-np.outer(tc, r)) @ wy)
 
 
 def survivor_moduli(model: EPPLY, x, weights, omegas, shift: float = 0.0):

@@ -119,6 +119,12 @@ def _parse_values(spec: str, body: str) -> np.ndarray:
         if count < 1 or str(count) != parts[2].strip():
             msg = f"grid {spec!r}: count {parts[2]!r} must be a positive integer"
             raise SweepError(msg)
+        if count > MAX_POINTS:
+            msg = (
+                f"grid {spec!r}: {count} values, more than the limit of {MAX_POINTS} "
+                "points a sweep may have; give fewer"
+            )
+            raise SweepError(msg)
         if len(parts) == 4:
             if start <= 0 or stop <= 0:
                 msg = f"grid {spec!r}: log spacing needs positive start and stop"
@@ -382,6 +388,9 @@ def sweep(
     if times is not None:
         _reading_times(base, times)
         times = [float(t) for t in times]
+    n_points = math.prod(len(v) for v in grid.values())
+    rows = _table_rows(base, times) * n_points
+    _check_size(n_points, rows)  # before a single point is built
     points = grid_points(grid)
     known = base.parameters()
     for name in grid:
@@ -411,8 +420,6 @@ def sweep(
             raise SweepError(msg)
     columns = _column_names(base, grid)
     keys = [_point_key(s, accuracy, rtol, times) for s in scenes]
-    rows = _table_rows(scenes[0], times) * len(points)
-    _check_size(len(points), rows)
     folder = Path(out) if out is not None else None
     if folder is None:
         return _run(base, grid, scenes, points, keys, columns, None, {}, times,
@@ -423,8 +430,9 @@ def sweep(
                     times, accuracy, rtol, executor, workers, log)  # fmt: skip
 
 
-MAX_POINTS = 100_000
-"""The most points a sweep may have (each is a run; more is refused up front)."""
+MAX_POINTS = 10_000
+"""The most points a sweep may have (each is a run of ~0.1 s or more, and each is
+checked before any runs; more is refused up front)."""
 MAX_TABLE_ROWS = 5_000_000
 """The most rows the merged table may have (points x recorded times; it is held
 in memory and written as CSV): more is refused up front."""

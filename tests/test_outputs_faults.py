@@ -16,6 +16,7 @@ that the tests run unprivileged.
 import errno
 import json
 import os
+import shutil
 import socket
 import subprocess
 import sys
@@ -152,8 +153,8 @@ def test_no_room_is_refused_before_the_work(
     """A file system with less room than the outputs need is refused before any
     work, in one line with the sizes."""
     target = tmp_path / "full"
-    usage = io.shutil.disk_usage(tmp_path)
-    monkeypatch.setattr(io.shutil, "disk_usage", lambda p: usage._replace(free=20_000))
+    usage = shutil.disk_usage(tmp_path)
+    monkeypatch.setattr(shutil, "disk_usage", lambda p: usage._replace(free=20_000))
     code, _, err = cli(capsys, *commands(tmp_path, target)[command])
     one_line_refusal(code, err, "only 20 kB is free")
 
@@ -258,7 +259,7 @@ def test_a_second_writer_is_refused_naming_the_holder(tmp_path):
     """While a folder is locked (here by this process), a run and a sweep into it
     are refused at once, naming the holder's pid, host and start time."""
     out = tmp_path / "out"
-    with FolderLock(out, "run"):
+    with FolderLock(out):
         for attempt in (
             lambda: run_scene(write(tmp_path), out),
             lambda: sweeps.sweep(write(tmp_path), {"l0": [0.8]}, out=out),
@@ -331,14 +332,14 @@ def test_a_damaged_checkpoint_reruns_its_step_saying_so(
     assert (out / "result.csv").read_text() == clean
 
 
-@pytest.mark.parametrize("damage", ["both checkpoints", "a kymograph file"])
+@pytest.mark.parametrize("damage", ["both_checkpoints", "a_kymograph_file"])
 def test_damage_with_nothing_to_fall_back_on_is_refused_before_the_work(
     damage, tmp_path, capsys, monkeypatch
 ):
     """Both checkpoints damaged, or the frames file of a completed step
     truncated: --resume refuses in one line, before any work, with the fix."""
     out, staging = _interrupted(tmp_path, monkeypatch)
-    if damage == "both checkpoints":
+    if damage == "both_checkpoints":
         for name in ("checkpoint.npz", PREVIOUS):
             f = staging / name
             data = bytearray(f.read_bytes())

@@ -4,16 +4,18 @@ SceneError, never another exception.
 Three generators: arbitrary text; scene-shaped tables whose keys come from the
 real vocabulary (and a few strangers) and whose values are of any TOML type; and
 the shipped materials with one value replaced. Whatever comes out must be a
-Scene (which then reports itself: labels, TOML, fingerprint) or a SceneError
-whose message is one line.
+Scene (which then reports itself: labels, TOML, fingerprint, and holds nothing
+the run would refuse later, such as a live plot in no image format) or a
+SceneError whose message is one line.
 """
 
 import math
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from epply_pde.io import figure_format
 from epply_pde.scenes import Scene, SceneError, dumps_toml, load_scene, material_text
 
 SETTINGS = settings(
@@ -119,6 +121,9 @@ def loads_or_refuses(text: str):
         return None
     assert isinstance(scene, Scene)
     scene.labels(), scene.fingerprint(), scene.to_toml()
+    live = scene.run_options["live_plot"]
+    if live:  # what the run would refuse, the loader refuses (not found late)
+        figure_format(live)
     return scene
 
 
@@ -138,21 +143,46 @@ def test_scene_shaped_tables(data):
     loads_or_refuses(text + "\n")
 
 
-@SETTINGS
-@given(
-    st.sampled_from(["young_foam", "old_foam", "carbopol"]),
-    st.sampled_from([k for k in KEYS["material"] if k != "stranger"]),
-    scalars,
-)
-def test_a_material_with_one_value_changed(name, key, value):
-    text = material_text(name)
-    lines = [ln for ln in text.splitlines() if not ln.startswith(f"{key} =")]
-    at = lines.index("[material]") + 1
+@st.composite
+def one_change(draw):
+    section = draw(st.sampled_from(["material", "run", "output"]))
+    key = draw(st.sampled_from([k for k in KEYS[section] if k != "stranger"]))
+    value = draw(st.one_of(TYPICAL.get(key, scalars), scalars))
+    return section, key, value
+
+
+# values a person would type for some keys (file names, levels, quantities)
+TYPICAL = {
+    "live_plot": st.sampled_from(
+        ["live.png", "live.xyz", "live", "live.PDF", "x.svg", "", " ", "a/b.png"]
+    ),
+    "accuracy": st.sampled_from(["fast", "default", "accurate", "quick", ""]),
+    "folder": st.sampled_from(["out", "", "a/b", "..", ".hidden", "x" * 300]),
+    "tau0": st.sampled_from(["22 s", "0 s", "-1 s", "1 Pa", "1e-320 s", "1e308 s"]),
+    "sigma_y": st.sampled_from(["12 Pa", "0 Pa", "1 s", "1e308 Pa", "nan Pa"]),
+}
+
+
+def _literal(value) -> str:
     if isinstance(value, float) and not math.isfinite(value):
-        literal = "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    else:
-        literal = dumps_toml({"x": {"v": value}}).splitlines()[1][4:]
-    lines.insert(at, f"{key} = {literal}")
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    return dumps_toml({"x": {"v": value}}).splitlines()[1][4:]
+
+
+@settings(SETTINGS, max_examples=400)
+@given(st.sampled_from(["young_foam", "old_foam", "carbopol"]), one_change())
+@example("young_foam", ("run", "live_plot", "live.xyz"))  # the issue's example
+@example("carbopol", ("material", "alpha", 0.1))  # noise: sigma_y has no closed form
+def test_a_material_with_one_value_changed(name, change):
+    """A shipped material with one key of [material], [run] or [output] set to
+    any value (or added)."""
+    section, key, value = change
+    lines = material_text(name).splitlines()
+    at = lines.index(f"[{section}]")
+    end = next((i for i in range(at + 1, len(lines)) if lines[i].startswith("[")), None)
+    end = len(lines) if end is None else end
+    body = [ln for ln in lines[at + 1 : end] if not ln.startswith(f"{key} =")]
+    lines[at + 1 : end] = [f"{key} = {_literal(value)}", *body]
     loads_or_refuses("\n".join(lines) + "\n")
 
 

@@ -42,22 +42,22 @@ GEOMETRY = {
 PROTOCOLS = {
     "probe": [
         "shear at 0.1 1/s until steady",
-        "hold stress 0 Pa for 1 s",
+        "hold stress 0 Pa for 0.5 s",
         "step 1 %",
-        "relax for 20 s",
+        "relax for 5 s",
     ],
-    "shear_relax": ["shear at 0.5 1/s for 2 s", "relax for 5 s"],
-    "oscillate": ["oscillate 5 % at 2 rad/s for 2 cycles"],
-    "creep": ["hold stress 15 Pa for 3 s"],
+    "shear_relax": ["shear at 0.5 1/s for 1 s", "relax for 2 s"],
+    "oscillate": ["oscillate 5 % at 4 rad/s for 1 cycles"],
+    "creep": ["hold stress 15 Pa for 1 s"],
     "tables": [
         {"kind": "shear", "rate": "0.3 1/s", "duration": "1 s"},
-        {"step": "relax for 10 s", "record": {"points": 5}},
+        {"step": "relax for 3 s", "record": {"points": 5}},
     ],
     "jumps_only": ["step 2 %"],
     "time_stepped_steady": [
         {"step": "shear at 1 1/s until steady", "shortcut": False, "steady_tol": 1e-4},
         "step -1 %",
-        {"kind": "relax", "duration": 3, "record": {"spacing": "linear", "points": 4}},
+        {"kind": "relax", "duration": 1, "record": {"spacing": "linear", "points": 4}},
     ],
 }
 INITIAL = {"rest": "rest", "post_hop": "post_hop"}

@@ -255,3 +255,34 @@ def test_probe_parameter_of_a_scene_that_is_no_probe(tmp_path):
     # a scene that ends in another step records that step's stress
     res = sweep(path, ["l0=0.8"])
     assert np.allclose(res.table["stress_Pa"], 1.0, rtol=1e-9)  # the held stress
+
+
+def test_a_grid_beyond_the_limits_is_refused_before_any_point(scene, monkeypatch):
+    """Work that grows with the grid is bounded (issue 21, class 3): a grid of
+    more points than MAX_POINTS, or a table of more rows than MAX_TABLE_ROWS, is
+    refused in one line before a single point is built or run; a range whose
+    count alone is too large is refused before its values are made."""
+    built = []
+    monkeypatch.setattr(sweeps, "evaluate_point", lambda *a, **k: built.append(1))
+    monkeypatch.setattr(sweeps, "grid_points", lambda g: built.append(1) or [])
+    side = int(sweeps.MAX_POINTS**0.5) + 1
+    big = {"l0": np.linspace(0.5, 0.9, side), "eps": np.geomspace(1e-3, 1e-2, side)}
+    with pytest.raises(SweepError, match="more than the limit of") as err:
+        sweep(scene, big)
+    assert "\n" not in str(err.value)
+    times = np.geomspace(1e-2, 1e2, 1000)
+    grid = {"l0": np.linspace(0.5, 0.9, sweeps.MAX_TABLE_ROWS // 1000 + 1)}
+    with pytest.raises(SweepError, match="rows"):
+        sweep(scene, grid, times=times)
+    with pytest.raises(SweepError, match="values, more than the limit"):
+        parse_grid(f"l0=0.5:0.9:{10**9}")
+    assert built == []
+
+
+def test_a_sweep_shows_its_progress(scene, tmp_path):
+    """Each finished point is a line with how many are done and the time left."""
+    lines = []
+    sweep(scene, {"l0": [0.7, 0.8]}, out=tmp_path / "s", workers=1, log=lines.append)
+    assert lines[0].startswith("sweep of ") and "2 to compute" in lines[0]
+    assert "1/2 done" in lines[1] and "s left" in lines[1]
+    assert "2/2 done, ~0 s left" in lines[2]

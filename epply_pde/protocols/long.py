@@ -200,7 +200,6 @@ def check_steps(steps, *, where: str = "", scaling=None) -> None:
                 f"limit of {MAX_ROWS}; record fewer points (record = {{points = ...}})"
             )
             raise ValueError(msg)
-        gap = float(np.min(np.diff(offsets))) if len(offsets) > 1 else step.duration
         end = t + step.duration
         if not math.isfinite(end):
             msg = (
@@ -208,7 +207,9 @@ def check_steps(steps, *, where: str = "", scaling=None) -> None:
                 "units); shorten its steps"
             )
             raise ValueError(msg)
-        if t > 0 and not gap > CLOCK_MARGIN * TIME_RESOLUTION * end:
+        # each record must stand apart from the one before at the time it falls
+        apart = np.diff(offsets) > CLOCK_MARGIN * TIME_RESOLUTION * (t + offsets[1:])
+        if not np.all(apart):
             when = f"{scaling.time_s(t):g} s" if scaling else f"t = {t:g}"
             msg = (
                 f"{name} starts at {when}, where the protocol's clock (a double) "

@@ -417,8 +417,7 @@ class Run:
         if rest and m.well.symmetric and not m.alpha:  # (noise: no survivor sum)
             # the exact survivor sum: reborn elements are symmetric at zero rate
             dt = np.array([row["time"] for row in rows]) - t0
-            with np.errstate(over="ignore"):  # r t beyond the float range: e^-inf
-                exact = survivor_stress(self.model, start.x, start.P * start.dl, dt)
+            exact = survivor_stress(self.model, start.x, start.P * start.dl, dt)
             for row, s in zip(rows, exact):
                 row["stress"] = float(s)
         if keep is not None:

@@ -156,16 +156,7 @@ def run_scene(
         if resume:
             partial = _resumable(scene, protocol, staging, manifest, log)
         else:
-            if staging.exists():
-                if not force:
-                    fail(
-                        str(staging),
-                        "holds an unfinished run; continue it with --resume, or "
-                        "start afresh with --force",
-                    )
-                shutil.rmtree(staging)
-            for path in planned.values():
-                io.check_writable(path, force=force)
+            _fresh(staging, planned, force)
         staging.mkdir(parents=True, exist_ok=True)
         io.write_text(staging / "manifest.json", json.dumps(manifest, indent=1))
         io.write_text(staging / "scene.toml", scene.to_toml())
@@ -174,18 +165,6 @@ def run_scene(
         done = len(partial.steps) if partial is not None else 0
         if done and log is not None:
             log(f"  resumed after {done} completed steps (checkpoint in {staging})")
-        labels = scene.labels()
-
-        def checkpoint(part):
-            save_checkpoint(staging / CHECKPOINT, part, manifest)
-            if log is not None:
-                rec = part.steps[-1]
-                stress = scene.scaling.stress_pa(part["stress"][-1])
-                log(
-                    f"  step {rec.index}: {labels[rec.index]}: {rec.wall_time:.2f} s, "
-                    f"stress {stress:.6g} Pa"
-                )
-
         kymograph = str(staging / "kymograph") if scene.output["kymograph"] else None
         try:
             result = protocol.run(
@@ -193,7 +172,7 @@ def run_scene(
                 accuracy=acc,
                 tracker=trackers,
                 kymograph=kymograph,
-                on_step=checkpoint,
+                on_step=_checkpointer(scene, staging, manifest, log),
                 resume=partial,
                 grid=None if partial is not None else grid,
             )
@@ -206,6 +185,38 @@ def run_scene(
             raise
         files = write_outputs(scene, result, folder, staging, planned)
     return SceneResult(scene, result, folder, files, done)
+
+
+def _fresh(staging: Path, planned: dict, force: bool) -> None:
+    """Before a fresh run: no unfinished run is discarded without `force`, and no
+    output overwritten (OutputExistsError)."""
+    if staging.exists():
+        if not force:
+            fail(
+                str(staging),
+                "holds an unfinished run; continue it with --resume, or start "
+                "afresh with --force",
+            )
+        shutil.rmtree(staging)
+    for path in planned.values():
+        io.check_writable(path, force=force)
+
+
+def _checkpointer(scene, staging: Path, manifest: dict, log):
+    """The run's on_step: save the checkpoint, and log the step in units."""
+    labels = scene.labels()
+
+    def checkpoint(part):
+        save_checkpoint(staging / CHECKPOINT, part, manifest)
+        if log is not None:
+            rec = part.steps[-1]
+            stress = scene.scaling.stress_pa(part["stress"][-1])
+            log(
+                f"  step {rec.index}: {labels[rec.index]}: {rec.wall_time:.2f} s, "
+                f"stress {stress:.6g} Pa"
+            )
+
+    return checkpoint
 
 
 def _check_before_work(scene, protocol, acc, folder: Path, live, resume: bool):
