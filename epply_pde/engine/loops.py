@@ -134,6 +134,8 @@ def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell):  # pragma: no cover
         delta_split(x0 + shift, dl, n, q)
         return
     z *= dl
+    if not z > 0.0:  # the nodes lie where P0 underflows: q = 0, the step fails
+        return
     for i in range(n):
         q[i] /= z
 
@@ -158,6 +160,8 @@ def _post_hop_recurrence(l0, x0, dl, q):  # pragma: no cover - compiled
             g *= ratio
             ratio *= c
     z *= dl
+    if not z > 0.0:  # the nodes lie where P0 underflows: q = 0, the step fails
+        return
     for i in range(n):
         q[i] /= z
 
@@ -291,7 +295,7 @@ def moving_loop(
             err = max(err, abs(new_d1 - d1) / scale)
             dh, d1 = new_dh, new_d1
         neg = negative(out)
-        if err > tol or neg:
+        if not err <= tol or neg:  # (a nan error is a rejection too)
             rejected += 1
             if neg:
                 h = hh * 0.25

@@ -50,9 +50,12 @@ def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
     sub-cell shift of the lattice leaves the well symmetric to O(dl^2)); without
     noise each node is a material element and decays at the rate at its point.
     """
-    if model.alpha > 0:
-        return cell_rates(model, x, dl), model.post_hop_on(x, dl)
-    return model.rate(x), model.post_hop_on(x, dl)
+    r = cell_rates(model, x, dl) if model.alpha > 0 else model.rate(x)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = model.post_hop_on(x, dl)
+    if not np.all(np.isfinite(q)):  # nodes where P0 underflows: the step fails
+        q = np.zeros_like(q)
+    return r, q
 
 
 def cell_rates(model: EPPLY, x, dl: float) -> np.ndarray:
@@ -303,7 +306,7 @@ class Engine:
                 err = max(err, abs(new_d1 - d1) / scale)
                 dh, d1 = new_dh, new_d1
             neg = negative(out)
-            if err > ctl.rtol or neg:
+            if not err <= ctl.rtol or neg:  # (a nan error is a rejection too)
                 self.rejected += 1
                 if neg:
                     self.h = h * 0.25

@@ -230,7 +230,7 @@ def _check_record_size(step, name: str) -> None:
         n = int(rec.points)
     else:
         first = rec.first if rec.first is not None else min(1e-3, step.duration / 10)
-        first = min(first, step.duration)
+        first = min(first, step.duration) or step.duration
         n = int(rec.points * (math.log10(step.duration) - math.log10(first)))
     if n > MAX_ROWS:
         msg = (

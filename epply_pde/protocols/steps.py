@@ -77,7 +77,7 @@ class Record:
         if self.spacing == "linear":
             return np.linspace(0.0, duration, int(self.points) + 1)
         first = self.first if self.first is not None else min(1e-3, duration / 10)
-        first = min(first, duration)
+        first = min(first, duration) or duration  # (duration / 10 may underflow)
         # the logarithms apart: duration / first overflows near the float range
         lo, hi = math.log10(first), math.log10(duration)
         n = max(2, int(math.ceil(self.points * (hi - lo))) + 1)
