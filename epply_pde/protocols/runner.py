@@ -43,13 +43,22 @@ from ..response import survivor_stress
 from ..steady import steady_state
 from ..trackers import COLUMNS, kymograph_storage
 from .grammar import parse_step
+from .long import (
+    FLOW_TOL,
+    LONG_SHEAR,
+    SHEAR_TOL,
+    TIME_RESOLUTION,
+    check_steps,
+    flows_far_stress,
+    hold_steady_rate,
+    settle_time,
+)
 from .result import Result, Snapshot, StepRecord
 from .steps import Record, Step
 
 _logger = logging.getLogger(__name__)
 
 INITIAL_STATES = ("rest", "post_hop")
-TIME_RESOLUTION = 2e-9  # relative: times closer than this are the same event
 WIDENINGS = 6  # a step that needs more widenings of the grid fails
 
 
@@ -280,41 +289,69 @@ class Run:
         time-stepped in full (the frames need it).
         """
         drive = HoldStress(stress)
-        times = self.lat.t + record.offsets(duration)
+        t0 = self.lat.t
+        t_end = t0 + duration
+        times = t0 + record.offsets(duration)
+        t_settled = settle_time(self.model, self.lat, t0) if steady_tol else math.inf
         if (
             not steady_tol
             or self.kymograph is not None
             or not self._flows_far(stress, duration)
         ):
-            self._evolve_at(drive, duration, times)
+            settle = None
+            if t_settled < t_end:  # stationary long before the end (see .long)
+                settle = (t_settled, hold_steady_rate(self.model, stress))
+            self._evolve_at(drive, duration, times, settle=settle)
             return
 
         def state():
             gdot = hold_rate(self.model, self.lat)
             return gdot, np.array([gdot, self.observables()["yield_rate"]])
 
-        self._until_steady_flow(drive, duration, times, steady_tol, state)
+        near = []  # chunk ends whose flow is within FLOW_TOL of the exact one
+
+        def exact(mean_rate, now):
+            if t_settled <= self.lat.t or self._near_steady(
+                stress, mean_rate, now[1], near
+            ):
+                return hold_steady_rate(self.model, stress)
+            return None
+
+        self._until_steady_flow(drive, duration, times, steady_tol, state, exact)
 
     def shear_for(self, rate, duration, record, steady_tol=None) -> None:
-        """Shear at `rate` for `duration`; with `steady_tol`, stop time-stepping
-        once the flow is steady (the stress and the yield rate settled) and
-        continue it exactly, as :meth:`hold_stress` does. Only a shear that
-        strains the material by more than FLOWS_FAR is chunked; with a kymograph
-        it is time-stepped in full."""
+        """Shear at `rate` for `duration`; once the flow is steady (the stress and
+        the yield rate settled to `steady_tol` between chunk ends) stop
+        time-stepping and continue it exactly, as :meth:`hold_stress` does.
+
+        Only a shear that strains the material by more than FLOWS_FAR (with
+        `steady_tol`) or LONG_SHEAR (without: the tolerance is then SHEAR_TOL, or
+        1e-2 of the step tolerance if larger, see :mod:`.long`) is chunked; with a
+        kymograph it is time-stepped in full.
+        """
         drive = ShearRate(rate)
-        times = self.lat.t + record.offsets(duration)
-        far = abs(rate) * duration > FLOWS_FAR * self.model.l_y
-        if not steady_tol or self.kymograph is not None or not far:
+        t0 = self.lat.t
+        times = t0 + record.offsets(duration)
+        strain = abs(rate) * duration
+        far = strain > (FLOWS_FAR if steady_tol else LONG_SHEAR) * self.model.l_y
+        if rate == 0.0 or self.kymograph is not None or not far:
             self._evolve_at(drive, duration, times)
             return
+        tol = steady_tol or max(SHEAR_TOL, 1e-2 * self.accuracy.rtol)
+        t_settled = settle_time(self.model, self.lat, t0)
 
         def state():
-            obs = self.observables()
+            obs = self.observables(rate)
             return rate, np.array([obs["stress"], obs["yield_rate"]])
 
-        self._until_steady_flow(drive, duration, times, steady_tol, state)
+        def exact(mean_rate, now):
+            return rate if t_settled <= self.lat.t else None
 
-    def _until_steady_flow(self, drive, duration, times, steady_tol, state) -> None:
+        self._until_steady_flow(drive, duration, times, tol, state, exact)
+
+    def _until_steady_flow(
+        self, drive, duration, times, steady_tol, state, exact
+    ) -> None:
         """Time-step `drive` in chunks until steady, then continue exactly.
 
         Each chunk is at least as long as the time already run and at least a
@@ -326,6 +363,8 @@ class Run:
 
         Args:
             state: () -> (shear rate now, the array of measures compared)
+            exact: (the chunk's mean rate, the measures) -> the exact steady rate
+                to continue at from now, or None (not known steady yet)
         """
         ly = self.model.l_y
         t0 = self.lat.t
@@ -333,6 +372,7 @@ class Run:
         prev = None
         t = t0
         while t < t_end:
+            strain0, t_chunk = self.lat.strain, t
             gdot, _ = state()
             chunk = max(t - t0, ly / abs(gdot) if gdot != 0 else math.inf)
             stop = t_end if chunk >= t_end - t else t + chunk
@@ -347,7 +387,28 @@ class Run:
                 if np.all(np.abs(now - prev) <= steady_tol * np.abs(now)):
                     self._continue_steady_flow(gdot, t_end, times[times > t])
                     return
+            rate = exact((self.lat.strain - strain0) / (t - t_chunk), now)
+            if t < t_end and rate is not None:
+                self._continue_steady_flow(rate, t_end, times[times > t])
+                return
             prev = now
+
+    def _near_steady(self, stress, mean_rate, yield_rate, near: list) -> bool:
+        """Whether the last two of at least 8 chunks of a hold flowing far ended
+        within FLOW_TOL of its exact steady flow (chunk-mean rate, yield rate): a
+        steady flow whose time-stepped rate is noisier than steady_tol."""
+        near.append(None)
+        if len(near) < 8:
+            return False
+        if not hasattr(self, "_exact_flow") or self._exact_flow[0] != stress:
+            rate = hold_steady_rate(self.model, stress)
+            y = steady_state(self.model, rate, rtol=1e-7).yield_rate if rate else 0.0
+            self._exact_flow = (stress, rate, y)
+        _, rate, y = self._exact_flow
+        near[-1] = abs(mean_rate - rate) <= FLOW_TOL * abs(rate) and abs(
+            yield_rate - y
+        ) <= FLOW_TOL * abs(y)
+        return bool(near[-1] and near[-2])
 
     def _flows_far(self, stress, duration) -> bool:
         """Whether steady flow at `stress` would strain the material by more than
@@ -358,9 +419,8 @@ class Run:
         m = self.model
         if stress == 0 or (stress < 0 and not m.well.symmetric):
             return False
-        rate = math.copysign(FLOWS_FAR * m.l_y / duration, stress)
         # the flow curve is monotonic: above sigma(rate) the steady rate is faster
-        return abs(stress) > abs(steady_state(m, rate, rtol=1e-7).stress)
+        return abs(stress) > flows_far_stress(m, duration)
 
     def _continue_steady_flow(self, gdot, t_end, times) -> None:
         """Steady flow from now to `t_end`: rows at `times`, then the end state."""
@@ -389,17 +449,27 @@ class Run:
 
     # -------------------------------------------------------------- time stepping
     def evolve(self, drive, duration: float, record) -> None:
-        """Advance under `drive` for `duration`, recording at `record`'s times."""
-        self._evolve_at(drive, duration, self.lat.t + record.offsets(duration))
+        """Advance under `drive` for `duration`, recording at `record`'s times
+        (a long constant-rate shear, or a relaxation long after it settles,
+        continued exactly once steady: :mod:`.long`)."""
+        if drive.kind == KIND_RATE and drive.rate != 0.0:
+            self.shear_for(drive.rate, duration, record)
+            return
+        t0 = self.lat.t
+        rest = drive.kind == KIND_RATE
+        t_settled = settle_time(self.model, self.lat, t0) if rest else math.inf
+        settle = (t_settled, 0.0) if t_settled < t0 + duration else None
+        self._evolve_at(drive, duration, t0 + record.offsets(duration), settle=settle)
 
-    def _evolve_at(self, drive, duration: float, times, keep=None) -> None:
+    def _evolve_at(self, drive, duration: float, times, keep=None, settle=None):
         """Advance under `drive` for `duration`, recording at the absolute `times`
-        (of which only those in `keep` are kept, if given)."""
+        (of which only those in `keep` are kept, if given); `settle`: (time,
+        rate) from which the state is stationary (:attr:`Engine.settled`)."""
         t0 = self.lat.t
         start = self.lat.copy()
         for _ in range(WIDENINGS):
             try:
-                rows = self._solve(drive, t0, duration, times)
+                rows = self._solve(drive, t0, duration, times, settle)
                 break
             except DomainError as err:
                 self._widen(err, start)
@@ -408,29 +478,35 @@ class Run:
             raise RuntimeError("the domain could not be widened enough")
         if keep is not None:
             keep = np.asarray(keep, float)
-            scale = 1e-12 * max(1.0, abs(t0 + duration))
-            rows = [r for r in rows if np.any(np.abs(keep - r["time"]) <= scale)]
+            rows = [
+                r
+                for r in rows
+                if np.any(np.abs(keep - r["time"]) <= 1e-12 * max(1.0, abs(r["time"])))
+            ]
         self._add_rows(rows)
 
-    def _solve(self, drive, t0, duration, times):
+    def _solve(self, drive, t0, duration, times, settle=None):
         """Step the engine from event to event: record times, trackers, the end."""
         lat = self.lat
         lat.anchor = lat.x0  # report on the nodes' own grid during the step
         self._drive = drive
         engine = Engine(self.model, drive, Controls(rtol=self.accuracy.rtol))
         engine.interpreted_steps = self.accuracy.interpreted_steps
+        engine.settled = settle
         frame_grid = self.node_grid()
         frames = self._start_frames(frame_grid)
         t_end = t0 + duration
         times = np.asarray(times, float)
-        tol = TIME_RESOLUTION * max(abs(t_end), 1e-300)
         survivors = self._survivors(drive)
         exact = None if survivors is None else self._stress_after(survivors, t0)
         rows = []
         k = 0
         try:
             while True:
-                while k < len(times) and times[k] <= lat.t + tol:
+                # events closer than this are one; relative to the time now, not to
+                # the step's end, so that a long step keeps its early records apart
+                tol = TIME_RESOLUTION * max(abs(lat.t), 1e-300)
+                while k < len(times) and times[k] - lat.t <= tol:
                     rows.append(engine.observables(lat))
                     if exact is not None:  # the survivor sum, to its last digit
                         rows[-1]["stress"] = exact
@@ -441,7 +517,7 @@ class Run:
                     break  # trackers due now see the state after any jump that follows
                 self._handle_trackers(tol, rows)
                 nxt = min(times[k] if k < len(times) else t_end, t_end)
-                if lat.t + tol < self._next_action < nxt - tol:
+                if self._next_action - lat.t > tol and nxt - self._next_action > tol:
                     nxt = self._next_action
                 engine.advance(lat, nxt)
                 if survivors is not None:
@@ -607,6 +683,7 @@ class Protocol:
         self.steps = [parse_step(s) for s in steps]
         if not self.steps:
             raise ValueError("a protocol needs at least one step")
+        check_steps(self.steps)
         _check_initial(initial)
         self.initial = initial
 

@@ -9,10 +9,13 @@ and writes the outputs as one consistent set (:mod:`.outputs`).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import io as _bytes
 import json
 import os
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -24,12 +27,16 @@ from .materials import load_scene
 from .outputs import (
     CHECKPOINT,
     COMMIT,
+    PREVIOUS,
     UNFINISHED,
+    DamagedCheckpoint,
     FolderLock,
     apply_commit,
+    estimated_bytes,
     load_checkpoint,
     physical_table,
     planned_outputs,
+    read_checkpoint,
     save_checkpoint,
     write_outputs,
 )
@@ -140,8 +147,7 @@ def run_scene(
         result = protocol.run(scene.model, accuracy=acc, tracker=trackers,
                               gap=scene.gap)  # fmt: skip
         return SceneResult(scene, result, None, {}, 0)
-    if folder.exists() and not folder.is_dir():
-        fail(str(folder), "is a file; give an output folder with --out")
+    grid = _check_before_work(scene, protocol, acc, folder, live, resume)
     with FolderLock(folder):
         staging = folder / UNFINISHED
         if (staging / COMMIT).exists():  # a set was interrupted while moving in
@@ -151,18 +157,9 @@ def run_scene(
         if resume and scene.gap is not None:
             fail(scene.name, "a gap run cannot be resumed yet; run it afresh (--force)")
         if resume:
-            partial = _resumable(scene, protocol, staging, manifest)
+            partial = _resumable(scene, protocol, staging, manifest, log)
         else:
-            if staging.exists():
-                if not force:
-                    fail(
-                        str(staging),
-                        "holds an unfinished run; continue it with --resume, or "
-                        "start afresh with --force",
-                    )
-                shutil.rmtree(staging)
-            for path in planned.values():
-                io.check_writable(path, force=force)
+            _fresh(staging, planned, force)
         staging.mkdir(parents=True, exist_ok=True)
         io.write_text(staging / "manifest.json", json.dumps(manifest, indent=1))
         io.write_text(staging / "scene.toml", scene.to_toml())
@@ -171,18 +168,6 @@ def run_scene(
         done = len(partial.steps) if partial is not None else 0
         if done and log is not None:
             log(f"  resumed after {done} completed steps (checkpoint in {staging})")
-        labels = scene.labels()
-
-        def checkpoint(part):
-            save_checkpoint(staging / CHECKPOINT, part, manifest)
-            if log is not None:
-                rec = part.steps[-1]
-                stress = scene.scaling.stress_pa(part["stress"][-1])
-                log(
-                    f"  step {rec.index}: {labels[rec.index]}: {rec.wall_time:.2f} s, "
-                    f"stress {stress:.6g} Pa"
-                )
-
         kymograph = str(staging / "kymograph") if scene.output["kymograph"] else None
         try:
             result = protocol.run(
@@ -190,18 +175,84 @@ def run_scene(
                 accuracy=acc,
                 tracker=trackers,
                 kymograph=kymograph,
-                on_step=checkpoint if scene.gap is None else None,
+                on_step=(
+                    _checkpointer(scene, staging, manifest, log)
+                    if scene.gap is None
+                    else None
+                ),
                 resume=partial,
+                grid=None if partial is not None or scene.gap is not None else grid,
                 gap=scene.gap,
             )
         except KeyboardInterrupt:
             _keep_partial_kymograph(staging)
             raise
+        except OSError as err:  # the kymograph stream found the disk full
+            if err.errno in io.FULL:
+                raise io.full_disk_error(err, staging) from None
+            raise
         files = write_outputs(scene, result, folder, staging, planned)
     return SceneResult(scene, result, folder, files, done)
 
 
-def _resumable(scene, protocol, staging: Path, manifest: dict):
+def _fresh(staging: Path, planned: dict, force: bool) -> None:
+    """Before a fresh run: no unfinished run is discarded without `force`, and no
+    output overwritten (OutputExistsError)."""
+    if staging.exists():
+        if not force:
+            fail(
+                str(staging),
+                "holds an unfinished run; continue it with --resume, or start "
+                "afresh with --force",
+            )
+        shutil.rmtree(staging)
+    for path in planned.values():
+        io.check_writable(path, force=force)
+
+
+def _checkpointer(scene, staging: Path, manifest: dict, log):
+    """The run's on_step: save the checkpoint, and log the step in units."""
+    labels = scene.labels()
+
+    def checkpoint(part):
+        save_checkpoint(staging / CHECKPOINT, part, manifest)
+        if log is not None:
+            rec = part.steps[-1]
+            stress = scene.scaling.stress_pa(part["stress"][-1])
+            log(
+                f"  step {rec.index}: {labels[rec.index]}: {rec.wall_time:.2f} s, "
+                f"stress {stress:.6g} Pa"
+            )
+
+    return checkpoint
+
+
+def _check_before_work(scene, protocol, acc, folder: Path, live, resume: bool):
+    """Every check of the outputs that can be made before the run: the folder
+    can be written, the live plot has an image format, and the file system has
+    room for the outputs (:func:`.outputs.estimated_bytes`). Returns the grid the
+    run will take (None on a resume, which brings its own).
+
+    Raises:
+        SceneError: one line naming the output, what is wrong and the fix
+    """
+    if folder.exists() and not folder.is_dir():
+        fail(str(folder), "is a file; give an output folder with --out")
+    try:
+        if live:
+            io.figure_format(live, "live_plot")
+        io.check_folder_writable(folder)
+        grid = None if resume else protocol.grid_for(scene.model, acc)
+        cells = grid.num_cells if grid is not None else acc.max_cells
+        io.check_space(
+            folder, estimated_bytes(scene, cells), f"the outputs of {scene.name}"
+        )
+    except (ValueError, OSError) as err:
+        fail("", str(err))
+    return grid
+
+
+def _resumable(scene, protocol, staging: Path, manifest: dict, log=None):
     """The partial Result to resume from (None: nothing completed yet)."""
     where = str(staging.parent)
     path = staging / "manifest.json"
@@ -225,25 +276,40 @@ def _resumable(scene, protocol, staging: Path, manifest: dict):
                 f"{manifest[key]!r}; resume with --{key} {old.get(key)} or start "
                 "afresh with --force",
             )
-    if not (staging / CHECKPOINT).is_file():
-        return None
-    try:
-        partial, _ = load_checkpoint(
-            staging / CHECKPOINT, scene.model, protocol, staging
-        )
-    except (OSError, ValueError, KeyError) as err:
+    found = [f for f in (staging / CHECKPOINT, staging / PREVIOUS) if f.is_file()]
+    damaged = []
+    for f in found:  # the newest that verifies
+        try:
+            partial, _ = load_checkpoint(f, scene.model, protocol, staging)
+        except (DamagedCheckpoint, OSError, ValueError, KeyError, TypeError) as err:
+            damaged.append(str(err).replace(f"{f} ", "") if f.name in str(err) else err)
+            continue
+        if damaged:
+            note = (
+                f"{staging / CHECKPOINT} is damaged ({damaged[0]}); resuming from the "
+                f"checkpoint before it: step {len(partial.steps)} runs again"
+            )
+            (log or _warn)(f"  {note}")
+        return partial
+    if damaged:
         fail(
-            str(staging / CHECKPOINT), f"is damaged ({err}); start afresh with --force"
+            str(staging / CHECKPOINT),
+            f"is damaged ({damaged[0]}) and no earlier checkpoint verifies; start "
+            "afresh with --force",
         )
-    return partial
+    return None
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message.strip(), stacklevel=3)
 
 
 def _keep_partial_kymograph(staging: Path) -> None:
     """Keep the frames of the interrupted step (the first one the checkpoint does
     not hold) as ``kymograph_step<i>_partial.h5``; a resume runs that step anew."""
     completed = 0
-    if (staging / CHECKPOINT).exists():
-        with np.load(staging / CHECKPOINT) as z:
+    with contextlib.suppress(DamagedCheckpoint, OSError, ValueError, KeyError):
+        with np.load(_bytes.BytesIO(read_checkpoint(staging / CHECKPOINT))) as z:
             completed = len(json.loads(str(z["meta"]))["steps"])
     f = staging / f"kymograph_step{completed}.h5"
     if f.exists():
