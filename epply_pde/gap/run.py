@@ -365,7 +365,8 @@ class GapRun(Run):
         """Shear at `rate` for `duration`, time-stepped in full (a gap's steady
         profile is continued exactly only under a held stress, :meth:`hold_stress`;
         `steady_tol` is accepted for the step's interface)."""
-        self.evolve(ShearRate(rate), duration, record)
+        times = self.lat.t + record.offsets(duration)
+        self._evolve_at(ShearRate(rate), duration, times)
 
     def hold_stress(self, stress, duration, record, steady_tol=None) -> None:
         """Hold the inner wall stress for `duration`; with `steady_tol`, stop
@@ -421,7 +422,9 @@ class GapRun(Run):
                      self._index, t1)  # fmt: skip
 
     # -------------------------------------------------------------- time stepping
-    def _evolve_at(self, drive, duration: float, times, keep=None) -> None:
+    def _evolve_at(self, drive, duration: float, times, keep=None, settle=None):
+        """As :meth:`Run._evolve_at`; a gap's layers are time-stepped in full
+        (`settle`, the single material's stationary shortcut, is not taken)."""
         t0 = self.lat.t
         start = self.lat.copy()
         for _ in range(WIDENINGS):
