@@ -19,6 +19,7 @@ from .engine.kernels import relabel, subcell
 from .engine.lattice import cells
 from .engine.stepper import node_arrays
 from .model import EPPLY
+from .solvers import EPPLYSolver as _EPPLYSolver  # noqa: F401 (registers "epply")
 
 
 @nb.njit(cache=True)

@@ -57,6 +57,7 @@ from pathlib import Path
 import numpy as np
 
 from . import io
+from .notation import GRID_SYNTAX
 from .scenes import SceneError, load_scene
 
 __all__ = [
@@ -69,10 +70,6 @@ __all__ = [
     "sweep",
 ]
 
-GRID_SYNTAX = (
-    "name=start:stop:count (linear), name=start:stop:count:log (geometric) or "
-    "name=v1,v2,..."
-)
 SUMMARY_COLUMNS = (
     "stress_first_Pa",
     "stress_max_Pa",

@@ -10,13 +10,18 @@ import argparse
 import math
 import re
 import sys
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from .. import io
 from ..accuracy import LEVELS, resolve
-from ..model import EPPLY
-from ..wells import available_wells, well_parameters
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..model import EPPLY
+
+# numpy, the model and the wells (numba) are imported by the functions that use
+# them: `epply --help` and `epply materials` start without them
 
 WELL_OPTIONS = ("nu", "eps", "tau", "width")
 
@@ -92,6 +97,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
 
 def model_from_args(args) -> EPPLY:
     """Build the model from parsed options, checking them against the well."""
+    from ..model import EPPLY
+    from ..wells import available_wells, well_parameters
+
     if args.well not in available_wells():
         known = ", ".join(available_wells())
         raise CLIError(f"unknown well {args.well!r}; known wells are: {known}")
@@ -187,6 +195,8 @@ def run_kwargs(args) -> dict:
 
 
 def positive_rates(values, name="--rates") -> np.ndarray:
+    import numpy as np
+
     rates = np.asarray(values, float)
     if not np.all(np.isfinite(rates)):
         raise CLIError(f"{name} must be finite numbers, got {list(values)}")
@@ -196,6 +206,8 @@ def positive_rates(values, name="--rates") -> np.ndarray:
 
 
 def increasing_times(values, name="--times") -> np.ndarray:
+    import numpy as np
+
     t = np.asarray(values, float)
     if not np.all(np.isfinite(t)) or np.any(t <= 0):
         raise CLIError(f"{name} must be positive finite numbers")
@@ -222,6 +234,8 @@ def check_outputs(args, *names) -> None:
 
 
 def write_table(args, header, columns) -> None:
+    import numpy as np
+
     io.write_csv(
         args.csv,
         header,

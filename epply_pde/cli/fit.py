@@ -6,9 +6,9 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .. import io
-from ..fitting import FitOptions, PosteriorOptions, fit_flow_curve, fit_relaxation
 from .common import (
     CLIError,
     accuracy_from_args,
@@ -16,6 +16,9 @@ from .common import (
     check_outputs,
     note,
 )
+
+if TYPE_CHECKING:
+    from ..fitting import FitOptions
 
 
 def _parse_fix(items):
@@ -99,6 +102,8 @@ def _source(data) -> dict:
 
 def _options(args, **more) -> FitOptions:
     """The FitOptions of the search flags."""
+    from ..fitting import FitOptions
+
     try:
         return FitOptions(starts=args.starts, screen=args.screen, seed=args.seed,
                           progress=_print, **more)  # fmt: skip
@@ -117,6 +122,8 @@ def _solvent(args):
 
 def _posterior(args):
     """False, or the PosteriorOptions of the posterior flags."""
+    from ..fitting import PosteriorOptions
+
     if not args.posterior:
         return False
     pool = None
@@ -145,6 +152,7 @@ def _close(post) -> None:
 def cmd_fit_flow_curve(args) -> int:
     """``epply fit flow-curve``: read, fit, write the JSON (and the plot)."""
     from ..datafiles import read_flow_curve
+    from ..fitting import fit_flow_curve
 
     _check_outputs(args)
     fixed = _parse_fix(args.fix)
@@ -188,6 +196,7 @@ def cmd_fit_flow_curve(args) -> int:
 def cmd_fit_relaxation(args) -> int:
     """``epply fit relaxation``: read, fit, write the JSON (and the plot)."""
     from ..datafiles import read_flow_curve, read_relaxation
+    from ..fitting import fit_relaxation
 
     _check_outputs(args)
     for flag in ("step", "rate", "t_train", "nu"):

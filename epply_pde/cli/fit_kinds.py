@@ -6,10 +6,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from ..fitting import curves as fc
-from ..fitting import fit_joint, fit_probe
 from .common import CLIError, accuracy_from_args, add_accuracy_options
 from .fit import (
     _check_outputs,
@@ -47,7 +43,10 @@ def _weights(items) -> dict:
 
 def _read(kind, path, args, sample=None):
     """(curve, source, description) of one data file of `kind`."""
+    import numpy as np
+
     from .. import datafiles as df
+    from ..fitting import curves as fc
 
     if kind == "flow_curve":
         d = df.read_flow_curve(path, sample=sample)
@@ -187,7 +186,9 @@ def _announce(path, data, text):
         _print(f"  dropped {path} {line}")
 
 
-def _fit(args, curves, source, title, fit=fit_joint, **kw):
+def _fit(args, curves, source, title, fit=None, **kw):
+    if fit is None:
+        from ..fitting import fit_joint as fit
     fixed = _parse_fix(args.fix)
     level, rtol = accuracy_from_args(args)
     from ..accuracy import resolve
@@ -255,6 +256,8 @@ def cmd_fit_probe(args) -> int:
 
 
 def _probe_fit(readings, **kw):
+    from ..fitting import fit_probe
+
     return fit_probe(readings, **kw)
 
 

@@ -5,14 +5,12 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .common import CLIError, accuracy_from_args, add_accuracy_options, note
 
 
 def add_commands(sub) -> None:
     """Register ``run``, ``materials`` (and its old name ``presets``), ``sweep``."""
-    from ..sweeps import GRID_SYNTAX
+    from ..notation import GRID_SYNTAX
 
     p = sub.add_parser(
         "run", help="run a scene file (or one of the paper's materials) in units"
@@ -64,6 +62,8 @@ def add_commands(sub) -> None:
 
 def cmd_run(args) -> int:
     """``epply run``: run a scene, print a summary per step and the files written."""
+    import numpy as np
+
     from ..scenes import UNFINISHED, load_scene, run_scene
 
     level, rtol = accuracy_from_args(args)

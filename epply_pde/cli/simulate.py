@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
-
 from .. import io
 from .common import (
     CLIError,
@@ -44,6 +42,8 @@ def cmd_flow_curve(args) -> int:
 
 
 def cmd_rsp(args) -> int:
+    import numpy as np
+
     from ..protocols import ResidualStressProbe
     from ..protocols.steps import Record
 
@@ -103,6 +103,8 @@ def cmd_rsp(args) -> int:
 
 
 def cmd_startup(args) -> int:
+    import numpy as np
+
     from ..plotting import _pyplot
     from ..protocols import StartUp
 
@@ -137,6 +139,8 @@ def cmd_startup(args) -> int:
 
 
 def cmd_creep(args) -> int:
+    import numpy as np
+
     from ..protocols import Creep
 
     model = model_from_args(args)
@@ -170,6 +174,8 @@ def cmd_creep(args) -> int:
 
 
 def cmd_saos(args) -> int:
+    import numpy as np
+
     from ..protocols import saos
 
     model = model_from_args(args)
@@ -192,6 +198,8 @@ def cmd_saos(args) -> int:
 
 
 def cmd_laos(args) -> int:
+    import numpy as np
+
     from ..protocols import LAOS
 
     model = model_from_args(args)

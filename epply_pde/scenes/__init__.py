@@ -11,12 +11,42 @@ experiment (seconds, pascals, strains). Its parts, by role:
 * :mod:`.outputs`: the files a run writes, as one consistent set.
 """
 
+import importlib as _importlib
 import warnings as _warnings
+from typing import TYPE_CHECKING
 
 from .materials import available_materials, load_scene, material_text
-from .outputs import UNFINISHED, check_outputs, physical_table
-from .run import SceneResult, run_scene
-from .schema import Scene, SceneError, dumps_toml, model_yield_stress
+
+# the rest is imported on first use (PEP 562): `epply materials` lists the
+# materials without the model, the protocols and py-pde
+_LAZY = {
+    "UNFINISHED": "outputs",
+    "check_outputs": "outputs",
+    "physical_table": "outputs",
+    "SceneResult": "run",
+    "run_scene": "run",
+    "Scene": "schema",
+    "SceneError": "schema",
+    "dumps_toml": "schema",
+    "model_yield_stress": "schema",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(_importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    msg = f"module {__name__!r} has no attribute {name!r}"
+    raise AttributeError(msg)
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
+
+if TYPE_CHECKING:
+    from .outputs import UNFINISHED, check_outputs, physical_table
+    from .run import SceneResult, run_scene
+    from .schema import Scene, SceneError, dumps_toml, model_yield_stress
 
 __all__ = [
     "UNFINISHED",

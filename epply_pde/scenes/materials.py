@@ -12,8 +12,13 @@ import tomllib
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .schema import Scene, fail
+if TYPE_CHECKING:
+    from .schema import Scene
+
+# the schema (the model, the protocols, py-pde) is imported when a scene is read:
+# listing the materials (`epply materials`) does without it
 
 __all__ = ["available_materials", "load_scene", "material_text"]
 
@@ -40,6 +45,8 @@ def material_text(name: str) -> str:
         SceneError: for an unknown name (the message lists the known ones)
     """
     if name not in available_materials():
+        from .schema import fail
+
         fail("", f"unknown material {name!r}; the materials are: {_names()}")
     return (_material_dir() / f"{name}.toml").read_text()
 
@@ -56,6 +63,8 @@ def load_scene(spec) -> Scene:
         SceneError: for a missing file, unparseable TOML (with the line), or any
             invalid content
     """
+    from .schema import Scene, fail
+
     if isinstance(spec, Scene):
         return spec
     if isinstance(spec, Mapping):
@@ -89,6 +98,8 @@ def load_scene(spec) -> Scene:
 
 
 def _from_text(text: str, name: str, path) -> Scene:
+    from .schema import Scene, fail
+
     where = str(path) if path else name
     if not text.strip():
         fail(where, "is empty; a scene needs [material] and [protocol] sections")
