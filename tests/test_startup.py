@@ -17,7 +17,7 @@ HEAVY = ("pde", "numba", "numpy", "scipy", "matplotlib", "h5py")
 # the heavy modules it left in sys.modules and its exit status
 _PROBE = """
 import json, sys, contextlib, io
-HEAVY = %r
+HEAVY = HEAVY_NAMES
 from epply_pde.cli import build_parser, main
 
 parser = build_parser()
@@ -40,7 +40,7 @@ for argv in runs:
     loaded = [m for m in HEAVY if m in sys.modules]
     out[" ".join(argv)] = [code, loaded, len(buf.getvalue())]
 print(json.dumps(out))
-""" % (HEAVY,)
+""".replace("HEAVY_NAMES", repr(HEAVY))
 
 
 def _fresh(code: str) -> str:
