@@ -31,7 +31,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numba as nb
 import numpy as np
 from pde import ScalarField
 
@@ -328,21 +327,22 @@ def _slow(prob: _Problem, a, b):
     return E, J, H0, H1, I0, I1, Qs
 
 
-@nb.njit(cache=True)
-def _march(E, J, H0, H1, I0, I1):  # pragma: no cover - compiled
-    """Run the panel recurrence; return Q at each panel start, M0 and M1."""
-    n = E.shape[0]
-    q_start = np.empty(n + 1)
-    q = 0.0
-    m0 = 0.0
-    m1 = 0.0
-    for p in range(n):
+def _march(E, J, H0, H1, I0, I1):
+    """Run the panel recurrence; return Q at each panel start, M0 and M1.
+
+    A plain loop over Python floats: a few hundred panels take ~0.1 ms, where
+    compiling it took ~0.7 s of a cold start."""
+    q_start = [0.0] * (len(E) + 1)
+    q = m0 = m1 = 0.0
+    for p, (e, j, h0, h1, i0, i1) in enumerate(
+        zip(E.tolist(), J.tolist(), H0.tolist(), H1.tolist(), I0.tolist(), I1.tolist())
+    ):
         q_start[p] = q
-        m0 += q * H0[p] + I0[p]
-        m1 += q * H1[p] + I1[p]
-        q = E[p] * q + J[p]
-    q_start[n] = q
-    return q_start, m0, m1
+        m0 += q * h0 + i0
+        m1 += q * h1 + i1
+        q = e * q + j
+    q_start[-1] = q
+    return np.array(q_start), m0, m1
 
 
 # --------------------------------------------------------------------------- solver

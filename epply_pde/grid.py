@@ -56,24 +56,57 @@ def _decay_length(model: EPPLY, gdot: float, efolds: float) -> float:
 
 
 STIFF_RATE = 1e13
-"""The largest yield rate, where P0 puts reborn elements, that time stepping is
-tested for: a steep well with a wide P0 (nu = 14 with l0 = 2 puts them where
-r ~ 1e17) makes the reborn elements yield again within 1e-17 time units, and the
-engine then needs ~1e5 steps for a unit of time; the steady state has no such
-limit."""
+"""The largest yield rate, where P0 puts reborn elements or the state has weight,
+that time stepping is tested for: a steep well with a wide P0 (nu = 14 with l0 =
+2 has r ~ 1e13 at 4.8 l0, where P0 is 1e-5 of its peak) makes the reborn elements
+yield again within 1e-13 time units, and the engine then needs ~3e5 steps for a
+unit of time (1e4 at r ~ 1e8 there, 400 at 4e5); the steady state has no such
+limit. Where P0 and the state have no weight at the accuracy asked, r may be as
+large as it likes: the exact decay takes it."""
 
 
-def check_stiffness(model: EPPLY) -> None:
-    """Refuse to time-step a well too stiff where P0 puts reborn elements."""
-    reach = core_extent(model)
-    r = float(np.max(model.rate(np.array([-reach, reach]))))
-    if r > STIFF_RATE:
-        msg = (
-            f"r(l) = {r:.3g} where P0 puts reborn elements (|l| = {reach:.3g}): too "
-            f"stiff to time-step (tested up to {STIFF_RATE:.0e}); lower nu or l0, "
-            "or use the exact steady state (epply_pde.steady_state, flow_curve)"
-        )
-        raise ValueError(msg)
+def check_stiffness(model: EPPLY, accuracy=None, lattice=None) -> None:
+    """Refuse to time-step a well too stiff where P0 or the state has weight.
+
+    Where a density has weight, at the accuracy asked: where it is at least the
+    accuracy's step tolerance (rtol) times its peak. P0 has weight out to
+    l0 sqrt(2 ln(1/rtol)) (4.8 l0 at rtol = 1e-5); the lattice's state where it
+    is. r must stay below :data:`STIFF_RATE` there.
+
+    Raises:
+        ValueError: naming the rate, the region and the fix
+    """
+    tol = _accuracy(accuracy).rtol
+    if model.l0 == 0:  # rebirth exactly at 0
+        _refuse_stiff(model, np.zeros(1), np.ones(1), "P0 (rebirth at 0)", tol)
+    else:
+        edge = model.l0 * math.sqrt(2.0 * math.log(1.0 / tol))
+        x = np.linspace(-edge, edge, 2001)
+        _refuse_stiff(model, x, np.exp(-0.5 * (x / model.l0) ** 2), "P0", tol)
+    if lattice is not None:
+        _refuse_stiff(model, lattice.x, lattice.P, "the state", tol)
+
+
+def _refuse_stiff(model: EPPLY, x, density, what: str, tol: float) -> None:
+    """Refuse if r > STIFF_RATE where `density` (at strains `x`) has weight; the
+    message names the stiff strain nearest 0 and the extent of the weight."""
+    held = density >= tol * density.max()
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = np.asarray(model.rate(x[held]), float)
+    stiff = ~(r <= STIFF_RATE)
+    if not stiff.any():
+        return
+    xs = x[held]
+    i = np.flatnonzero(stiff)[np.argmin(np.abs(xs[stiff]))]
+    reach = float(np.max(np.abs(xs)))
+    msg = (
+        f"r(l) = {r[i]:.3g} at |l| = {abs(xs[i]):.3g}, where {what} has weight (up "
+        f"to |l| = {reach:.3g} it is at least the accuracy's rtol {tol:g} of its "
+        f"peak): too stiff to time-step (tested up to r = {STIFF_RATE:.0e} there); "
+        "lower nu or l0, make the well less steep there, or use the exact steady "
+        "state (epply_pde.steady_state, flow_curve)"
+    )
+    raise ValueError(msg)
 
 
 def core_extent(model: EPPLY) -> float:
@@ -411,7 +444,7 @@ def scene_grid(
         max_cells=max_cells,
     )
     model.check_rates()  # a plugin well's rate, before it sizes anything
-    check_stiffness(model)
+    check_stiffness(model, acc)
     ly, l0 = model.l_y, model.l0
     given = [float(r) for r in np.atleast_1d(rates)]
     for r in given:

@@ -28,7 +28,6 @@ import math
 import numpy as np
 
 from .wells import Well, check_parameter, get_well
-from .wells.builtin import kernel_integral_array, kernel_rate_array
 
 SQRT2PI = math.sqrt(2.0 * math.pi)
 # the ranges the package computes correctly, and tests (tests/test_ranges.py)
@@ -168,29 +167,16 @@ class EPPLY:
 
     # -- the functions of the equation ------------------------------------------------
     def rate(self, l):
-        """Return the yield rate r(l), vectorised."""
-        kid = self.well.kernel_id
-        l = np.asarray(l, float)
-        if kid is None or l.size < 64:
-            return self.well.rate(l / self.l_y)
-        out = np.empty(l.size)
-        kernel_rate_array[kid](self.well.params, self.l_y, l.ravel(), out)
-        return out.reshape(l.shape)
+        """Return the yield rate r(l), vectorised (the well's numpy method; the
+        compiled loops use its kernel, the same formula)."""
+        return self.well.rate(np.asarray(l, float) / self.l_y)
 
     def rate_integral(self, a, b):
-        """Return the integral of r from `a` to `b` (vectorised, cancellation-free).
-
-        Built-in wells use their compiled kernels (the same formulas as their numpy
-        methods, which the tests compare); plugin wells use `well.integral`.
-        """
+        """Return the integral of r from `a` to `b` (vectorised, cancellation-free;
+        the well's numpy method)."""
         ly = self.l_y
         a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
-        kid = self.well.kernel_id
-        if kid is None or a.size < 64:
-            return ly * self.well.integral(a / ly, b / ly)
-        out = np.empty(a.size)
-        kernel_integral_array[kid](self.well.params, ly, a.ravel(), b.ravel(), out)
-        return out.reshape(a.shape)
+        return ly * self.well.integral(a / ly, b / ly)
 
     def rate_derivative(self, l):
         """Return dr/dl, vectorised."""

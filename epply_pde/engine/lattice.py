@@ -7,8 +7,8 @@ import dataclasses
 
 import numpy as np
 
-from .kernels import relabel, subcell
 from .loops import EDGE_CELLS, EDGE_MASS
+from .vectorised import relabel, subcell  # numpy twins: nothing to compile
 
 
 class DomainError(RuntimeError):

@@ -7,22 +7,28 @@ import math
 
 import numpy as np
 
-from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS, control_law
+from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS
 from ..model import EPPLY
-from .kernels import (
+from ..wells.table import Tabulated
+from . import kernels as K
+from . import vectorised
+from .lattice import Lattice
+from .loops import cached, moving_loop, relax_loop
+from .vectorised import (
     collocation_step,
-    corrected_path,
+    control_law,
     fitted_decay,
     negative,
-    next_crossing,
-    noise_factor,
-    noise_step,
-    path,
     simpson_decays,
-    step_factor,
 )
-from .lattice import Lattice
-from .loops import moving_loop, relax_loop
+
+# the numpy loop runs the numpy twins of the array kernels (.vectorised) and the
+# Python source of the scalar ones: a short run compiles nothing
+corrected_path = K.corrected_path.py_func
+next_crossing = K.next_crossing.py_func
+noise_factor = K.noise_factor.py_func
+path = K.path.py_func
+step_factor = K.step_factor.py_func
 
 ACTIVE = 1e-30  # cells below this fraction of the largest P (and P0) are inactive
 ORDER = {"relax": 4, "shear": 4, "hold": 3, "oscillation": 3, "noise": 2}
@@ -59,6 +65,25 @@ def cell_rates(model: EPPLY, x, dl: float) -> np.ndarray:
     """The rate averaged over the cells [x - dl/2, x + dl/2] (exact integrals)."""
     x = np.asarray(x, float)
     return model.rate_integral(x - 0.5 * dl, x + 0.5 * dl) / dl
+
+
+TABLE_MARGIN = 0.25
+"""A plugin well's table reaches this fraction of the lattice's width (and 8
+cells) beyond it on each side: past every node's path in a step."""
+
+
+def kernel_model(model: EPPLY, lat: Lattice) -> EPPLY:
+    """The model the engine's loops run on `lat`: `model` itself for a built-in
+    well; for a plugin well, the well tabulated once over the strains the lattice
+    and its steps reach (:class:`~epply_pde.wells.table.Tabulated`), so that it runs
+    the compiled kernels and loops of the built-in ones."""
+    if model.well.kernel_id is not None:
+        return model
+    n, dl = len(lat.P), lat.dl
+    margin = TABLE_MARGIN * n * dl + 8 * dl
+    lo, hi = lat.anchor - dl - margin, lat.anchor + n * dl + margin
+    well = Tabulated(model.well, lo / model.l_y, hi / model.l_y)
+    return dataclasses.replace(model, well=well)
 
 
 def yield_rate(model: EPPLY, lat: Lattice) -> float:
@@ -133,9 +158,10 @@ class Engine:
         self._h_prev = 0.0
         # True: the compiled loop once `interpreted_steps` steps are done (None:
         # INTERPRETED_STEPS, or INTERPRETED_WORK node-steps if that comes sooner);
-        # False: the numpy reference loop throughout (plugin wells always run it)
+        # False: the numpy reference loop throughout
         self.compiled = True
         self.interpreted_steps = None
+        self._run = model  # what the loops run: a plugin well as its table
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a
@@ -151,18 +177,21 @@ class Engine:
 
     def observables(self, lat: Lattice) -> dict[str, float]:
         """time, strain, stress, shear rate, yield rate and mass of the state."""
-        return observables(self.model, self.drive, lat)
+        return observables(self._run, self.drive, lat)
 
     def advance(self, lat: Lattice, t_end: float) -> None:
         """Advance `lat` in place to `t_end`."""
         if t_end <= lat.t:
             return
         d = self.drive
+        self._run = kernel_model(self.model, lat)
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
-        elif self.model.well.kernel_id is not None and self.compiled:
+        elif self.compiled:
             first = self.interpreted_steps
-            if first is None:
+            if first is None and cached(moving_loop):
+                first = 0  # compiled already: it only needs loading
+            elif first is None:
                 first = min(INTERPRETED_STEPS, INTERPRETED_WORK // len(lat.P))
             if self.steps < first:
                 self._moving(lat, t_end, max_steps=first)
@@ -173,7 +202,7 @@ class Engine:
         lat.check_edges()
 
     def _moving_compiled(self, lat: Lattice, t_end: float) -> None:
-        m, d, ctl = self.model, self.drive, self.controls
+        m, d, ctl = self._run, self.drive, self.controls
         h_prev = self._h_prev
         rate_prev = self._rate_prev if self._rate_prev is not None else 0.0
         out = moving_loop(
@@ -194,7 +223,7 @@ class Engine:
             lat.check_edges()
 
     def _relax(self, lat: Lattice, t_end: float) -> None:
-        r, q = node_arrays(self.model, lat.x, lat.dl)
+        r, q = node_arrays(self._run, lat.x, lat.dl)
         dl = lat.dl
         P = lat.P.copy()
         # at zero rate nothing moves: cells holding neither P nor reborn mass stay
@@ -206,10 +235,20 @@ class Engine:
         window = P[lo:hi]
         Y = float((r[lo:hi] * window).sum() * dl)
         ctl = self.controls
-        _, h, _, steps, rej = relax_loop(
-            window, r[lo:hi], q[lo:hi], Y, lat.t, t_end, self.h, ctl.rtol, ctl.h_max,
-            dl, alpha,
-        )  # fmt: skip
+        t, h, steps, rej = lat.t, self.h, 0, 0
+        if not (alpha or cached(relax_loop)):  # a cold start: numpy first
+            first = max(0, INTERPRETED_WORK // max(hi - lo, 1) - self.steps)
+            first = min(first, INTERPRETED_STEPS)
+            t, h, Y, steps, rej = vectorised.relax(
+                window, r[lo:hi], q[lo:hi], Y, t, t_end, h, ctl.rtol, ctl.h_max, dl,
+                first,
+            )  # fmt: skip
+        if t < t_end:
+            _, h, _, more, rej_more = relax_loop(
+                window, r[lo:hi], q[lo:hi], Y, t, t_end, h, ctl.rtol, ctl.h_max, dl,
+                alpha,
+            )  # fmt: skip
+            steps, rej = steps + more, rej + rej_more
         lat.P = P
         lat.t = t_end
         self.h = h
@@ -221,7 +260,7 @@ class Engine:
 
         The same step as :func:`.loops.moving_loop`, vectorised; the rates come
         from the well's numpy methods (plugin wells have nothing else)."""
-        model, d, ctl = self.model, self.drive, self.controls
+        model, d, ctl = self._run, self.drive, self.controls
         dl = lat.dl
         n = len(lat.P)
         out = np.empty(n)
@@ -264,7 +303,7 @@ class Engine:
                 else:
                     simpson_decays(h, r0, rh, r1, lamh, lam1)
                 if alpha > 0:
-                    _, _, err = noise_step(
+                    _, _, err = K.noise_step(
                         lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, alpha, dl,
                         out,
                     )  # fmt: skip

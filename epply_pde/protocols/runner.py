@@ -611,8 +611,8 @@ class Protocol:
             if grid is None:
                 grid = self.grid_for(model, acc, initial=initial)
             model.check_rates(grid.cell_coords[:, 0], "on the run's grid")
-            check_stiffness(model)
             lattice = initial_lattice(model, initial, grid)
+            check_stiffness(model, acc, lattice)
             run = Run(model, lattice, grid.shape[0], acc, trackers=trackers,
                       kymograph=kymograph)  # fmt: skip
             run.record_now()

@@ -16,6 +16,7 @@ import numpy as np
 
 from .base import Well, check_parameter
 from .registry import register_well
+from .table import Tabulated, kernel_table_integral, kernel_table_rate
 
 # the ranges the package computes correctly, and tests (tests/test_ranges.py)
 NU_MAX = 50.0
@@ -66,14 +67,26 @@ def _smoothed_kernel(x, p):  # pragma: no cover - compiled
     return eps + 0.5 * (1.0 + math.tanh(z)) / tau
 
 
+def _power(x, m):
+    """x**m, by multiplication for small integer m, as the kernels (_pow) do."""
+    k = int(m)
+    if k == m and 0 <= k <= 8:
+        out = np.ones_like(x)
+        for _ in range(k):
+            out = out * x
+        return out
+    return x**m
+
+
 def _same_side_power_integral(u, v, m):
-    """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v."""
-    naive = (v**m - u**m) / m
+    """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v
+    (the formula of the kernel _power_piece)."""
+    out = (_power(v, m) - _power(u, m)) / m
     close = (u > 0) & (np.abs(v - u) < 0.5 * u)
-    safe = np.where(close, u, 1.0)
-    rel = np.where(close, (v - safe) / safe, 0.0)
-    stable = safe**m * np.expm1(m * np.log1p(rel)) / m
-    return np.where(close, stable, naive)
+    if np.any(close):
+        uc, vc = u[close], v[close]
+        out[close] = _power(uc, m) * np.expm1(m * np.log1p((vc - uc) / uc)) / m
+    return out
 
 
 def _outer_length(a, b):
@@ -259,8 +272,9 @@ class Smoothed(Well):
 
 # ------------------------------------------------ compiled kernels for the engine
 # The engine's compiled loop calls these by kind; each mirrors the numpy method of
-# its well (tests compare them), with l_y folded in: x is the local strain l.
-KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED = 0, 1, 2
+# its well (tests compare them), with l_y folded in: x is the local strain l. A
+# plugin well runs as its table (.table.Tabulated, KERNEL_TABLE).
+KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED, KERNEL_TABLE = 0, 1, 2, 3
 
 
 @nb.njit(cache=True)
@@ -270,6 +284,8 @@ def kernel_rate(kind, p, ly, l):  # pragma: no cover - compiled
         return _power_law_kernel(x, p)
     if kind == KERNEL_TOP_HAT:
         return _top_hat_kernel(x, p)
+    if kind == KERNEL_TABLE:
+        return kernel_table_rate(x, p)
     return _smoothed_kernel(x, p)
 
 
@@ -357,12 +373,15 @@ def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
         return _power_law_integral(p, ly, la, lb)
     if kind == KERNEL_TOP_HAT:
         return _top_hat_integral(p, ly, la, lb)
+    if kind == KERNEL_TABLE:
+        return kernel_table_integral(p, ly, la, lb)
     return _smoothed_integral(p, ly, la, lb)
 
 
 PowerLaw.kernel_id = KERNEL_POWER_LAW
 TopHat.kernel_id = KERNEL_TOP_HAT
 Smoothed.kernel_id = KERNEL_SMOOTHED
+Tabulated.kernel_id = KERNEL_TABLE
 
 
 # Over flat arrays, one function per well (a cold start compiles only its well's):
@@ -388,6 +407,18 @@ def _smoothed_rate_array(p, ly, l, out):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
+def _table_rate_array(p, ly, l, out):  # pragma: no cover - compiled
+    for i in range(l.shape[0]):
+        out[i] = kernel_table_rate(l[i] / ly, p)
+
+
+@nb.njit(cache=True)
+def _table_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
+    for i in range(a.shape[0]):
+        out[i] = kernel_table_integral(p, ly, a[i], b[i])
+
+
+@nb.njit(cache=True)
 def _power_law_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
     for i in range(a.shape[0]):
         out[i] = _power_law_integral(p, ly, a[i], b[i])
@@ -409,9 +440,11 @@ kernel_rate_array = {
     KERNEL_POWER_LAW: _power_law_rate_array,
     KERNEL_TOP_HAT: _top_hat_rate_array,
     KERNEL_SMOOTHED: _smoothed_rate_array,
+    KERNEL_TABLE: _table_rate_array,
 }
 kernel_integral_array = {
     KERNEL_POWER_LAW: _power_law_integral_array,
     KERNEL_TOP_HAT: _top_hat_integral_array,
     KERNEL_SMOOTHED: _smoothed_integral_array,
+    KERNEL_TABLE: _table_integral_array,
 }
