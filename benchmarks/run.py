@@ -777,14 +777,15 @@ def render(summary, extra, parts, quick, seconds):
             )
         lines += [
             "",
-            "A cold run compiles the kernels it needs (well rate and integral, the",
-            "steady state's panels, the collocation step its numpy loop calls) and",
-            "caches them on disk (numba `cache=True`); a moving (rate- or",
-            "stress-controlled) step runs its first 1000 steps (at most 1e6",
-            "node-steps) in the numpy loop and only then the compiled loop, so short",
-            "steps such as the paper's training never wait for that loop's compiler.",
-            "Both loops call the same kernels and agree to round-off",
-            "(`tests/test_pde.py`, `tests/test_engine_tophat.py`).",
+            "A cold run compiles nothing: every step runs its first 1000 steps (at",
+            "most 1e6 node-steps) in the numpy loop, on the numpy twins of the",
+            "compiled kernels (`epply_pde/engine/vectorised.py`; the wells' own numpy",
+            "methods, the steady state's panels in numpy), and only then the",
+            "compiled loop, which numba caches on disk; once that loop has run in",
+            "the process, later steps start compiled. Both loops agree to round-off",
+            "(`tests/test_pde.py`, `tests/test_vectorised.py`); the command line",
+            "and `import epply_pde` import py-pde and numba only when a command",
+            "computes (`benchmarks/startup_time.py` pairs them with `import pde`).",
             "",
         ]
     if "memory" in extra:
@@ -850,7 +851,7 @@ def targets(summary, extra):
     if "first" in extra:
         d = extra["first"]["cold cache, median"]
         out.append(
-            f"| first result in a fresh process, compilation included: <= 5 s | {d['total']:.2f} s (median of three cold numba caches), {extra['first']['warm cache']['total']:.2f} s (warm) | {'met' if d['total'] <= 5 else 'NOT met'} |"
+            f"| first result in a fresh process, compilation included: <= 3 s | {d['total']:.2f} s (median of three cold numba caches), {extra['first']['warm cache']['total']:.2f} s (warm) | {'met' if d['total'] <= 3 else 'NOT met'} |"
         )
     if "memory" in extra:
         m, f = extra["memory"]["memory"], extra["memory"]["HDF5 file"]

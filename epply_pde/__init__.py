@@ -17,8 +17,12 @@ epply_pde`` and the ``epply`` command line start without py-pde and numba;
 from __future__ import annotations
 
 import importlib
-import importlib.util
-from typing import TYPE_CHECKING
+
+from . import _numba_cache
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
+
+_numba_cache.configure()  # a writable numba cache, read-only installs included
 
 # the user-facing subpackages and modules, importable as ep.protocols etc.
 _SUBMODULES = (
@@ -63,7 +67,9 @@ def __getattr__(name: str):
         value = getattr(module, name)
         globals()[name] = value  # later look-ups skip this function
         return value
-    if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}"):
+    from importlib.util import find_spec
+
+    if not name.startswith("_") and find_spec(f"{__name__}.{name}"):
         return importlib.import_module(f".{name}", __name__)
     msg = f"module {__name__!r} has no attribute {name!r}"
     raise AttributeError(msg)

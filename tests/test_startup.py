@@ -6,8 +6,10 @@ matplotlib); every public name still resolves. The times themselves are in
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -93,3 +95,58 @@ def test_unknown_attribute_is_an_attribute_error():
     with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
         ep.no_such_name  # noqa: B018
     assert not hasattr(ep, "_private")
+
+
+_CACHE_PROBE = """
+import os, sys
+import epply_pde
+from epply_pde.engine import kernels
+assert kernels.step_factor(0.0, 1e-5) == 4.0  # compiles, and caches
+print(os.environ.get("NUMBA_CACHE_DIR", ""))
+"""
+
+
+def _read_only_copy(tmp_path):
+    """The package copied with every __pycache__ a file: numba cannot cache next
+    to the sources, as in a read-only install (the tests run as any user)."""
+    import shutil
+
+    import epply_pde
+
+    src = Path(epply_pde.__file__).parent
+    dst = tmp_path / "site" / "epply_pde"
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__"))
+    for folder in [dst, *(p for p in dst.rglob("*") if p.is_dir())]:
+        (folder / "__pycache__").write_text("not a folder")
+    return dst.parent
+
+
+def _probe_cache(tmp_path, site, xdg):
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(PYTHONPATH=str(site), XDG_CACHE_HOME=str(xdg), HOME=str(xdg))
+    env.update(TMPDIR=str(tmp_path / "tmp"), PYTHONDONTWRITEBYTECODE="1")
+    (tmp_path / "tmp").mkdir(exist_ok=True)
+    proc = subprocess.run(
+        [sys.executable, "-c", _CACHE_PROBE],
+        env=env,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert proc.returncode == 0, proc.stderr[-1500:]
+    return proc.stdout.strip()
+
+
+def test_numba_cache_of_a_read_only_install(tmp_path):
+    """Sources not writable: numba caches into the user's cache folder; that not
+    writable either: into a per-user folder of the temporary directory, silently
+    (numba alone would refuse to import the kernels)."""
+    site = _read_only_copy(tmp_path)
+    xdg = tmp_path / "cache"
+    assert _probe_cache(tmp_path, site, xdg) == ""
+    assert list((xdg / "numba").rglob("*step_factor*.nbi"))
+    blocked = tmp_path / "blocked"
+    blocked.write_text("a file, so nothing can be made below it")
+    chosen = _probe_cache(tmp_path, site, blocked / "cache")
+    assert chosen.startswith(str(tmp_path / "tmp"))
+    assert list(Path(chosen).rglob("*step_factor*.nbi"))

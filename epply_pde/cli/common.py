@@ -10,18 +10,18 @@ import argparse
 import math
 import re
 import sys
-from typing import TYPE_CHECKING
 
-from .. import io
 from ..accuracy import LEVELS, resolve
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
 
 if TYPE_CHECKING:
     import numpy as np
 
     from ..model import EPPLY
 
-# numpy, the model and the wells (numba) are imported by the functions that use
-# them: `epply --help` and `epply materials` start without them
+# numpy, file output, the model and the wells (numba) are imported by the
+# functions that use them: `epply --help` and `epply materials` start without them
 
 WELL_OPTIONS = ("nu", "eps", "tau", "width")
 
@@ -222,6 +222,8 @@ FIGURES = ("plot", "kymograph", "corner")
 
 def check_outputs(args, *names) -> None:
     """Check every output a command will write before it computes anything."""
+    from .. import io
+
     for name in names:
         path = getattr(args, name, None)
         if path:
@@ -235,6 +237,8 @@ def check_outputs(args, *names) -> None:
 
 def write_table(args, header, columns) -> None:
     import numpy as np
+
+    from .. import io
 
     io.write_csv(
         args.csv,

@@ -5,10 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
-from typing import TYPE_CHECKING
 
-from .. import io
 from .common import (
     CLIError,
     accuracy_from_args,
@@ -16,6 +13,8 @@ from .common import (
     check_outputs,
     note,
 )
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
 
 if TYPE_CHECKING:
     from ..fitting import FitOptions
@@ -41,6 +40,8 @@ def _print(line: str) -> None:
 def _posterior_paths(args) -> dict:
     """The posterior's output files: samples CSV and corner PNG (beside the JSON
     unless given)."""
+    from pathlib import Path
+
     if not args.posterior:
         return {}
     stem = Path(args.json)
@@ -51,6 +52,8 @@ def _posterior_paths(args) -> dict:
 
 
 def _check_outputs(args) -> None:
+    from .. import io
+
     check_outputs(args, "json", "plot")
     for path in _posterior_paths(args).values():
         io.check_writable(path, force=args.force)
@@ -62,6 +65,7 @@ def _check_outputs(args) -> None:
 def _write_outputs(args, result, title):
     import dataclasses
 
+    from .. import io
     from ..plotting import _pyplot
 
     paths = _posterior_paths(args)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from .common import CLIError, accuracy_from_args, add_accuracy_options, note
 
@@ -62,6 +61,8 @@ def add_commands(sub) -> None:
 
 def cmd_run(args) -> int:
     """``epply run``: run a scene, print a summary per step and the files written."""
+    from pathlib import Path
+
     import numpy as np
 
     from ..scenes import UNFINISHED, load_scene, run_scene
@@ -132,6 +133,8 @@ def cmd_materials(args) -> int:
 
 def cmd_sweep(args) -> int:
     """``epply sweep``: run the grid, print one line per point, write the tables."""
+    from pathlib import Path
+
     from ..scenes import load_scene
     from ..sweeps import dask_executor, sweep
 

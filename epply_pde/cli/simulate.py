@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 
-from .. import io
 from .common import (
     CLIError,
     add_model_options,
@@ -19,6 +18,7 @@ from .common import (
 
 
 def cmd_flow_curve(args) -> int:
+    from .. import io
     from ..steady import flow_curve
 
     model = model_from_args(args)
@@ -44,6 +44,7 @@ def cmd_flow_curve(args) -> int:
 def cmd_rsp(args) -> int:
     import numpy as np
 
+    from .. import io
     from ..protocols import ResidualStressProbe
     from ..protocols.steps import Record
 
@@ -105,6 +106,7 @@ def cmd_rsp(args) -> int:
 def cmd_startup(args) -> int:
     import numpy as np
 
+    from .. import io
     from ..plotting import _pyplot
     from ..protocols import StartUp
 
@@ -141,6 +143,7 @@ def cmd_startup(args) -> int:
 def cmd_creep(args) -> int:
     import numpy as np
 
+    from .. import io
     from ..protocols import Creep
 
     model = model_from_args(args)
@@ -176,6 +179,7 @@ def cmd_creep(args) -> int:
 def cmd_saos(args) -> int:
     import numpy as np
 
+    from .. import io
     from ..protocols import saos
 
     model = model_from_args(args)
@@ -200,6 +204,7 @@ def cmd_saos(args) -> int:
 def cmd_laos(args) -> int:
     import numpy as np
 
+    from .. import io
     from ..protocols import LAOS
 
     model = model_from_args(args)

@@ -45,18 +45,6 @@ from .kernels import (
     step_factor,
 )
 
-
-def cached(kernel) -> bool:
-    """Whether the compiled `kernel` needs no compiling: compiled in this process
-    already, or in numba's cache on disk (its first call then only loads it)."""
-    if kernel.signatures:
-        return True
-    try:  # numba's own index of the cached overloads (empty when stale)
-        return bool(kernel._cache._cache_file._load_index())
-    except Exception:
-        return False
-
-
 EDGE_MASS = 1e-11  # mass allowed in the outer cells before the domain counts as short
 EDGE_CELLS = 16  # the outer cells watched for that mass
 

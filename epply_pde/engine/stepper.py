@@ -13,7 +13,7 @@ from ..wells.table import Tabulated
 from . import kernels as K
 from . import vectorised
 from .lattice import Lattice
-from .loops import cached, moving_loop, relax_loop
+from .loops import moving_loop, relax_loop
 from .vectorised import (
     collocation_step,
     control_law,
@@ -40,12 +40,22 @@ mechanical noise (alpha > 0) every drive takes the extrapolated Euler step
 (:func:`.kernels.noise_step`), second order (measured 1.9-2.0 on a smooth
 well and Gaussian rebirth; 1.6-1.9 for HL, whose rebirth at 0 is a kink)."""
 INTERPRETED_STEPS = 1000
-"""A moving step runs its first steps in the numpy loop, the rest compiled (see
+"""A step runs its first steps in the numpy loop, the rest compiled (see
 :mod:`.loops` for why both exist and what they share): at most this many, and
-at most INTERPRETED_WORK node-steps (a large lattice hands over sooner)."""
+at most INTERPRETED_WORK node-steps (a large lattice hands over sooner); none
+once the compiled loop has run in this process."""
 INTERPRETED_WORK = 1_000_000
-"""~0.3 s of the numpy loop (0.3 us per node and step), the same order as the
-compilation it saves a short run from; beyond it the compiled loop is faster."""
+"""~2.5 s of the numpy loop (~2.5 us per node and step, against ~1.5 compiled, on
+900 cells), the order of what the compiled loop costs a fresh process before
+its first step: ~1 s to load it from numba's cache, 3-5 s to compile it."""
+
+
+def _interpreted(loop, nodes: int) -> int:
+    """How many steps of a run on `nodes` nodes the numpy loop takes before the
+    compiled `loop` does: none once that loop has run in this process."""
+    if loop.signatures:
+        return 0
+    return min(INTERPRETED_STEPS, INTERPRETED_WORK // max(nodes, 1))
 
 
 def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
@@ -162,6 +172,7 @@ class Engine:
         self.compiled = True
         self.interpreted_steps = None
         self._run = model  # what the loops run: a plugin well as its table
+        self._run_key = None
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a
@@ -184,15 +195,15 @@ class Engine:
         if t_end <= lat.t:
             return
         d = self.drive
-        self._run = kernel_model(self.model, lat)
+        key = (lat.anchor, len(lat.P), lat.dl)
+        if key != self._run_key:  # the lattice a table was made for
+            self._run, self._run_key = kernel_model(self.model, lat), key
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
         elif self.compiled:
             first = self.interpreted_steps
-            if first is None and cached(moving_loop):
-                first = 0  # compiled already: it only needs loading
-            elif first is None:
-                first = min(INTERPRETED_STEPS, INTERPRETED_WORK // len(lat.P))
+            if first is None:
+                first = _interpreted(moving_loop, len(lat.P))
             if self.steps < first:
                 self._moving(lat, t_end, max_steps=first)
             if lat.t < t_end:
@@ -236,9 +247,8 @@ class Engine:
         Y = float((r[lo:hi] * window).sum() * dl)
         ctl = self.controls
         t, h, steps, rej = lat.t, self.h, 0, 0
-        if not (alpha or cached(relax_loop)):  # a cold start: numpy first
-            first = max(0, INTERPRETED_WORK // max(hi - lo, 1) - self.steps)
-            first = min(first, INTERPRETED_STEPS)
+        first = 0 if alpha else _interpreted(relax_loop, hi - lo) - self.steps
+        if first > 0:
             t, h, Y, steps, rej = vectorised.relax(
                 window, r[lo:hi], q[lo:hi], Y, t, t_end, h, ctl.rtol, ctl.h_max, dl,
                 first,

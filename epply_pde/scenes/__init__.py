@@ -13,9 +13,10 @@ experiment (seconds, pascals, strains). Its parts, by role:
 
 import importlib as _importlib
 import warnings as _warnings
-from typing import TYPE_CHECKING
 
 from .materials import available_materials, load_scene, material_text
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
 
 # the rest is imported on first use (PEP 562): `epply materials` lists the
 # materials without the model, the protocols and py-pde

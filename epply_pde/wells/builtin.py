@@ -16,7 +16,13 @@ import numpy as np
 
 from .base import Well, check_parameter
 from .registry import register_well
-from .table import Tabulated, kernel_table_integral, kernel_table_rate
+from .table import (
+    Tabulated,
+    kernel_table_integral,
+    kernel_table_rate,
+    table_integral_array,
+    table_rate_array,
+)
 
 # the ranges the package computes correctly, and tests (tests/test_ranges.py)
 NU_MAX = 50.0
@@ -81,7 +87,7 @@ def _power(x, m):
 def _same_side_power_integral(u, v, m):
     """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v
     (the formula of the kernel _power_piece)."""
-    out = (_power(v, m) - _power(u, m)) / m
+    out = np.array((_power(v, m) - _power(u, m)) / m, dtype=float)  # 0-d too
     close = (u > 0) & (np.abs(v - u) < 0.5 * u)
     if np.any(close):
         uc, vc = u[close], v[close]
@@ -407,18 +413,6 @@ def _smoothed_rate_array(p, ly, l, out):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _table_rate_array(p, ly, l, out):  # pragma: no cover - compiled
-    for i in range(l.shape[0]):
-        out[i] = kernel_table_rate(l[i] / ly, p)
-
-
-@nb.njit(cache=True)
-def _table_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
-    for i in range(a.shape[0]):
-        out[i] = kernel_table_integral(p, ly, a[i], b[i])
-
-
-@nb.njit(cache=True)
 def _power_law_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
     for i in range(a.shape[0]):
         out[i] = _power_law_integral(p, ly, a[i], b[i])
@@ -440,11 +434,11 @@ kernel_rate_array = {
     KERNEL_POWER_LAW: _power_law_rate_array,
     KERNEL_TOP_HAT: _top_hat_rate_array,
     KERNEL_SMOOTHED: _smoothed_rate_array,
-    KERNEL_TABLE: _table_rate_array,
+    KERNEL_TABLE: table_rate_array,
 }
 kernel_integral_array = {
     KERNEL_POWER_LAW: _power_law_integral_array,
     KERNEL_TOP_HAT: _top_hat_integral_array,
     KERNEL_SMOOTHED: _smoothed_integral_array,
-    KERNEL_TABLE: _table_integral_array,
+    KERNEL_TABLE: table_integral_array,
 }

@@ -177,7 +177,8 @@ def _locate(edges, x):
 
 
 def table_rate(p, x):
-    """r at reduced strains `x` from the packed table `p` (numpy)."""
+    """r at reduced strains `x` from the packed table `p`: the numpy twin of the
+    compiled kernels (:func:`kernel_table_rate`), the reference tests hold them to."""
     edges, coef, _, _ = _unpack(p)
     x = np.asarray(x, float)
     k, t, _ = _locate(edges, x.ravel())
@@ -191,8 +192,8 @@ def _from_left(edges, icoef, x):
 
 
 def table_integral(p, a, b):
-    """int_a^b r dx from the packed table `p` (numpy, vectorised; beyond the
-    table the end rates continue)."""
+    """int_a^b r dx from the packed table `p` (beyond the table the end rates
+    continue): the numpy twin of :func:`kernel_table_integral`."""
     edges, _, icoef, totals = _unpack(p)
     a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
     lo, hi = np.minimum(a, b).ravel(), np.maximum(a, b).ravel()
@@ -272,6 +273,20 @@ def kernel_table_integral(p, ly, la, lb):  # pragma: no cover - compiled
     return sign * ly * tot
 
 
+@nb.njit(cache=True)
+def table_rate_array(p, ly, l, out):  # pragma: no cover - compiled
+    """r(l / ly) at every l, into `out` (flat arrays)."""
+    for i in range(l.shape[0]):
+        out[i] = kernel_table_rate(l[i] / ly, p)
+
+
+@nb.njit(cache=True)
+def table_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
+    """int_a^b r(l / ly) dl for every pair, into `out` (flat arrays)."""
+    for i in range(a.shape[0]):
+        out[i] = kernel_table_integral(p, ly, a[i], b[i])
+
+
 # ------------------------------------------------------------- the tabulated well
 
 
@@ -318,11 +333,20 @@ class Tabulated(Well):
     def floor(self) -> float:
         return self.source.floor
 
+    # the compiled kernels serve the numpy loop too: Clenshaw's recurrence in numpy
+    # costs ~0.25 ms a call on 900 nodes, ten times a built-in well's numpy rate
     def rate(self, x):
-        return table_rate(self.params, x)
+        x = np.asarray(x, float)
+        out = np.empty(x.size)
+        table_rate_array(self.params, 1.0, np.ascontiguousarray(x.ravel()), out)
+        return out.reshape(x.shape)
 
     def integral(self, a, b):
-        return table_integral(self.params, a, b)
+        a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
+        out = np.empty(a.size)
+        flat = (np.ascontiguousarray(v.ravel()) for v in (a, b))
+        table_integral_array(self.params, 1.0, *flat, out)
+        return out.reshape(a.shape)
 
     def derivative(self, x):
         return self.source.derivative(x)
