@@ -4,9 +4,10 @@
    picks from the step's strain range, beside the grid sized for steady flow at that
    rate (what it picked before, issue 10 item 2), in the same run: cells, wall time
    and the end stress. Both are the same physics on different domains.
-2. A plugin well (no compiled kernel: the numpy loop throughout) against the same
-   built-in well (the compiled loop after the first 1000 steps), start-up at 0.1 to
-   strain 40 on ~900 cells: time per step, and that both give the same stress.
+2. A plugin well (no compiled kernel of its own: the engine tabulates it and runs
+   the table's, ``epply_pde/wells/table.py``) against the same built-in well,
+   start-up at 0.1 to strain 40 on ~900 cells: time per step, and that both give
+   the same stress (``benchmarks/plugin_speed.py`` has more).
 
 Run: ``python benchmarks/grids_and_loops.py`` (about a minute).
 """
@@ -76,7 +77,7 @@ def loops():
     out = {}
     for name, m in (
         ("built-in (compiled loop)", builtin),
-        ("plugin (numpy loop)", plugin),
+        ("plugin (its table)", plugin),
     ):
         su.run(m)  # warm
         r, t = timed(lambda m=m: su.run(m), repeat=3)

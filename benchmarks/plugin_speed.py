@@ -4,16 +4,23 @@ grid (``epply_pde/wells/table.py``), against the built-in wells, paired in one r
 1. The exponential well of ``docs/guide/plugins.md`` (width 0.5 and 0.2, eps
    0.01), against ``power_law`` (nu = 2, eps = 0.01), on the same protocol and
    accuracy: ``StartUp(1, 5)``, l0 = 0.65 and 0.8 (issue 22 item 3: the well ran
-   110 s against 0.14 s, or was refused as too stiff at width 0.2). Their physics
-   differ, so beside the wall time: the steps and the time per step.
+   ~800 times longer than power_law there, and was refused as too stiff at width
+   0.2). Their physics differ, so beside the wall time: the steps and the time
+   per step.
 2. The same well as a plugin and built in: the smoothed top hat (w = 0.3) and the
    power law at nu = 8, each a plain numpy plugin against its compiled built-in
    twin: wall time, steps, and the largest stress difference (the built-in is the
    reference; the default accuracy promises ~5e-6 sigma_y).
+3. The exponential well with its analytic form (``rate_kernel``,
+   ``integral_kernel``, as plugins.md shows) against its table: wall time, steps
+   and the stress difference.
 
 Each run is timed ``--repeats`` times in turn with its partner (a warm-up first,
-so that numba's cache is loaded); medians. Run: ``python
-benchmarks/plugin_speed.py`` (about a minute).
+so that numba's cache is loaded); medians. The compiled loop is loaded first, so
+every run takes it from its first step (in a fresh process the first 1000 steps
+run the numpy loop, which calls the same compiled table kernels; ``--numpy``
+measures that regime instead). Run: ``python benchmarks/plugin_speed.py``
+(about two minutes).
 """
 
 from __future__ import annotations
@@ -70,7 +77,16 @@ def paired(a, b, l0, repeats, rate=1.0, strain=5.0):
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--numpy", action="store_true", help="the numpy loop's regime")
     args = parser.parse_args()
+    if not args.numpy:  # load the compiled loop: later steps all start compiled
+        from epply_pde import engine
+
+        m = ep.EPPLY(wells.PowerLaw(2.0, 0.01), l0=0.65)
+        lat = engine.lattice_from_field(ep.rest_state(m, ep.make_grid((-6, 8), 200)))
+        eng = engine.Engine(m, ep.ShearRate(1.0))
+        eng.interpreted_steps = 0
+        eng.advance(lat, 0.1)
     from test_plugin_wells import PAIRS
 
     print("1. plugins.md's exponential well against power_law, StartUp(1, 5)")
@@ -101,6 +117,23 @@ def main() -> int:
         err = float(np.max(np.abs(rp["stress"] - rb["stress"])))
         print(f"{kind + ' plugin':28s} {tp:9.3f} {n_p:7d} {tp / tb:11.2f} {err:13.2e}")
         print(f"{builtin.describe():28s} {tb:9.3f} {n_b:7d} {1.0:11.2f} {'(ref)':>13s}")
+    from test_plugin_wells import Exponential, ExponentialAnalytic
+
+    print("\n3. the exponential well's analytic form against its table, l0 = 0.65")
+    print(
+        f"{'well':28s} {'wall [s]':>9s} {'steps':>7s} {'x table':>11s} {'max |dsigma|':>13s}"
+    )
+    for l0 in (0.65, 0.8):
+        ta, tt, runs = paired(
+            ExponentialAnalytic(0.5, 1.0, 0.01), Exponential(0.5, 1.0, 0.01), l0,
+            args.repeats,
+        )  # fmt: skip
+        (ra, n_a), (rt, n_t) = runs["a"], runs["b"]
+        err = float(np.max(np.abs(ra["stress"] - rt["stress"])))
+        print(
+            f"{f'analytic form, l0={l0}':28s} {ta:9.3f} {n_a:7d} {ta / tt:11.2f} {err:13.2e}"
+        )
+        print(f"{f'table, l0={l0}':28s} {tt:9.3f} {n_t:7d} {1.0:11.2f} {'(ref)':>13s}")
     return 0
 
 

@@ -10,6 +10,7 @@ the same steps, and stresses that agree far inside the accuracy's tolerance.
 from __future__ import annotations
 
 import dataclasses
+import sys
 
 import numpy as np
 import pytest
@@ -180,3 +181,49 @@ def test_stiffness_looks_only_where_there_is_weight():
     check_stiffness(less, "default")
     with pytest.raises(ValueError, match="lower nu or l0, make the well less steep"):
         check_stiffness(less, "accurate")
+
+
+def _guide_wells():
+    """The exponential well of docs/guide/plugins.md and its analytic form, as
+    the page writes them (its Python blocks that define a class)."""
+    import re
+    import types
+    from pathlib import Path
+
+    page = Path(__file__).parents[1] / "docs" / "guide" / "plugins.md"
+    blocks = re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
+    module = types.ModuleType("plugins_md")
+    sys.modules[module.__name__] = module  # dataclasses look their module up
+    for block in blocks:
+        if "class " in block:
+            exec(block, module.__dict__)
+    return module.ExponentialWell, module.FastExponentialWell
+
+
+Exponential, ExponentialAnalytic = _guide_wells()
+
+
+def test_analytic_form_runs_as_the_table():
+    """A plugin that gives its analytic form runs it, by callback, in the
+    compiled loop and (through compiled arrays) in the numpy loop: the same
+    steps and stresses as its table to 1e-11 (measured ~1e-15), rate and
+    integral as its numpy rate and the quadrature of it."""
+    exact = ExponentialAnalytic(0.5, 1.0, 0.01)
+    runner = table.Analytic(exact)
+    x = np.linspace(-9, 9, 2001)
+    assert np.allclose(runner.rate(x), exact.rate(x), rtol=1e-14, atol=0)
+    want = wells.Well.integral(exact, x[:-1], x[1:] + 0.1)
+    assert np.allclose(runner.integral(x[:-1], x[1:] + 0.1), want, rtol=1e-12)
+    grid = ep.make_grid((-5, 9), 500)
+    for compiled in (True, False):
+        out = []
+        for well in (Exponential(0.5, 1.0, 0.01), exact):
+            m = ep.EPPLY(well, l0=0.65)
+            lat = E.lattice_from_field(ep.rest_state(m, grid))
+            eng = E.Engine(m, ep.ShearRate(1.0), E.Controls(rtol=1e-6))
+            eng.compiled, eng.interpreted_steps = compiled, 0
+            eng.advance(lat, 4.0)
+            out.append((lat, eng.steps, type(eng._run.well)))
+        (a, na, ka), (b, nb, kb) = out
+        assert (ka, kb) == (table.Tabulated, table.Analytic)
+        assert na == nb and np.max(np.abs(a.P - b.P)) < 1e-11

@@ -24,11 +24,13 @@ import numpy as np
 
 from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS, control_law
 from ..wells.builtin import (
+    KERNEL_ANALYTIC,
     KERNEL_POWER_LAW,
     KERNEL_TOP_HAT,
     kernel_integral,
     kernel_rate,
 )
+from ..wells.table import call_integral, call_rate
 from .kernels import (
     collocation_step,
     corrected_path,
@@ -109,7 +111,24 @@ GAUSS_RESTART = 32  # nodes between exact values of the Gaussian recurrence
 
 
 @nb.njit(cache=True)
-def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell):  # pragma: no cover
+def _rate(kind, wp, ly, l, fr):  # pragma: no cover - compiled
+    """r(l) of the well `kind`; a plugin's analytic form by its callback's
+    address `fr` (``wells.table.Analytic``)."""
+    if kind == KERNEL_ANALYTIC:
+        return call_rate(fr, l / ly, wp.ctypes.data)
+    return kernel_rate(kind, wp, ly, l)
+
+
+@nb.njit(cache=True)
+def _integral(kind, wp, ly, la, lb, fi):  # pragma: no cover - compiled
+    """The integral of r(l) dl from la to lb (see :func:`_rate`)."""
+    if kind == KERNEL_ANALYTIC:
+        return ly * call_integral(fi, la / ly, lb / ly, wp.ctypes.data)
+    return kernel_integral(kind, wp, ly, la, lb)
+
+
+@nb.njit(cache=True)
+def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell, fr, fi):  # pragma: no cover
     """Rates and normalised P0 at the nodes x0 + i dl + shift (for l0 = 0 the
     split delta, :func:`.kernels.delta_split`); with `cell` (noise) the rates
     averaged over each node's cell."""
@@ -118,9 +137,9 @@ def _nodes(kind, wp, ly, l0, x0, shift, dl, r, q, cell):  # pragma: no cover
     for i in range(n):
         x = x0 + i * dl + shift
         if cell:
-            r[i] = kernel_integral(kind, wp, ly, x - 0.5 * dl, x + 0.5 * dl) / dl
+            r[i] = _integral(kind, wp, ly, x - 0.5 * dl, x + 0.5 * dl, fi) / dl
         else:
-            r[i] = kernel_rate(kind, wp, ly, x)
+            r[i] = _rate(kind, wp, ly, x, fr)
         if l0 == 0.0:
             continue
         q[i] = math.exp(-0.5 * (x / l0) ** 2)
@@ -180,14 +199,17 @@ def moving_loop(
     h_prev,
     jumps,
     alpha,
+    fr,
+    fi,
     fit=True,
 ):  # pragma: no cover - compiled
     """Advance a moving lattice (shear, oscillation or stress hold) to t_end
     (with noise, alpha > 0, by the extrapolated Euler step). `fit`: under shear
     across jumps of r, interpolate the yield with its fitted decay factored out
-    (:func:`.kernels.fitted_decay`).
+    (:func:`.kernels.fitted_decay`). `fr`, `fi`: the addresses of a plugin's
+    analytic form (``wells.table.Analytic.kernels``; 0 for the other wells).
 
-    The compiled twin of :meth:`Engine._moving`, for the built-in wells. Returns
+    The compiled twin of :meth:`Engine._moving`. Returns
     (x0, strain, t, h, steps, rejected, status, rate_prev, h_prev) with status 0 on
     success, 1 or 2 when mass reached the lower or upper edge, 3 on step underflow.
     """
@@ -222,10 +244,10 @@ def moving_loop(
     while t < t_end:
         if flat and l0 > 0.0:
             for i in range(n):
-                r0[i] = kernel_rate(wkind, wp, ly, x0 + i * dl + side)
+                r0[i] = _rate(wkind, wp, ly, x0 + i * dl + side, fr)
             _post_hop_recurrence(l0, x0 + side, dl, q0)
         else:
-            _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell)
+            _nodes(wkind, wp, ly, l0, x0, side, dl, r0, q0, cell, fr, fi)
         Y0, rate0 = control_law(P, r0, q0, x0, dl)
         if fitted:
             kappa = fitted_decay(P, r0, q0, dl)
@@ -251,8 +273,8 @@ def moving_loop(
                     rh[i] = r0[i]
                     r1[i] = r0[i]
             else:
-                _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh, cell)
-                _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1, cell)
+                _nodes(wkind, wp, ly, l0, x0, dh, dl, rh, qh, cell, fr, fi)
+                _nodes(wkind, wp, ly, l0, x0, d1 - side, dl, r1, q1, cell, fr, fi)
             if flat:
                 for i in range(n):
                     lamh[i] = 0.5 * hh * r0[i]
@@ -260,10 +282,8 @@ def moving_loop(
             elif dkind == KIND_RATE and d1 != 0.0 and not cell:  # exact along lines
                 for i in range(n):
                     x = x0 + i * dl
-                    lamh[i] = (
-                        hh * kernel_integral(wkind, wp, ly, x, x + dh) / (2.0 * dh)
-                    )
-                    lam1[i] = hh * kernel_integral(wkind, wp, ly, x, x + d1) / d1
+                    lamh[i] = hh * _integral(wkind, wp, ly, x, x + dh, fi) / (2.0 * dh)
+                    lam1[i] = hh * _integral(wkind, wp, ly, x, x + d1, fi) / d1
             else:
                 simpson_decays(hh, r0, rh, r1, lamh, lam1)
             if alpha > 0.0:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS
 from ..model import EPPLY
-from ..wells.table import Tabulated
+from ..wells.table import Analytic, Tabulated, has_analytic_form
 from . import kernels as K
 from . import vectorised
 from .lattice import Lattice
@@ -84,11 +84,15 @@ cells) beyond it on each side: past every node's path in a step."""
 
 def kernel_model(model: EPPLY, lat: Lattice) -> EPPLY:
     """The model the engine's loops run on `lat`: `model` itself for a built-in
-    well; for a plugin well, the well tabulated once over the strains the lattice
-    and its steps reach (:class:`~epply_pde.wells.table.Tabulated`), so that it runs
-    the compiled kernels and loops of the built-in ones."""
+    well; for a plugin well, its analytic form if it gives one
+    (:class:`~epply_pde.wells.table.Analytic`), else the well tabulated once over
+    the strains the lattice and its steps reach
+    (:class:`~epply_pde.wells.table.Tabulated`): either runs the compiled kernels
+    and loops of the built-in wells."""
     if model.well.kernel_id is not None:
         return model
+    if has_analytic_form(type(model.well)):
+        return dataclasses.replace(model, well=Analytic(model.well))
     n, dl = len(lat.P), lat.dl
     margin = TABLE_MARGIN * n * dl + 8 * dl
     lo, hi = lat.anchor - dl - margin, lat.anchor + n * dl + margin
@@ -220,6 +224,7 @@ class Engine:
             lat.P, lat.x0, lat.anchor, lat.dl, lat.strain, lat.t, t_end, self.h,
             ctl.rtol, ctl.h_max, d.kind, d.params, m.well.kernel_id, m.well.params,
             m.l_y, m.l0, m.modulus, rate_prev, h_prev, self._jumps(lat.dl), m.alpha,
+            *(m.well.kernels if isinstance(m.well, Analytic) else (0, 0)),
             ctl.fit_yield,
         )  # fmt: skip
         x0, strain, t, h, steps, rej, status, rate_prev, h_prev = out

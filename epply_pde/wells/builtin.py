@@ -17,6 +17,7 @@ import numpy as np
 from .base import Well, check_parameter
 from .registry import register_well
 from .table import (
+    Analytic,
     Tabulated,
     kernel_table_integral,
     kernel_table_rate,
@@ -279,8 +280,10 @@ class Smoothed(Well):
 # ------------------------------------------------ compiled kernels for the engine
 # The engine's compiled loop calls these by kind; each mirrors the numpy method of
 # its well (tests compare them), with l_y folded in: x is the local strain l. A
-# plugin well runs as its table (.table.Tabulated, KERNEL_TABLE).
+# plugin well runs as its table (.table.Tabulated, KERNEL_TABLE), or by its own
+# analytic form (.table.Analytic), which the engine's loops call back.
 KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED, KERNEL_TABLE = 0, 1, 2, 3
+KERNEL_ANALYTIC = 4  # a plugin's own compiled form: the engine's loops call it
 
 
 @nb.njit(cache=True)
@@ -388,6 +391,7 @@ PowerLaw.kernel_id = KERNEL_POWER_LAW
 TopHat.kernel_id = KERNEL_TOP_HAT
 Smoothed.kernel_id = KERNEL_SMOOTHED
 Tabulated.kernel_id = KERNEL_TABLE
+Analytic.kernel_id = KERNEL_ANALYTIC
 
 
 # Over flat arrays, one function per well (a cold start compiles only its well's):

@@ -23,6 +23,8 @@ import math
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba.extending import intrinsic
 from numpy.polynomial import chebyshev as C
 
 from .base import Well
@@ -287,27 +289,19 @@ def table_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
         out[i] = kernel_table_integral(p, ly, a[i], b[i])
 
 
-# ------------------------------------------------------------- the tabulated well
+# ------------------------------------------------ the wells the engine runs instead
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
-class Tabulated(Well):
-    """A well tabulated over [lo, hi] (reduced strain): what the engine runs for a
-    plugin well (see the module text). Everything but the rate and its integral
-    is the source well's.
+class StandIn(Well):
+    """What the engine runs for a plugin well: everything but how the rate and
+    its integral are evaluated is the source well's.
 
     Args:
-        source: the well tabulated
-        lo, hi: the reduced strains the table spans
+        source: the plugin well
     """
 
     source: Well
-    lo: float
-    hi: float
-
-    @functools.cached_property
-    def params(self) -> np.ndarray:  # the packed table
-        return packed_table(self.source, float(self.lo), float(self.hi))
 
     @property
     def name(self) -> str:
@@ -333,23 +327,151 @@ class Tabulated(Well):
     def floor(self) -> float:
         return self.source.floor
 
-    # the compiled kernels serve the numpy loop too: Clenshaw's recurrence in numpy
-    # costs ~0.25 ms a call on 900 nodes, ten times a built-in well's numpy rate
-    def rate(self, x):
-        x = np.asarray(x, float)
-        out = np.empty(x.size)
-        table_rate_array(self.params, 1.0, np.ascontiguousarray(x.ravel()), out)
-        return out.reshape(x.shape)
-
-    def integral(self, a, b):
-        a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
-        out = np.empty(a.size)
-        flat = (np.ascontiguousarray(v.ravel()) for v in (a, b))
-        table_integral_array(self.params, 1.0, *flat, out)
-        return out.reshape(a.shape)
-
     def derivative(self, x):
         return self.source.derivative(x)
 
+    def _call(self, kernel, *arrays, extra=()):
+        """`kernel`(*extra, params, 1.0, *flat arrays, out), shaped as the arrays."""
+        arrays = np.broadcast_arrays(*(np.asarray(v, float) for v in arrays))
+        out = np.empty(arrays[0].size)
+        flat = (np.ascontiguousarray(v.ravel()) for v in arrays)
+        kernel(*extra, self.params, 1.0, *flat, out)
+        return out.reshape(arrays[0].shape)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Tabulated(StandIn):
+    """A plugin well tabulated over [lo, hi] (reduced strain; see the module text).
+
+    Args:
+        source: the well tabulated
+        lo, hi: the reduced strains the table spans
+    """
+
+    lo: float = -1.0
+    hi: float = 1.0
+
+    @functools.cached_property
+    def params(self) -> np.ndarray:  # the packed table
+        return packed_table(self.source, float(self.lo), float(self.hi))
+
+    # the compiled kernels serve the numpy loop too: Clenshaw's recurrence in numpy
+    # costs ~0.25 ms a call on 900 nodes, ten times a built-in well's numpy rate
+    def rate(self, x):
+        return self._call(table_rate_array, x)
+
+    def integral(self, a, b):
+        return self._call(table_integral_array, a, b)
+
     def describe(self) -> str:
         return f"{self.source.describe()} tabulated on [{self.lo:g}, {self.hi:g}]"
+
+
+# ------------------------------------------------------- a plugin's analytic form
+# A plugin well may give `rate_kernel(x, p)` and `integral_kernel(a, b, p)`: plain
+# functions numba compiles (nopython), of reduced strains and the well's `params`
+# (p[0], p[1], ... in field order). They are compiled as C callbacks (numba
+# cfuncs); the compiled loops call them by address, so one compiled loop, cached
+# on disk, serves every such well, and nothing is re-typed per call.
+
+RATE_SIGNATURE = nb.types.float64(nb.types.float64, nb.types.CPointer(nb.types.float64))
+INTEGRAL_SIGNATURE = nb.types.float64(
+    nb.types.float64, nb.types.float64, nb.types.CPointer(nb.types.float64)
+)
+
+
+def _cfunc(fn, signature):
+    fn = getattr(fn, "py_func", fn)  # an njit function, or its Python source
+    try:
+        return nb.cfunc(signature, cache=True)(fn)
+    except RuntimeError:  # nowhere to cache it (or a function defined in a REPL)
+        return nb.cfunc(signature)(fn)
+
+
+@functools.cache
+def analytic_kernels(cls: type) -> tuple | None:
+    """The compiled (rate, integral) callbacks of a well class's analytic form
+    (kept alive here), or None if it gives none."""
+    rate, integral = (getattr(cls, k, None) for k in ("rate_kernel", "integral_kernel"))
+    if rate is None or integral is None:
+        return None
+    return _cfunc(rate, RATE_SIGNATURE), _cfunc(integral, INTEGRAL_SIGNATURE)
+
+
+def has_analytic_form(cls: type) -> bool:
+    """Whether a well class gives both kernels of an analytic form."""
+    return all(
+        getattr(cls, k, None) is not None for k in ("rate_kernel", "integral_kernel")
+    )
+
+
+@intrinsic
+def call_rate(typingctx, address, x, data):  # pragma: no cover - compiled
+    """r(x) by the rate callback at `address`, its parameters at `data`."""
+    sig = nb.types.float64(nb.types.int64, nb.types.float64, nb.types.intp)
+
+    def codegen(context, builder, signature, args):
+        fn, xv, d = args
+        real = ir.DoubleType()
+        kind = ir.FunctionType(real, [real, real.as_pointer()])
+        callee = builder.inttoptr(fn, kind.as_pointer())
+        return builder.call(callee, [xv, builder.inttoptr(d, real.as_pointer())])
+
+    return sig, codegen
+
+
+@intrinsic
+def call_integral(typingctx, address, a, b, data):  # pragma: no cover - compiled
+    """int_a^b r dx by the integral callback at `address` (see :func:`call_rate`)."""
+    sig = nb.types.float64(
+        nb.types.int64, nb.types.float64, nb.types.float64, nb.types.intp
+    )
+
+    def codegen(context, builder, signature, args):
+        fn, av, bv, d = args
+        real = ir.DoubleType()
+        kind = ir.FunctionType(real, [real, real, real.as_pointer()])
+        callee = builder.inttoptr(fn, kind.as_pointer())
+        return builder.call(callee, [av, bv, builder.inttoptr(d, real.as_pointer())])
+
+    return sig, codegen
+
+
+@nb.njit(cache=True)
+def analytic_rate_array(fr, fi, p, ly, l, out):  # pragma: no cover - compiled
+    """r(l / ly) at every l by the rate callback at address `fr`, into `out`."""
+    data = p.ctypes.data
+    for i in range(l.shape[0]):
+        out[i] = call_rate(fr, l[i] / ly, data)
+
+
+@nb.njit(cache=True)
+def analytic_integral_array(fr, fi, p, ly, a, b, out):  # pragma: no cover
+    """int_a^b r(l / ly) dl for every pair by the callback at address `fi`."""
+    data = p.ctypes.data
+    for i in range(a.shape[0]):
+        out[i] = ly * call_integral(fi, a[i] / ly, b[i] / ly, data)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Analytic(StandIn):
+    """A plugin well run by its analytic form (`rate_kernel`, `integral_kernel`)."""
+
+    @functools.cached_property
+    def params(self) -> np.ndarray:
+        return np.ascontiguousarray(self.source.params, dtype=float)
+
+    @functools.cached_property
+    def kernels(self) -> tuple[int, int]:
+        """The addresses of the compiled rate and integral callbacks."""
+        rate, integral = analytic_kernels(type(self.source))
+        return rate.address, integral.address
+
+    def rate(self, x):
+        return self._call(analytic_rate_array, x, extra=self.kernels)
+
+    def integral(self, a, b):
+        return self._call(analytic_integral_array, a, b, extra=self.kernels)
+
+    def describe(self) -> str:
+        return f"{self.source.describe()} (its analytic form)"
