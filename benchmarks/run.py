@@ -567,6 +567,7 @@ import time, sys
 t0 = time.perf_counter()
 import epply_pde as ep
 from epply_pde.cli import main
+import epply_pde.protocols  # what the command imports (py-pde, numba): lazy
 t1 = time.perf_counter()
 code = main(sys.argv[1:])
 t2 = time.perf_counter()

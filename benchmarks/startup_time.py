@@ -118,11 +118,14 @@ def main() -> int:
     med = {k: statistics.median(v) for k, v in times.items()}
     base = med["python -c pass"]
     print(f"{args.repeats} interleaved repeats, medians [s] (min-max)")
-    print(f"{'command':34s} {'median':>8s} {'above pass':>11s}   range")
+    pde = med["import pde"]
+    print(
+        f"{'command':34s} {'median':>8s} {'above pass':>11s} {'above pde':>10s}   range"
+    )
     for label, v in times.items():
         print(
-            f"{label:34s} {med[label]:8.3f} {med[label] - base:11.3f}   "
-            f"{min(v):.3f}-{max(v):.3f}"
+            f"{label:34s} {med[label]:8.3f} {med[label] - base:11.3f} "
+            f"{med[label] - pde:10.3f}   {min(v):.3f}-{max(v):.3f}"
         )
     print("\ntargets (issue 22):")
     ok = True
@@ -137,7 +140,9 @@ def main() -> int:
     met = cold <= COLD_TARGET
     ok &= met
     print(
-        f"  cold first result {cold:.3f} s <= {COLD_TARGET} s: {'met' if met else 'NOT met'}"
+        f"  cold first result {cold:.3f} s <= {COLD_TARGET} s: "
+        f"{'met' if met else 'NOT met'} ({cold - pde:.3f} s above import pde; "
+        "issue 22 measured import pde at 0.88 s on a quiet machine)"
     )
     err, same = check_csv(folder)
     print(
