@@ -10,14 +10,18 @@ import argparse
 import math
 import re
 import sys
-from pathlib import Path
 
-import numpy as np
-
-from .. import io
 from ..accuracy import LEVELS, resolve
-from ..model import EPPLY
-from ..wells import available_wells, well_parameters
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..model import EPPLY
+
+# numpy, file output, the model and the wells (numba) are imported by the
+# functions that use them: `epply --help` and `epply materials` start without them
 
 WELL_OPTIONS = ("nu", "eps", "tau", "width")
 
@@ -115,6 +119,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
 
 def model_from_args(args) -> EPPLY:
     """Build the model from parsed options, checking them against the well."""
+    from ..model import EPPLY
+    from ..wells import available_wells, well_parameters
+
     if args.well not in available_wells():
         known = ", ".join(available_wells())
         raise CLIError(f"unknown well {args.well!r}; known wells are: {known}")
@@ -210,6 +217,8 @@ def run_kwargs(args) -> dict:
 
 
 def positive_rates(values, name="--rates") -> np.ndarray:
+    import numpy as np
+
     rates = np.asarray(values, float)
     if not np.all(np.isfinite(rates)):
         raise CLIError(f"{name} must be finite numbers, got {list(values)}")
@@ -219,6 +228,8 @@ def positive_rates(values, name="--rates") -> np.ndarray:
 
 
 def increasing_times(values, name="--times") -> np.ndarray:
+    import numpy as np
+
     t = np.asarray(values, float)
     if not np.all(np.isfinite(t)) or np.any(t <= 0):
         raise CLIError(f"{name} must be positive finite numbers")
@@ -245,6 +256,10 @@ def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> N
     Raises:
         CLIError: one line naming the output, what is wrong and the fix
     """
+    from pathlib import Path
+
+    from .. import io
+
     force = getattr(args, "force", False)
     targets = [(f"--{n}", getattr(args, n, None)) for n in names]
     targets += [("output", p) for p in paths]
@@ -266,6 +281,10 @@ def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> N
 
 
 def write_table(args, header, columns) -> None:
+    import numpy as np
+
+    from .. import io
+
     io.write_csv(
         args.csv,
         header,

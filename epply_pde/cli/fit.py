@@ -5,10 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
-from .. import io
-from ..fitting import FitOptions, PosteriorOptions, fit_flow_curve, fit_relaxation
 from . import datasource
 from .common import (
     CLIError,
@@ -17,6 +14,11 @@ from .common import (
     check_outputs,
     note,
 )
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
+
+if TYPE_CHECKING:
+    from ..fitting import FitOptions
 
 
 def _parse_fix(items):
@@ -39,6 +41,8 @@ def _print(line: str) -> None:
 def _posterior_paths(args) -> dict:
     """The posterior's output files: samples CSV and corner PNG (beside the JSON
     unless given)."""
+    from pathlib import Path
+
     if not args.posterior:
         return {}
     stem = Path(args.json)
@@ -67,6 +71,7 @@ def command_record(args) -> dict:
 def _write_outputs(args, result, title):
     import dataclasses
 
+    from .. import io
     from ..plotting import _pyplot
 
     options = {**(result.options or {}), "command": command_record(args)}
@@ -113,6 +118,8 @@ def fit_options(args) -> FitOptions:
     """The one FitOptions of a fit command's flags (every ``epply fit`` command
     takes the same names with the same meanings; what a flag leaves out is the
     FitOptions default, which the help states)."""
+    from ..fitting import FitOptions
+
     more = {}
     if hasattr(args, "accuracy"):
         from ..accuracy import resolve
@@ -144,6 +151,8 @@ def _solvent(args):
 
 def _posterior(args):
     """False, or the PosteriorOptions of the posterior flags."""
+    from ..fitting import PosteriorOptions
+
     if not args.posterior:
         return False
     pool = None
@@ -171,6 +180,8 @@ def _close(post) -> None:
 
 def cmd_fit_flow_curve(args) -> int:
     """``epply fit flow-curve``: read, fit, write the JSON (and the plot)."""
+    from ..fitting import fit_flow_curve
+
     _check_outputs(args)
     options = fit_options(args)
     data = datasource.read("flow_curve", args, rate_column=args.rate_column,
@@ -203,6 +214,7 @@ def cmd_fit_flow_curve(args) -> int:
 def cmd_fit_relaxation(args) -> int:
     """``epply fit relaxation``: read, fit, write the JSON (and the plot)."""
     from ..datafiles import read_flow_curve
+    from ..fitting import fit_relaxation
 
     _check_outputs(args)
     for flag in ("step", "rate", "t_train", "nu"):

@@ -6,10 +6,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from ..fitting import curves as fc
-from ..fitting import fit_joint, fit_probe
 from . import datasource
 from .common import CLIError, add_accuracy_options
 from .fit import (
@@ -42,6 +38,10 @@ def _weights(items) -> dict:
 
 def _read(kind, path, args, sample=None):
     """(curve, source, description) of one data file of `kind`."""
+    import numpy as np
+
+    from ..fitting import curves as fc
+
     own = path == getattr(args, "data", None)
 
     def load(k, **kw):  # the command's own file at its --step, or a joint's file
@@ -185,7 +185,9 @@ def _announce(path, data, text):
         _print(f"  dropped {path} {line}")
 
 
-def _fit(args, curves, source, title, fit=fit_joint, **kw):
+def _fit(args, curves, source, title, fit=None, **kw):
+    if fit is None:
+        from ..fitting import fit_joint as fit
     options = fit_options(args)
     post = _posterior(args)
     try:
@@ -243,6 +245,8 @@ def cmd_fit_probe(args) -> int:
 
 
 def _probe_fit(readings, **kw):
+    from ..fitting import fit_probe
+
     return fit_probe(readings, **kw)
 
 

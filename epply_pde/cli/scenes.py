@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
-
-import numpy as np
 
 from .common import (
     CLIError,
@@ -18,7 +15,7 @@ from .common import (
 
 def add_commands(sub) -> None:
     """Register ``run``, ``materials`` (and its old name ``presets``), ``sweep``."""
-    from ..sweeps import GRID_SYNTAX
+    from ..notation import GRID_SYNTAX
 
     p = sub.add_parser(
         "run", help="run a scene file (or one of the paper's materials) in units"
@@ -70,6 +67,10 @@ def add_commands(sub) -> None:
 
 def cmd_run(args) -> int:
     """``epply run``: run a scene, print a summary per step and the files written."""
+    from pathlib import Path
+
+    import numpy as np
+
     from ..scenes import UNFINISHED, load_scene, run_scene
 
     level, rtol = accuracy_from_args(args)
@@ -139,6 +140,8 @@ def cmd_materials(args) -> int:
 
 def cmd_sweep(args) -> int:
     """``epply sweep``: run the grid, print one line per point, write the tables."""
+    from pathlib import Path
+
     from ..scenes import load_scene
     from ..sweeps import dask_executor, sweep
 

@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
-
-from .. import io
 from .common import (
     CLIError,
     add_model_options,
@@ -21,6 +18,7 @@ from .common import (
 
 
 def cmd_flow_curve(args) -> int:
+    from .. import io
     from ..steady import flow_curve
 
     model = model_from_args(args)
@@ -44,6 +42,9 @@ def cmd_flow_curve(args) -> int:
 
 
 def cmd_rsp(args) -> int:
+    import numpy as np
+
+    from .. import io
     from ..protocols import ResidualStressProbe
     from ..protocols.steps import Record
 
@@ -103,6 +104,9 @@ def cmd_rsp(args) -> int:
 
 
 def cmd_startup(args) -> int:
+    import numpy as np
+
+    from .. import io
     from ..plotting import _pyplot
     from ..protocols import StartUp
 
@@ -137,6 +141,9 @@ def cmd_startup(args) -> int:
 
 
 def cmd_creep(args) -> int:
+    import numpy as np
+
+    from .. import io
     from ..protocols import Creep
 
     model = model_from_args(args)
@@ -170,6 +177,9 @@ def cmd_creep(args) -> int:
 
 
 def cmd_saos(args) -> int:
+    import numpy as np
+
+    from .. import io
     from ..protocols import saos
 
     model = model_from_args(args)
@@ -192,6 +202,9 @@ def cmd_saos(args) -> int:
 
 
 def cmd_laos(args) -> int:
+    import numpy as np
+
+    from .. import io
     from ..protocols import LAOS
 
     model = model_from_args(args)

@@ -16,6 +16,14 @@ import numpy as np
 
 from .base import Well, check_parameter
 from .registry import register_well
+from .table import (
+    Analytic,
+    Tabulated,
+    kernel_table_integral,
+    kernel_table_rate,
+    table_integral_array,
+    table_rate_array,
+)
 
 # the ranges the package computes correctly, and tests (tests/test_ranges.py)
 NU_MAX = 50.0
@@ -66,14 +74,26 @@ def _smoothed_kernel(x, p):  # pragma: no cover - compiled
     return eps + 0.5 * (1.0 + math.tanh(z)) / tau
 
 
+def _power(x, m):
+    """x**m, by multiplication for small integer m, as the kernels (_pow) do."""
+    k = int(m)
+    if k == m and 0 <= k <= 8:
+        out = np.ones_like(x)
+        for _ in range(k):
+            out = out * x
+        return out
+    return x**m
+
+
 def _same_side_power_integral(u, v, m):
-    """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v."""
-    naive = (v**m - u**m) / m
+    """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v
+    (the formula of the kernel _power_piece)."""
+    out = np.array((_power(v, m) - _power(u, m)) / m, dtype=float)  # 0-d too
     close = (u > 0) & (np.abs(v - u) < 0.5 * u)
-    safe = np.where(close, u, 1.0)
-    rel = np.where(close, (v - safe) / safe, 0.0)
-    stable = safe**m * np.expm1(m * np.log1p(rel)) / m
-    return np.where(close, stable, naive)
+    if np.any(close):
+        uc, vc = u[close], v[close]
+        out[close] = _power(uc, m) * np.expm1(m * np.log1p((vc - uc) / uc)) / m
+    return out
 
 
 def _outer_length(a, b):
@@ -266,8 +286,11 @@ class Smoothed(Well):
 
 # ------------------------------------------------ compiled kernels for the engine
 # The engine's compiled loop calls these by kind; each mirrors the numpy method of
-# its well (tests compare them), with l_y folded in: x is the local strain l.
-KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED = 0, 1, 2
+# its well (tests compare them), with l_y folded in: x is the local strain l. A
+# plugin well runs as its table (.table.Tabulated, KERNEL_TABLE), or by its own
+# analytic form (.table.Analytic), which the engine's loops call back.
+KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED, KERNEL_TABLE = 0, 1, 2, 3
+KERNEL_ANALYTIC = 4  # a plugin's own compiled form: the engine's loops call it
 
 
 @nb.njit(cache=True)
@@ -277,6 +300,8 @@ def kernel_rate(kind, p, ly, l):  # pragma: no cover - compiled
         return _power_law_kernel(x, p)
     if kind == KERNEL_TOP_HAT:
         return _top_hat_kernel(x, p)
+    if kind == KERNEL_TABLE:
+        return kernel_table_rate(x, p)
     return _smoothed_kernel(x, p)
 
 
@@ -365,12 +390,16 @@ def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
         return _power_law_integral(p, ly, la, lb)
     if kind == KERNEL_TOP_HAT:
         return _top_hat_integral(p, ly, la, lb)
+    if kind == KERNEL_TABLE:
+        return kernel_table_integral(p, ly, la, lb)
     return _smoothed_integral(p, ly, la, lb)
 
 
 PowerLaw.kernel_id = KERNEL_POWER_LAW
 TopHat.kernel_id = KERNEL_TOP_HAT
 Smoothed.kernel_id = KERNEL_SMOOTHED
+Tabulated.kernel_id = KERNEL_TABLE
+Analytic.kernel_id = KERNEL_ANALYTIC
 
 
 # Over flat arrays, one function per well (a cold start compiles only its well's):
@@ -417,9 +446,11 @@ kernel_rate_array = {
     KERNEL_POWER_LAW: _power_law_rate_array,
     KERNEL_TOP_HAT: _top_hat_rate_array,
     KERNEL_SMOOTHED: _smoothed_rate_array,
+    KERNEL_TABLE: table_rate_array,
 }
 kernel_integral_array = {
     KERNEL_POWER_LAW: _power_law_integral_array,
     KERNEL_TOP_HAT: _top_hat_integral_array,
     KERNEL_SMOOTHED: _smoothed_integral_array,
+    KERNEL_TABLE: table_integral_array,
 }
