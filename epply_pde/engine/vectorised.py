@@ -186,6 +186,9 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
     a21 = float((wr_1 * bh).sum())
     a22 = float((wr_1 * bend).sum())
     det = (1.0 - a11) * (1.0 - a22) - a12 * a21
+    if not det > 0.0:  # every node decays completely: singular, reject the step
+        out[:] = P
+        return Y0, Y0, math.inf
     yh = ((1.0 - a22) * b1 + a12 * b2) / det
     y1 = (a21 * b1 + (1.0 - a11) * b2) / det
     new = base + bh * yh + bend * y1
