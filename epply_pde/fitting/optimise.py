@@ -8,7 +8,12 @@ scipy's bounded trust-region solver, serially or through a
 The polish stops when the cost changes by less than a hundredth of a unit of
 :math:`\\chi^2` (the statistically matched ``ftol = 0.01/(N - p)``, relative to
 the cost :math:`\\tfrac12\\sum r^2`): a smaller change moves no parameter by a
-noticeable fraction of its error.
+noticeable fraction of its error. A search of time-stepped curves (a start-up, a
+creep: each evaluation a run) stops at a tenth of a unit instead
+(:data:`STEPPED_CHI2`): its optimum is then within ~0.45 standard errors of the
+least-squares one along the worst-determined direction (a cost 0.1 above the
+minimum of a quadratic), and the defect correction to the check accuracy polishes
+on from there (:func:`refine`).
 """
 
 from __future__ import annotations
@@ -22,12 +27,14 @@ import numpy as np
 from .options import FitOptions, statistical_ftol
 from .problem import Problem
 
-__all__ = ["multistart", "polish", "refine", "refine_to_check"]
+__all__ = ["multistart", "polish", "refine", "refine_to_check", "search_ftol"]
 
 #: what a model evaluation may raise where it cannot be computed
 UNCOMPUTABLE = (ArithmeticError, ValueError, RuntimeError)
 #: the residual of every point at such a parameter point
 FAILED_RESIDUAL = 1e3
+#: the chi^2 change that ends a search of time-stepped curves (see the module)
+STEPPED_CHI2 = 0.1
 #: evaluations of each start before the best is polished to convergence
 SHORT_POLISH = 4
 #: the differenced Jacobian columns are computed afresh at every this many points
@@ -215,6 +222,14 @@ def run_many(fn, args, executor=None, progress=None, label=None):
     return results
 
 
+def search_ftol(problem: Problem) -> float:
+    """The statistical ftol of a search of `problem`: 0.01 units of chi^2, or
+    :data:`STEPPED_CHI2` where a curve is time-stepped."""
+    stepped = any(c.time_stepped for c in problem.curves)
+    chi2 = STEPPED_CHI2 if stepped else 0.01
+    return statistical_ftol(problem.n_residuals, len(problem.names), chi2)
+
+
 def multistart(problem: Problem, chosen, options: FitOptions, label: str = ""):
     """Polish the `chosen` starts; return (x, polished, best).
 
@@ -225,7 +240,7 @@ def multistart(problem: Problem, chosen, options: FitOptions, label: str = ""):
     """
     from .readings import accuracy_name
 
-    ftol = options.ftol or statistical_ftol(problem.n_residuals, len(problem.names))
+    ftol = options.ftol or search_ftol(problem)
     total = len(chosen)
     nfev = 60 if len(chosen) == 1 else SHORT_POLISH
     stage = "polished" if nfev == 60 else f"{SHORT_POLISH} evaluations"

@@ -87,7 +87,8 @@ class FitOptions:
             on this many Chebyshev nodes per decade of the data and interpolated
             (0: at every data rate)
         ftol: the relative cost change that ends a polish (None: 0.01/(N - p), a
-            hundredth of a unit of chi^2)
+            hundredth of a unit of chi^2; a tenth, 0.1/(N - p), when a curve is
+            time-stepped: :data:`~.optimise.STEPPED_CHI2`)
     """
 
     well: str = "power_law"
@@ -228,6 +229,7 @@ def resolve_options(options=None, **changes) -> FitOptions:
     return options.replace(**changes) if changes else options
 
 
-def statistical_ftol(n: int, p: int) -> float:
-    """The relative cost change worth 0.01 units of chi^2 (see :mod:`.optimise`)."""
-    return float(np.clip(0.01 / max(1, n - p), 1e-8, 1e-3))
+def statistical_ftol(n: int, p: int, chi2: float = 0.01) -> float:
+    """The relative cost change worth `chi2` units of chi^2 (see :mod:`.optimise`):
+    0.01 by default, :data:`~.optimise.STEPPED_CHI2` for a time-stepped search."""
+    return float(np.clip(chi2 / max(1, n - p), 1e-8, 1e-3))

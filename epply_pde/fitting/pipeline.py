@@ -35,8 +35,15 @@ from ..cache import ResultCache
 from ..wells import well_parameters
 from .choice import VariantSpec, ages, information_criteria, nu_freed, variants
 from .curves import Curve, FlowCurve, curve_from
-from .optimise import multistart, polish, refine_to_check, run_many, seconds
-from .options import NU_DEFAULT, FitOptions, resolve_options, statistical_ftol
+from .optimise import (
+    multistart,
+    polish,
+    refine_to_check,
+    run_many,
+    search_ftol,
+    seconds,
+)
+from .options import NU_DEFAULT, FitOptions, resolve_options
 from .parameters import NEAR_BOUND, PARAMETERS, Space, widened
 from .problem import Problem
 from .readings import accuracy_name, fit_accuracy
@@ -149,18 +156,15 @@ def fit(
     ctx = _context(curves, weights, opts)
     specs, solvent_note = variants(ctx.raw, opts)
     check_enough(ctx, specs)
-    fits: dict[str, VariantFit] = {}
-    for spec in specs:
-        label = f"{spec.name}: " if len(specs) > 1 else ""
-        fits[spec.name] = fit_variant(ctx, spec, list(fits.values()), label)
+    fits = fit_variants(ctx, specs)
     chosen = min(fits.values(), key=lambda v: (v.bic, v.spec.name))
     if frees_nu(ctx, chosen):
         spec = nu_freed(chosen.spec)
         specs = [*specs, spec]
-        fits[spec.name] = fit_variant(ctx, spec, list(fits.values()), f"{spec.name}: ")
+        fits[spec.name] = _wider(ctx, refit_nu_free(ctx, spec, chosen))
         chosen = min(fits.values(), key=lambda v: (v.bic, v.spec.name))
-    if opts.widen_bounds:
-        fits[chosen.spec.name] = chosen = retry_wider(ctx, chosen)
+    if stepped(chosen.problem):  # (exact variants were widened as they were fitted)
+        fits[chosen.spec.name] = chosen = _wider(ctx, chosen)
     converge_predictions(ctx, chosen)
     from .report import build_result
 
@@ -173,6 +177,61 @@ def fit(
             f"{result.rms_log_residual:.4g} at "
             f"{accuracy_name(opts.check_accuracy)!r} on all rows")  # fmt: skip
     return result
+
+
+def fit_variants(ctx: FitContext, specs) -> dict[str, VariantFit]:
+    """Every variant fitted in turn, each later one starting also from the optima
+    before it; a variant of exact curves is refitted at once with any bound it
+    presses against widened (:func:`retry_wider`), so that the choice between
+    variants compares optima, not stops at a bound. (Time-stepped variants: only
+    the chosen one, at their cost.)"""
+    fits: dict[str, VariantFit] = {}
+    for spec in specs:
+        label = f"{spec.name}: " if len(specs) > 1 else ""
+        vf = fit_variant(ctx, spec, list(fits.values()), label)
+        fits[spec.name] = vf if stepped(vf.problem) else _wider(ctx, vf)
+    return fits
+
+
+def _wider(ctx: FitContext, vf: VariantFit) -> VariantFit:
+    return retry_wider(ctx, vf) if ctx.options.widen_bounds else vf
+
+
+#: nu values the nu-free refit starts from besides the held optimum's 2
+NU_STARTS = (1.0, 4.0)
+
+
+def refit_nu_free(ctx: FitContext, spec: VariantSpec, chosen: VariantFit):
+    """The chosen variant refitted with nu free, from its own optimum (nu = 2)
+    and from the same point at each of :data:`NU_STARTS`, in the chosen
+    variant's (possibly widened) box: a refit that can only improve on the
+    held fit, since its first start is that fit."""
+    label = f"{spec.name}: "
+    space, _ = _space(ctx, spec)
+    space = dataclasses.replace(
+        space, **_box_of(chosen.problem.space, space)
+    )  # the chosen variant's widened bounds, where it has them
+    problem = chosen.problem.at(space=space)
+    vals = chosen.problem.natural(chosen.x)
+    starts = [problem.transformed({**vals, "nu": nu}).tolist()
+              for nu in (vals.get("nu", NU_DEFAULT), *NU_STARTS)]  # fmt: skip
+    ctx.say(
+        f"{label}starting from the optimum of {chosen.spec.name} at nu = "
+        f"{', '.join(f'{v:g}' for v in (vals.get('nu', NU_DEFAULT), *NU_STARTS))}"
+    )
+    x, polished, best = multistart(problem, starts, ctx.options, label=label)
+    return finish(ctx, spec, problem, x, polished, best)
+
+
+def _box_of(old: Space, new: Space) -> dict:
+    """`new`'s lower and upper bounds, replaced by `old`'s for the names both
+    have (the widened box of a fitted variant carried to its nu-free twin)."""
+    lower, upper = list(new.lower), list(new.upper)
+    for i, n in enumerate(new.names):
+        if n in old.names:
+            j = old.names.index(n)
+            lower[i], upper[i] = old.lower[j], old.upper[j]
+    return {"lower": tuple(lower), "upper": tuple(upper)}
 
 
 # ------------------------------------------------------------------ preparing
@@ -615,24 +674,32 @@ def retry_wider(ctx: FitContext, vf: VariantFit) -> VariantFit:
         return vf
     # a time-stepped run's grid grows with l0 (its cost with it): not widened
     skip = ("l0",) if stepped(vf.problem) else ()
-    wide, moved = widened(space, vf.x, skip)
+    flat = _flat_beyond(vf, at) if stepped(vf.problem) else {}
+    wide, moved = widened(space, vf.x, (*skip, *flat))
     for i in np.nonzero(at)[0]:
         n = space.names[i]
         if n in moved:
             continue
         side, b = space.bound_of(vf.x, i)
-        why = (
-            "not widened for time-stepped curves: their grid and cost grow with "
-            "l0; give bounds={'l0': (lo, hi)} to try a wider box"
-            if n in skip
-            else "the widest the physics allows"
-        )
+        if n in flat:
+            why = (
+                f"not widened: a step beyond it is predicted to gain "
+                f"{flat[n]:.2g} in chi^2 (the linearised fit at the optimum), "
+                "below the 1 a refit must gain: the data do not determine it there"
+            )
+        elif n in skip:
+            why = (
+                "not widened for time-stepped curves: their grid and cost grow "
+                "with l0; give bounds={'l0': (lo, hi)} to try a wider box"
+            )
+        else:
+            why = "the widest the physics allows"
         vf.notes.append(f"bound: {n} is at its {side} bound {b:.3g}; {why}")
     if not moved:
         return vf
     t0 = time.perf_counter()
     problem = vf.problem.at(space=wide)
-    ftol = ctx.options.ftol or statistical_ftol(problem.n_residuals, len(wide.names))
+    ftol = ctx.options.ftol or search_ftol(problem)
     start = polish(problem, vf.x, 60, ftol)
     start["x0"] = list(vf.x)
     new = finish(
@@ -645,6 +712,31 @@ def retry_wider(ctx: FitContext, vf: VariantFit) -> VariantFit:
         notes=[n for n in vf.notes if "bound:" in n],
     )
     return _verdict(ctx, vf, new, moved, time.perf_counter() - t0)
+
+
+#: a time-stepped refit with a bound widened is made only where the linearised
+#: fit predicts it to gain at least this (chi^2 units; the refit is kept above 1)
+PREDICTED_GAIN = 0.5
+
+
+def _flat_beyond(vf: VariantFit, at) -> dict[str, float]:
+    """{name: predicted chi^2 gain} of the parameters at a bound whose one-sided
+    Gauss-Newton step beyond it, (J_i . r)^2 / (J_i . J_i) in the linearised fit,
+    gains less than :data:`PREDICTED_GAIN` units of chi^2 (0 if the cost rises
+    outward): a time-stepped refit there would cost a polish for nothing."""
+    space = vf.problem.space
+    dof = max(1, vf.r.size - len(space.names))
+    s2 = max(float(vf.r @ vf.r) / dof, 1e-300)
+    out = {}
+    for i in np.nonzero(at)[0]:
+        col = vf.J[:, i]
+        g, h = float(col @ vf.r), float(col @ col)
+        side, _ = space.bound_of(vf.x, i)
+        outward = g > 0 if side == "lower" else g < 0  # d cost / dx_i = g
+        gain = g * g / h / s2 if outward and h > 0 else 0.0
+        if gain < PREDICTED_GAIN:
+            out[space.names[i]] = gain
+    return out
 
 
 def _inside(space, name, value) -> bool:

@@ -48,7 +48,8 @@ class PosteriorOptions:
     """How to sample the posterior.
 
     Args:
-        walkers: emcee walkers (None: max(24, 4 * dimensions), even)
+        walkers: emcee walkers (None: max(24, 4 * dimensions), even; at least
+            2 * dimensions + 2, which emcee's ensemble moves need)
         steps: steps per walker
         burn: steps discarded at the start (None: a quarter of `steps`)
         noise: the log-normal sigma of the data if known; None: fitted
@@ -326,6 +327,13 @@ def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=No
     ndim = p + fit_noise
     walkers = options.walkers or max(24, 4 * ndim)
     walkers += walkers % 2
+    if walkers < 2 * ndim + 2:  # emcee's moves need more than twice the dimensions
+        if progress:
+            progress(
+                f"posterior: {walkers} walkers raised to {2 * ndim + 2}: the "
+                f"ensemble moves need more than twice the {ndim} dimensions"
+            )
+        walkers = 2 * ndim + 2
     rng = np.random.default_rng(options.seed)
     lo, hi = np.array(problem.lower), np.array(problem.upper)
     span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
