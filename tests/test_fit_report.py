@@ -292,3 +292,36 @@ def test_progress_says_what_each_rms_is_and_times_show(rest_relaxation):
     assert "on every row" in final and "the reported fit" in final
     for s in res.to_dict()["starts"]:
         assert s["rms_at"] in ("fast", "default") and s["seconds"] >= 0
+
+
+def test_comparison_sentence_tells_a_tie_from_a_loss():
+    """A closed-form model that wins by BIC only through its fewer parameters
+    (rms within 5 %) is a tie, said as such; one that fits closer is a loss with
+    the likely reason (the flow curve's worst third of rates)."""
+    from types import SimpleNamespace
+
+    from epply_pde.fitting.choice import information_criteria
+    from epply_pde.fitting.compare import comparison
+    from epply_pde.fitting.curves import FlowCurve
+
+    rates = np.geomspace(1e-2, 1e2, 40)
+    curve = FlowCurve(rates, 10.0 * (1 + rates**0.5))
+    rng = np.random.default_rng(3)
+    r = 0.01 * rng.standard_normal(rates.size)
+    r *= 0.01 / np.sqrt(np.mean(r**2))  # rms exactly 0.01
+    ctx = SimpleNamespace(keys=("flow_curve",), raw=(curve,))
+    chosen = SimpleNamespace(raw_residuals=[r], k=7)
+
+    def ref(rms, k):
+        bic = information_criteria(np.full(rates.size, rms), k)[0]
+        return SimpleNamespace(name="hb", rms_log_residual=rms, k=k, bic=bic)
+
+    ep_bic = information_criteria(r, 7)[0]
+    tie = ref(0.0101, 5)
+    assert tie.bic < ep_bic  # BIC prefers it, for its 2 fewer parameters
+    (line,) = comparison(ctx, chosen, {"flow_curve": (tie,)})
+    assert "as closely" in line and "loses" not in line
+    (line,) = comparison(ctx, chosen, {"flow_curve": (ref(0.005, 5),)})
+    assert line.startswith("EP-PLY loses to hb") and "likely reason" in line
+    (line,) = comparison(ctx, chosen, {"flow_curve": (ref(0.02, 5),)})
+    assert "closer than every closed-form model" in line

@@ -17,6 +17,10 @@ from .choice import information_criteria
 
 __all__ = ["attach_references", "likely_reason"]
 
+#: EP-PLY's rms within this factor of a closed-form model's is a tie: a BIC loss
+#: is then the parameter count, not a misfit worth a reason
+TIE = 1.05
+
 
 def attach_references(result, ctx, chosen):
     """`result` with ``references`` (best BIC first) and ``comparison``."""
@@ -54,7 +58,14 @@ def comparison(ctx, chosen, refs) -> list[str]:
                 )
             continue
         bic = information_criteria(r, chosen.k)[0]
-        if best.bic < bic:
+        if best.bic < bic and rms <= TIE * best.rms_log_residual:
+            out.append(
+                f"{best.name} and EP-PLY fit {key} as closely (rms "
+                f"{best.rms_log_residual:.3g} against {rms:.3g}); BIC prefers "
+                f"{best.name} ({best.bic:.1f} against {bic:.1f}) for its "
+                f"{best.k} parameters against EP-PLY's {chosen.k}"
+            )
+        elif best.bic < bic:
             out.append(
                 f"EP-PLY loses to {best.name} on {key}: BIC {bic:.1f} against "
                 f"{best.bic:.1f}, rms {rms:.3g} against {best.rms_log_residual:.3g} "
