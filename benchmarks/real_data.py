@@ -82,7 +82,7 @@ def baseline(path) -> tuple[float, float]:
 
 
 def case(name, command, path, flags, out: Path) -> dict:
-    stem = out / name.replace(" ", "_").replace("/", "per")
+    stem = out / name.replace(" ", "_").replace("/", "per").replace(".", "p")
     js, png = stem.with_suffix(".json"), stem.with_suffix(".png")
     argv = epply("fit", command, path, *flags, "--json", js, "--plot", png, "--force")
     code, wall, cpu, _, stderr = run(argv)

@@ -202,23 +202,25 @@ NU_STARTS = (1.0, 4.0)
 
 
 def refit_nu_free(ctx: FitContext, spec: VariantSpec, chosen: VariantFit):
-    """The chosen variant refitted with nu free, from its own optimum (nu = 2)
-    and from the same point at each of :data:`NU_STARTS`, in the chosen
-    variant's (possibly widened) box: a refit that can only improve on the
-    held fit, since its first start is that fit."""
+    """The chosen variant refitted with nu free, from its own optimum (nu = 2),
+    from the same point at each of :data:`NU_STARTS` and from the best of a
+    screen of its own, in the chosen variant's (possibly widened) box: a refit
+    that can only improve on the held fit, since one start is that fit."""
     label = f"{spec.name}: "
-    space, _ = _space(ctx, spec)
+    space, strain = _space(ctx, spec)
     space = dataclasses.replace(
         space, **_box_of(chosen.problem.space, space)
     )  # the chosen variant's widened bounds, where it has them
     problem = chosen.problem.at(space=space)
     vals = chosen.problem.natural(chosen.x)
-    starts = [problem.transformed({**vals, "nu": nu}).tolist()
-              for nu in (vals.get("nu", NU_DEFAULT), *NU_STARTS)]  # fmt: skip
+    nus = (vals.get("nu", NU_DEFAULT), *NU_STARTS)
+    starts = [problem.transformed({**vals, "nu": nu}).tolist() for nu in nus]
     ctx.say(
         f"{label}starting from the optimum of {chosen.spec.name} at nu = "
-        f"{', '.join(f'{v:g}' for v in (vals.get('nu', NU_DEFAULT), *NU_STARTS))}"
+        f"{', '.join(f'{v:g}' for v in nus)}, and from a screen of its own"
     )
+    # (exact curves: a screen costs little, and finds optima away from the held one)
+    starts += _starts(ctx, problem, spec, strain, [], label)
     x, polished, best = multistart(problem, starts, ctx.options, label=label)
     return finish(ctx, spec, problem, x, polished, best)
 
