@@ -114,6 +114,10 @@ def test_trios_frequency_sweep_values_units_and_the_negative_loss():
     assert s.dropped_lines == (rows[0][0],) and "loss modulus G''" in s.drop_reasons[0]
     assert s.notes and "1 of 29 rows" in s.notes[0]
     assert len(s.lines) + len(s.dropped_lines) == s.rows_read == len(rows)
+    # the step by the name TRIOS gives it, by that name without the " - 2" it
+    # appends, or by its number: the same step
+    for name in ("Frequency sweep - 2", "frequency sweep", "Frequency sweep", 2):
+        assert df.read_saos(TRIOS, step=name).step_index == 2
 
 
 def test_trios_amplitude_sweep_is_recognised_and_not_fitted():

@@ -189,6 +189,8 @@ def choose_step(table: Table, steps: list[Step], step) -> Step:
         raise DataFileError(msg, choice_lines(table, steps))
     hit = [st for st in steps if st.name == s]
     hit = hit or [st for st in steps if normalise(st.name) == normalise(s)]
+    # TRIOS numbers its step names ("Frequency sweep - 2"): the name without it
+    hit = hit or [st for st in steps if normalise(_unnumbered(st.name)) == normalise(s)]
     if len(hit) == 1:
         return hit[0]
     what = "no step" if not hit else f"{len(hit)} steps named"
@@ -197,6 +199,12 @@ def choose_step(table: Table, steps: list[Step], step) -> Step:
         f"{len(steps)}) or one of the names `epply inspect {table.path}` lists"
     )
     raise DataFileError(msg, choice_lines(table, steps))
+
+
+def _unnumbered(name: str) -> str:
+    """A step name without the " - N" that TRIOS appends to it."""
+    head, sep, tail = name.rpartition(" - ")
+    return head if sep and tail.strip().isdigit() else name
 
 
 def choice_lines(table: Table, steps: list[Step]) -> list[str]:
