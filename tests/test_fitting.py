@@ -678,7 +678,9 @@ def test_cli_posterior_writes_samples_corner_and_band(tmp_path, capsys):
         lo, hi = p["credible_95"]
         assert lo < p["median"] < hi
     d = fit["posterior"]["diagnostics"]
-    assert d["walkers"] == 12 and d["steps"] == 60
+    # 12 walkers asked for, raised to emcee's minimum (twice the dimensions, +2)
+    ndim = len(d["autocorrelation_time"])  # the free parameters and the noise
+    assert d["walkers"] == max(12, 2 * ndim + 2) and d["steps"] == 60
     assert (
         "relaxation_time" in fit["derived"]
         and "credible_95" in (fit["derived"]["relaxation_time"])
