@@ -325,3 +325,22 @@ def test_comparison_sentence_tells_a_tie_from_a_loss():
     assert line.startswith("EP-PLY loses to hb") and "likely reason" in line
     (line,) = comparison(ctx, chosen, {"flow_curve": (ref(0.02, 5),)})
     assert "closer than every closed-form model" in line
+
+
+def test_dense_curves_are_predicted_at_every_row_to_round_off_of_the_noise():
+    """A curve of more than DIRECT_ROWS rows is predicted on a dense log-spaced
+    binning and interpolated: against the exact prediction at every row, the
+    error is far below any rheometer's noise (1e-6 in ln stress)."""
+    from epply_pde.fitting import curves as fc
+    from epply_pde.units import Scaling
+
+    model = ep.EPPLY.from_params("power_law", nu=1.0, eps=0.01, l0=0.5)
+    scaling = Scaling(tau0=30.0, stress_scale=20.0)
+    rates = np.geomspace(1e-2, 10.0, fc.DIRECT_ROWS + 200)
+    stress = 20.0 * ep.flow_curve(model, rates * 30.0) + 2.0 * rates
+    curve = fc.FlowCurve(rates, stress).binned(30)
+    assert curve.counts is not None  # binned for the search
+    rows = curve.predict_rows(model, scaling, 2.0, "default")
+    exact = curve.raw.predict(model, scaling, 2.0, "default")
+    assert rows.shape == rates.shape
+    assert np.max(np.abs(np.log(rows / exact))) < 1e-6

@@ -78,7 +78,7 @@ STEPPED_FD = 2e-2
 EXACT_FD = 1e-4
 #: rows a curve's reported prediction is computed at directly (beyond: binned
 #: densely and interpolated, :meth:`Curve.predict_rows`)
-DIRECT_ROWS = 4000
+DIRECT_ROWS = 1000
 DENSE_PER_DECADE = 200
 #: a reading through zero is fitted on asinh(value / floor), with the floor this
 #: fraction of its largest |value| (see :class:`RelaxationCurve`)

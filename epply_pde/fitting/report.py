@@ -199,7 +199,10 @@ def solvent_implication(fit) -> str | None:
     eta = fit.parameters["eta_s"]
     if eta.value <= 0 or "rates" not in fit.data:
         return None
-    g = fit.data["rates"]
+    data = np.asarray(fit.data["rates"], float)
+    # the curve, not its rows: 200 log-spaced rates over the data's range (a
+    # 1e5-row curve would cost 1e5 exact steady states)
+    g = np.geomspace(data.min(), data.max(), min(data.size, 200))
     total = fit.flow_stress(g)
     solvent = eta.value * g
     ratio = solvent / np.maximum(total - solvent, 1e-300)
