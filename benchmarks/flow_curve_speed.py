@@ -101,7 +101,7 @@ def speed_table(base=None) -> list[str]:
 def write_section(page: Path, lines: list[str], ref: str | None):
     """The table into `page` between <!-- flow_curve:begin/end --> (a section
     benchmarks/run.py carries over when it rewrites the page)."""
-    from epply_pde.io import write_text
+    from epply_pde.atomic import write_text
 
     begin, end = "<!-- flow_curve:begin -->", "<!-- flow_curve:end -->"
     pair = f", paired with the march of {ref} in the same process" if ref else ""

@@ -144,7 +144,7 @@ class Scene:
         ax.set_ylabel(self.error_label)
         ax.set_title(f"{self.key}: {self.title}", fontsize=9)
         ax.legend(fontsize=7)
-        from epply_pde.io import save_figure
+        from epply_pde.atomic import save_figure
 
         save_figure(fig, path)
         plt.close(fig)
@@ -704,7 +704,7 @@ def main(argv=None):
         print("memory ...", flush=True)
         extra["memory"] = memory_kymograph(args.quick)
     text = render(summary, extra, parts, args.quick, time.perf_counter() - t_start)
-    from epply_pde.io import write_text
+    from epply_pde.atomic import write_text
 
     write_text(out, text + _kept_sections(Path(out)))
     (figdir / "results.json").write_text(

@@ -46,7 +46,7 @@ _ATTRIBUTES = {
     "Gap": "gap",
     "scene_grid": "grid",
     "EPPLY": "model",
-    "EPPLYPDE": "pde",
+    "EPPLYPDE": "equation",
     "EPPLYSolver": "solvers",
     "SteadyState": "steady",
     "flow_curve": "steady",
@@ -94,10 +94,10 @@ if TYPE_CHECKING:  # what static checkers and IDEs see
     from .accuracy import LEVELS, Accuracy  # noqa: F401
     from .drives import HoldStress, Oscillation, ShearRate  # noqa: F401
     from .engine import DomainError  # noqa: F401
+    from .equation import EPPLYPDE  # noqa: F401
     from .gap import Gap  # noqa: F401
     from .grid import scene_grid  # noqa: F401
     from .model import EPPLY  # noqa: F401
-    from .pde import EPPLYPDE  # noqa: F401
     from .solvers import EPPLYSolver  # noqa: F401
     from .steady import (  # noqa: F401
         SteadyState,

@@ -56,7 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
+from . import atomic
 from .notation import GRID_SYNTAX
 from .scenes import SceneError, load_scene
 from .scenes.outputs import FolderLock
@@ -478,10 +478,10 @@ def _planned(folder: Path, parquet: bool, force: bool, rows: int, points: int):
             msg = "parquet output needs pyarrow: pip install 'epply-pde[parquet]'"
             raise SweepError(msg) from None
     for path in planned.values():  # OutputExistsError without force
-        io.check_writable(path, force=force)
+        atomic.check_writable(path, force=force)
     try:
-        io.check_folder_writable(folder)
-        io.check_space(folder, rows * 90.0 * (2 if parquet else 1) + points * 4e3)
+        atomic.check_folder_writable(folder)
+        atomic.check_space(folder, rows * 90.0 * (2 if parquet else 1) + points * 4e3)
     except OSError as err:
         raise SweepError(str(err)) from None
     return planned
@@ -537,7 +537,7 @@ def _run(base, grid, scenes, points, keys, columns, folder, planned, times,
         res = {"params": points[k], "scene": base.name, **res}
         results[k] = res
         if folder is not None:
-            io.write_text(folder / "points" / f"{keys[k]}.json", json.dumps(res))
+            atomic.write_text(folder / "points" / f"{keys[k]}.json", json.dumps(res))
         if log is not None:
             t, s = res["time_s"], res["stress_Pa"]
             i = int(np.argmax(s))
@@ -691,13 +691,13 @@ def _write(folder, planned, table, summary, base, grid, columns, kw) -> dict:
     files = {}
     for role, tab in (("csv", table), ("summary", summary)):
         cols = list(tab)
-        io.write_csv(planned[role], cols, zip(*[tab[c].tolist() for c in cols]))
+        atomic.write_csv(planned[role], cols, zip(*[tab[c].tolist() for c in cols]))
         files[role] = planned[role]
     if "parquet" in planned:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        with io.atomic_path(planned["parquet"]) as tmp:
+        with atomic.atomic_path(planned["parquet"]) as tmp:
             pq.write_table(pa.Table.from_pydict(table), tmp)
         files["parquet"] = planned["parquet"]
     meta = {
@@ -712,7 +712,7 @@ def _write(folder, planned, table, summary, base, grid, columns, kw) -> dict:
         "tau0_s": base.scaling.tau0,
         "files": sorted(p.name for p in files.values()),
     }
-    io.write_text(planned["json"], json.dumps(meta, indent=1) + "\n")
+    atomic.write_text(planned["json"], json.dumps(meta, indent=1) + "\n")
     files["json"] = planned["json"]
     return files
 

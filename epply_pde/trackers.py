@@ -257,7 +257,7 @@ class LivePlotTracker(TrackerBase):
         return np.array([]), np.array([])
 
     def _draw(self, field, t: float) -> None:
-        from .io import save_figure
+        from .atomic import save_figure
         from .plotting import _pyplot
 
         self._pending = None

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from epply_pde import EPPLY, analytic
-from epply_pde.io import save_figure, write_csv
+from epply_pde.atomic import save_figure, write_csv
 from epply_pde.protocols import ResidualStressProbe
 from epply_pde.units import TAU0_CARBOPOL, TAU0_FOAM, Scaling
 

@@ -244,7 +244,7 @@ def plot_foam(fits):
 
 def main_more(out, parts, progress=print):
     """The joint fit and the posterior: JSON and PNG files into `out`."""
-    from epply_pde import io
+    from epply_pde import atomic
     from epply_pde.fitting.plot import corner_plot
     from epply_pde.plotting import _pyplot
 
@@ -255,26 +255,26 @@ def main_more(out, parts, progress=print):
         fit = fits["joint"] = fit_joint_example(progress)
         d = {"truth": JOINT_TRUTH, "fit": fit.to_dict(),
              "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
-        files.append(io.write_text(out / "joint.json", json.dumps(d, indent=1) + "\n"))
+        files.append(atomic.write_text(out / "joint.json", json.dumps(d, indent=1) + "\n"))
         fig = fit.plot(title="joint fit: synthetic flow curve + SAOS")
-        files.append(io.save_figure(fig, out / "joint_flow_saos.png", dpi=110))
+        files.append(atomic.save_figure(fig, out / "joint_flow_saos.png", dpi=110))
         plt.close(fig)
     if "posterior" in parts:
         t0 = time.perf_counter()
         fit = fits["posterior"] = fit_foam_posterior(progress)
         d = {"fit": fit.to_dict(), "wall_s": round(time.perf_counter() - t0, 1)}
         files.append(
-            io.write_text(out / "foam_posterior.json", json.dumps(d, indent=1) + "\n")
+            atomic.write_text(out / "foam_posterior.json", json.dumps(d, indent=1) + "\n")
         )
         fig = corner_plot(fit.posterior)
-        files.append(io.save_figure(fig, out / "foam_posterior_corner.png", dpi=100))
+        files.append(atomic.save_figure(fig, out / "foam_posterior_corner.png", dpi=100))
         plt.close(fig)
     return files, fits
 
 
 def main(out=None, progress=print, parts=PARTS):
     """Fit everything and write PNG, CSV and JSON files into `out`."""
-    from epply_pde import io
+    from epply_pde import atomic
     from epply_pde.plotting import _pyplot
 
     out = Path(out) if out is not None else HERE.parent / "docs" / "fitting"
@@ -298,7 +298,7 @@ def main(out=None, progress=print, parts=PARTS):
     for name, fit in foam.items():
         rows += _rows("foam", name, fit)
     header = ["data", "variant", "parameter", "value", "uncertainty", "unit", "note"]
-    files = [io.write_csv(out / "fits.csv", header, rows)]
+    files = [atomic.write_csv(out / "fits.csv", header, rows)]
     summary = {
         "carbopol": {
             s: {k: f.to_dict() for k, f in v.items()} for s, v in carbopol.items()
@@ -307,7 +307,7 @@ def main(out=None, progress=print, parts=PARTS):
         "runtime_s": {"carbopol": round(t1 - t0, 1), "foam": round(t2 - t1, 1)},
     }
     files.append(
-        io.write_text(
+        atomic.write_text(
             out / "fits.json", json.dumps(summary, indent=1, allow_nan=False) + "\n"
         )
     )
@@ -316,7 +316,7 @@ def main(out=None, progress=print, parts=PARTS):
         ("carbopol_flow_curves.png", plot_carbopol(carbopol)),
         ("foam_relaxation.png", plot_foam(foam)),
     ):
-        files.append(io.save_figure(fig, out / name, dpi=110))
+        files.append(atomic.save_figure(fig, out / name, dpi=110))
         plt.close(fig)
     files = more + files
     progress(

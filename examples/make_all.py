@@ -78,7 +78,7 @@ def run(out, *, fast=False, only=None):
 
 def gallery(out, done, *, fast, total):
     """Write ``<out>/gallery.md`` for the results of :func:`run`."""
-    from epply_pde.io import write_text
+    from epply_pde.atomic import write_text
 
     out = Path(out)
     lines = [

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from epply_pde import io
+from epply_pde import atomic
 from epply_pde.scenes import check_outputs, run_scene
 
 SCENE = """
@@ -66,7 +66,7 @@ def epply(*args, **kw):
 
 
 def temporaries(folder: Path) -> list[str]:
-    return [p.name for p in folder.glob(f"{io.TEMP_PREFIX}*")]
+    return [p.name for p in folder.glob(f"{atomic.TEMP_PREFIX}*")]
 
 
 def consistent_or_absent(folder: Path) -> bool:
@@ -145,7 +145,7 @@ def test_an_interrupted_commit_is_completed_by_the_next_run(
     monkeypatch.undo()
     assert not (out / "summary.json").exists()  # no set is claimed complete
     assert (out / ".unfinished" / "commit.json").exists()
-    with pytest.raises(io.OutputExistsError, match="exists; pass --force"):
+    with pytest.raises(atomic.OutputExistsError, match="exists; pass --force"):
         run_scene(scene, out)  # refuses to overwrite: after completing the commit
     assert consistent_or_absent(out)
     assert (out / "result.csv").read_text() == clean[0]
@@ -252,7 +252,7 @@ def test_sweep_workers_never_outlive_their_parent(tmp_path, sig):
 def test_file_names_near_the_limit(tmp_path):
     """A legal name of 250 characters: the temporary file beside it must fit too."""
     name = "r" * 246 + ".csv"
-    path = io.write_csv(tmp_path / name, ["a"], [[1.0]])
+    path = atomic.write_csv(tmp_path / name, ["a"], [[1.0]])
     assert path.read_text() == "a\n1\n" and temporaries(tmp_path) == []
 
 
@@ -268,5 +268,5 @@ def test_an_interrupted_figure_write_leaves_nothing(tmp_path):
 
     fig.savefig = broken
     with pytest.raises(KeyboardInterrupt):
-        io.save_figure(fig, tmp_path / "f.png")
+        atomic.save_figure(fig, tmp_path / "f.png")
     assert list(tmp_path.iterdir()) == []

@@ -379,7 +379,7 @@ def test_gap_pde_rows_are_the_0d_pde(foam):
     interpreted paths agree; a Couette cell's rows feel their local rates."""
     from pde import CartesianGrid, ScalarField
 
-    from epply_pde.gap.pde import GapPDE
+    from epply_pde.gap.equation import GapPDE
 
     line = ep.make_grid((-3.0, 3.0), 96)
     x = line.cell_coords[:, 0]
@@ -407,7 +407,7 @@ def test_gap_pde_with_a_py_pde_solver_and_trackers(foam, tmp_path):
     from pde import CartesianGrid, MemoryStorage, ScalarField
     from pde.trackers import DataTracker
 
-    from epply_pde.gap.pde import GapPDE
+    from epply_pde.gap.equation import GapPDE
     from epply_pde.trackers import LivePlotTracker, StressTracker
 
     gap = ep.Gap(cells=3, geometry="couette", radius_ratio=1.5)

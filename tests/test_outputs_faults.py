@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from epply_pde import io, sweeps
+from epply_pde import atomic, sweeps
 from epply_pde.cli import main
 from epply_pde.engine import Engine
 from epply_pde.protocols import Protocol
@@ -121,14 +121,14 @@ def test_an_unwritable_folder_is_refused_before_the_work(
     naming the folder; nothing is written."""
     target = tmp_path / "ro"
     target.mkdir()
-    real = io.tempfile.mkstemp
+    real = atomic.tempfile.mkstemp
 
     def probe(*args, dir=None, **kwargs):
         if dir is not None and Path(dir).resolve() == target.resolve():
             raise PermissionError(errno.EROFS, "Read-only file system")
         return real(*args, dir=dir, **kwargs)
 
-    monkeypatch.setattr(io.tempfile, "mkstemp", probe)
+    monkeypatch.setattr(atomic.tempfile, "mkstemp", probe)
     code, _, err = cli(capsys, *commands(tmp_path, target)[command])
     one_line_refusal(code, err, str(target), "Read-only file system")
     assert list(target.iterdir()) == []
@@ -205,7 +205,7 @@ def _full_disk_for(monkeypatch, folder: Path):
     real = Path.write_text
 
     def write_text(self, *args, **kwargs):
-        if self.name.startswith(io.TEMP_PREFIX) and folder in self.parents:
+        if self.name.startswith(atomic.TEMP_PREFIX) and folder in self.parents:
             raise OSError(errno.ENOSPC, "No space left on device")
         return real(self, *args, **kwargs)
 

@@ -246,7 +246,7 @@ def test_rhs_on_arbitrary_state_conserves_mass(young_foam):
 
 def test_koren_faces():
     """Exact for linear data, upwind at extrema, bounded by neighbours (TVD)."""
-    faces = ep.pde._koren_faces.py_func
+    faces = ep.equation._koren_faces.py_func
     x = np.arange(10.0)
     assert np.allclose(faces(2 * x + 1, 1.0)[1:], 2 * (x[1:-1] + 0.5) + 1)
     assert np.allclose(faces(2 * x + 1, -1.0)[:-1], 2 * (x[:-2] + 0.5) + 1)
@@ -276,7 +276,7 @@ def test_advection_adds_little_numerical_diffusion():
 
     def rhs(P, limited):
         if limited:  # the package's Koren scheme with r = P0 = 0
-            ep.pde._rhs(P, x, zeros, zeros, dl, 0, rate_one, 0.0, out, 0.0)
+            ep.equation._rhs(P, x, zeros, zeros, dl, 0, rate_one, 0.0, out, 0.0)
             return out.copy()
         flux = np.concatenate([[0.0], P[:-1], [0.0]]) / dl  # first-order upwind
         return -np.diff(flux)

@@ -14,7 +14,7 @@ import epply_pde as ep
 from epply_pde import observables as obs
 from epply_pde import trackers as T
 from epply_pde.drives import StressOscillation, StressRamp
-from epply_pde.pde import GridEdgeWarning
+from epply_pde.equation import GridEdgeWarning
 
 # py-pde's solvers run with the numpy backend here: the numba backend compiles the
 # solver's loop around the right-hand side in every solve (5-40 s on 2 loaded cores);
@@ -150,7 +150,7 @@ def test_stress_drive_moves_the_stress_as_asked(young_foam, drive, feedback):
         s, ds = drive.target(t)
         want = ds + feedback * (s - obs.stress(P, young_foam))
         ref = eq.evolution_rate(state, t)
-        g = ep.pde._rhs(P.data, x, r, p0, dl, drive.kind, drive.params, t, out,
+        g = ep.equation._rhs(P.data, x, r, p0, dl, drive.kind, drive.params, t, out,
                         0.0, 1.0, feedback)  # fmt: skip
         assert np.max(np.abs(out - ref[0].data)) < 1e-12 * np.abs(out).max()
         assert np.all(ref[1].data == g) and g == eq.shear_rate(state, t)

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from epply_pde.io import figure_format
+from epply_pde.atomic import figure_format
 from epply_pde.scenes import Scene, SceneError, dumps_toml, load_scene, material_text
 
 SETTINGS = settings(

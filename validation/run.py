@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from epply_pde.io import write_text
+from epply_pde.atomic import write_text
 
 from .derivations import add_derivations
 from .flow_curves import (

@@ -258,7 +258,7 @@ def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> N
     """
     from pathlib import Path
 
-    from .. import io
+    from .. import atomic
 
     force = getattr(args, "force", False)
     targets = [(f"--{n}", getattr(args, n, None)) for n in names]
@@ -267,15 +267,15 @@ def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> N
         for flag, path in targets:
             if not path:
                 continue
-            io.check_writable(path, force=force, probe=True)
+            atomic.check_writable(path, force=force, probe=True)
             if flag.lstrip("-") in FIGURES:
-                io.figure_format(path, flag)
+                atomic.figure_format(path, flag)
         if folder is not None:
-            io.check_folder_writable(folder)
+            atomic.check_folder_writable(folder)
         files = [Path(p).parent for _, p in targets if p]
         where = Path(folder) if folder is not None else (files[0] if files else None)
         if where is not None:
-            io.check_space(where, nbytes)
+            atomic.check_space(where, nbytes)
     except (ValueError, OSError) as e:
         raise CLIError(str(e)) from None
 
@@ -283,9 +283,9 @@ def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> N
 def write_table(args, header, columns) -> None:
     import numpy as np
 
-    from .. import io
+    from .. import atomic
 
-    io.write_csv(
+    atomic.write_csv(
         args.csv,
         header,
         zip(*[np.asarray(c).tolist() for c in columns]),

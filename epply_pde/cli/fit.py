@@ -71,7 +71,7 @@ def command_record(args) -> dict:
 def _write_outputs(args, result, title):
     import dataclasses
 
-    from .. import io
+    from .. import atomic
     from ..plotting import _pyplot
 
     options = {**(result.options or {}), "command": command_record(args)}
@@ -83,17 +83,17 @@ def _write_outputs(args, result, title):
         from ..fitting.plot import corner_plot
 
         header, rows = result.posterior.table()
-        io.write_csv(paths["samples"], header, rows.tolist(), force=args.force)
+        atomic.write_csv(paths["samples"], header, rows.tolist(), force=args.force)
         post = dataclasses.replace(result.posterior, files=paths)
         result = dataclasses.replace(result, posterior=post)
         figures.append((paths["corner"], lambda: corner_plot(post)))
-    io.write_text(args.json, result.to_json(), force=args.force)
+    atomic.write_text(args.json, result.to_json(), force=args.force)
     if args.plot:
         figures.insert(0, (args.plot, lambda: result.plot(title=title)))
     for path, make in figures:
         fig = make()
         try:
-            io.save_figure(fig, path, force=args.force)
+            atomic.save_figure(fig, path, force=args.force)
         finally:
             _pyplot().close(fig)
 

@@ -18,14 +18,14 @@ from .common import (
 
 
 def cmd_flow_curve(args) -> int:
-    from .. import io
+    from .. import atomic
     from ..steady import flow_curve
 
     model = model_from_args(args)
     rates = positive_rates(args.rates)
     check_outputs(args, "csv", "plot")
     stress = flow_curve(model, rates)
-    io.write_csv(
+    atomic.write_csv(
         args.csv,
         ["shear_rate", "stress"],
         zip(rates.tolist(), stress.tolist()),
@@ -35,7 +35,7 @@ def cmd_flow_curve(args) -> int:
         from ..plotting import plot_flow_curve
 
         fig = plot_flow_curve(rates, stress, model)
-        io.save_figure(fig, args.plot, force=args.force)
+        atomic.save_figure(fig, args.plot, force=args.force)
     for g, s in zip(rates, stress):
         print(f"{g:.6g},{s:.12g}")
     return 0
@@ -44,7 +44,7 @@ def cmd_flow_curve(args) -> int:
 def cmd_rsp(args) -> int:
     import numpy as np
 
-    from .. import io
+    from .. import atomic
     from ..protocols import ResidualStressProbe
     from ..protocols.steps import Record
 
@@ -86,14 +86,14 @@ def cmd_rsp(args) -> int:
     if times is not None:
         keep = np.isin(t, times)
         t, s = t[keep], s[keep]
-    io.write_csv(
+    atomic.write_csv(
         args.csv, ["time", "stress"], zip(t.tolist(), s.tolist()), force=args.force
     )
     if args.plot:
         from ..plotting import plot_reading
 
         fig = plot_reading(t, s, title=f"{probe.notation} {model.describe()}")
-        io.save_figure(fig, args.plot, force=args.force)
+        atomic.save_figure(fig, args.plot, force=args.force)
     if result is not None and args.kymograph:
         result.kymograph(args.kymograph)
     print(
@@ -106,7 +106,7 @@ def cmd_rsp(args) -> int:
 def cmd_startup(args) -> int:
     import numpy as np
 
-    from .. import io
+    from .. import atomic
     from ..plotting import _pyplot
     from ..protocols import StartUp
 
@@ -131,7 +131,7 @@ def cmd_startup(args) -> int:
         ax.axhline(o["stress_steady"], ls=":", c="k")
         ax.set_xlabel("strain")
         ax.set_ylabel("stress")
-        io.save_figure(fig, args.plot, force=args.force)
+        atomic.save_figure(fig, args.plot, force=args.force)
     print(
         f"start-up at {args.rate:g}: max stress {o['stress_max']:.6g} at strain "
         f"{o['strain_at_max']:.4g}; steady {o['stress_steady']:.6g}; "
@@ -143,7 +143,7 @@ def cmd_startup(args) -> int:
 def cmd_creep(args) -> int:
     import numpy as np
 
-    from .. import io
+    from .. import atomic
     from ..protocols import Creep
 
     model = model_from_args(args)
@@ -164,7 +164,7 @@ def cmd_creep(args) -> int:
         ax.loglog(t, np.abs(J))
         ax.set_xlabel("time")
         ax.set_ylabel("|J(t)|")
-        io.save_figure(fig, args.plot, force=args.force)
+        atomic.save_figure(fig, args.plot, force=args.force)
     hold = res.steps[0]
     steady = (
         f"; steady flow at rate {res['shear_rate'][-1]:.6g} from t = "
@@ -179,7 +179,7 @@ def cmd_creep(args) -> int:
 def cmd_saos(args) -> int:
     import numpy as np
 
-    from .. import io
+    from .. import atomic
     from ..protocols import saos
 
     model = model_from_args(args)
@@ -196,7 +196,7 @@ def cmd_saos(args) -> int:
         ax.loglog(w, np.abs(g2), "s-", label="G''")
         ax.set_xlabel("omega")
         ax.legend()
-        io.save_figure(fig, args.plot, force=args.force)
+        atomic.save_figure(fig, args.plot, force=args.force)
     print(f"SAOS of the rest state at {len(w)} frequencies")
     return 0
 
@@ -204,7 +204,7 @@ def cmd_saos(args) -> int:
 def cmd_laos(args) -> int:
     import numpy as np
 
-    from .. import io
+    from .. import atomic
     from ..protocols import LAOS
 
     model = model_from_args(args)
@@ -237,7 +237,7 @@ def cmd_laos(args) -> int:
         ax.plot(lj["strain"], lj["stress"])
         ax.set_xlabel("strain")
         ax.set_ylabel("stress")
-        io.save_figure(fig, args.plot, force=args.force)
+        atomic.save_figure(fig, args.plot, force=args.force)
     print(f"LAOS: last cycle I3/I1 = {lj['I3/I1']:.4g}")
     return 0
 

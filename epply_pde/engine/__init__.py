@@ -67,7 +67,7 @@ Modules: :mod:`.kernels` (the compiled maths and the pieces of a step),
 """
 
 from .kernels import NEGATIVE, _moments, collocation_step, next_crossing, relabel
-from .lattice import DomainError, Lattice, lattice_from_field
+from .lattice import Lattice, lattice_from_field
 from .loops import EDGE_CELLS, EDGE_MASS, moving_loop, relax_loop
 from .stepper import (
     ACTIVE,
@@ -106,3 +106,13 @@ __all__ = [
     "stress",
     "yield_rate",
 ]
+
+
+def __getattr__(name: str) -> type:
+    """``DomainError`` on first use: its module imports py-pde (PEP 562)."""
+    if name == "DomainError":
+        from .errors import DomainError
+
+        return DomainError
+    msg = f"module {__name__!r} has no attribute {name!r}"
+    raise AttributeError(msg)

@@ -11,18 +11,6 @@ from .loops import EDGE_CELLS, EDGE_MASS
 from .vectorised import relabel, subcell  # numpy twins: nothing to compile
 
 
-class DomainError(RuntimeError):
-    """The distribution reached the edge of the grid: widen the domain."""
-
-    def __init__(self, side: str, mass: float, position: float):
-        self.side, self.mass, self.position = side, mass, position
-        super().__init__(
-            f"the distribution reached the {side} edge of the grid (mass {mass:.2g} "
-            f"near l={position:.4g}); widen the domain, e.g. with a larger "
-            "`strain_range` or explicit `bounds`"
-        )
-
-
 @dataclasses.dataclass
 class Lattice:
     """The working state: P on material nodes x0 + i*dl, with their history.
@@ -57,7 +45,9 @@ class Lattice:
         self.x0 = relabel(self.P, self.x0, self.anchor, self.dl)
 
     def check_edges(self, width: int = EDGE_CELLS) -> None:
-        """Raise :class:`DomainError` if mass has reached the outer cells."""
+        """Raise :class:`~.errors.DomainError` if mass has reached the outer cells."""
+        from .errors import DomainError  # imports py-pde, which the engine need not
+
         n = len(self.P)
         w = min(width, max(1, n // 4))
         left = self.P[:w].sum() * self.dl

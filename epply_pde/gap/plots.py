@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..io import write_csv
+from ..atomic import write_csv
 
 PROFILE_COLUMNS = ("time_s", "y", "shear_rate_1/s", "stress_Pa", "velocity")
 

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 from pde import CartesianGrid, ScalarField
 
+from ..atomic import save_figure, write_csv
 from ..engine import Lattice
-from ..io import save_figure, write_csv
 from ..trackers import COLUMNS, UNITS, log_time_derivative
 
 

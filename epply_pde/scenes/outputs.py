@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import io as _bytes
+import io
 import json
 import os
 import shutil
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import io
+from .. import atomic
 from ..engine import Lattice
 from ..protocols import Result, Snapshot, StepRecord
 from .schema import Scene, fail, known_yield_stress
@@ -170,12 +170,12 @@ def save_checkpoint(path: Path, result: Result, meta: dict) -> None:
         if (path.parent / (name := f"kymograph_step{s.index}.h5")).exists()
     }
     arrays["meta"] = np.array(json.dumps(meta, default=float))
-    buf = _bytes.BytesIO()
+    buf = io.BytesIO()
     np.savez(buf, **arrays)
     data = _sealed(buf.getvalue())
     if path.exists():  # the one before stays, in case this one is damaged later
         os.replace(path, path.with_name(PREVIOUS))
-    with io.atomic_path(path, suffix=".npz") as tmp:
+    with atomic.atomic_path(path, suffix=".npz") as tmp:
         tmp.write_bytes(data)
 
 
@@ -230,7 +230,7 @@ def load_checkpoint(path: Path, model, protocol, staging: Path):
     from pde import CartesianGrid
     from pde.storage import FileStorage
 
-    with np.load(_bytes.BytesIO(read_checkpoint(path))) as z:
+    with np.load(io.BytesIO(read_checkpoint(path))) as z:
         meta = json.loads(str(z["meta"]))
         x0, dl, anchor, strain, t = z["lattice"].tolist()
         lat = Lattice(z["P"].copy(), x0, dl, anchor, strain=strain, t=t)
@@ -353,10 +353,10 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
     table = physical_table(result, sc)
     if "csv" in planned:
         cols = list(table)
-        io.write_csv(target("csv"), cols, zip(*[table[c].tolist() for c in cols]))
+        atomic.write_csv(target("csv"), cols, zip(*[table[c].tolist() for c in cols]))
     if "reading" in planned:
         t, s = result.reading()
-        io.write_csv(
+        atomic.write_csv(
             target("reading"),
             ["time_s", "stress_Pa"],
             zip(sc.time_s(t).tolist(), sc.stress_pa(s).tolist()),
@@ -377,7 +377,7 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
             _save_closed(plot(scene, result), target(role))
     if scene.gap is not None:
         _write_gap_outputs(scene, result, planned, target)
-    io.write_text(target("scene"), scene.to_toml())
+    atomic.write_text(target("scene"), scene.to_toml())
     for storage in result.kymographs.values():  # before the files move
         if hasattr(storage, "close"):
             storage.close()
@@ -385,8 +385,8 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
     for role, path in made.items():
         files[planned[role].name] = {"role": role, **_digest(path)}
     summary = _summary(scene, result, files)
-    io.write_text(target("summary"), json.dumps(summary, indent=1) + "\n")
-    io.write_text(staging / COMMIT, json.dumps({"files": list(files)}))
+    atomic.write_text(target("summary"), json.dumps(summary, indent=1) + "\n")
+    atomic.write_text(staging / COMMIT, json.dumps({"files": list(files)}))
     apply_commit(folder, staging)
     for i in range(len(scene.steps)):
         key = f"kymograph_step{i}"
@@ -403,7 +403,7 @@ def apply_commit(folder: Path, staging: Path) -> None:
     earlier = _listed(folder / "summary.json")
     if earlier:  # kept with the commit: an interrupted one finds them there
         commit["earlier"] = sorted(set(commit.get("earlier", [])) | earlier)
-        io.write_text(staging / COMMIT, json.dumps(commit))
+        atomic.write_text(staging / COMMIT, json.dumps(commit))
     with contextlib.suppress(FileNotFoundError):
         os.unlink(folder / "summary.json")  # the folder holds no complete set now
     names = [n for n in commit["files"] if n != "summary.json"]
@@ -545,7 +545,7 @@ def _save_closed(fig, path: Path) -> None:
     from ..plotting import _pyplot
 
     try:
-        io.save_figure(fig, path)
+        atomic.save_figure(fig, path)
     finally:
         _pyplot().close(fig)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import io as _bytes
+import io
 import json
 import os
 import shutil
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import io
+from .. import atomic
 from ..accuracy import resolve
 from ..trackers import LivePlotTracker
 from .materials import load_scene
@@ -161,8 +161,8 @@ def run_scene(
         else:
             _fresh(staging, planned, force)
         staging.mkdir(parents=True, exist_ok=True)
-        io.write_text(staging / "manifest.json", json.dumps(manifest, indent=1))
-        io.write_text(staging / "scene.toml", scene.to_toml())
+        atomic.write_text(staging / "manifest.json", json.dumps(manifest, indent=1))
+        atomic.write_text(staging / "scene.toml", scene.to_toml())
         if live:
             trackers.append(LivePlotTracker(folder / live))
         done = len(partial.steps) if partial is not None else 0
@@ -188,8 +188,8 @@ def run_scene(
             _keep_partial_kymograph(staging)
             raise
         except OSError as err:  # the kymograph stream found the disk full
-            if err.errno in io.FULL:
-                raise io.full_disk_error(err, staging) from None
+            if err.errno in atomic.FULL:
+                raise atomic.full_disk_error(err, staging) from None
             raise
         files = write_outputs(scene, result, folder, staging, planned)
     return SceneResult(scene, result, folder, files, done)
@@ -207,7 +207,7 @@ def _fresh(staging: Path, planned: dict, force: bool) -> None:
             )
         shutil.rmtree(staging)
     for path in planned.values():
-        io.check_writable(path, force=force)
+        atomic.check_writable(path, force=force)
 
 
 def _checkpointer(scene, staging: Path, manifest: dict, log):
@@ -240,11 +240,11 @@ def _check_before_work(scene, protocol, acc, folder: Path, live, resume: bool):
         fail(str(folder), "is a file; give an output folder with --out")
     try:
         if live:
-            io.figure_format(live, "live_plot")
-        io.check_folder_writable(folder)
+            atomic.figure_format(live, "live_plot")
+        atomic.check_folder_writable(folder)
         grid = None if resume else protocol.grid_for(scene.model, acc)
         cells = grid.num_cells if grid is not None else acc.max_cells
-        io.check_space(
+        atomic.check_space(
             folder, estimated_bytes(scene, cells), f"the outputs of {scene.name}"
         )
     except (ValueError, OSError) as err:
@@ -309,7 +309,7 @@ def _keep_partial_kymograph(staging: Path) -> None:
     not hold) as ``kymograph_step<i>_partial.h5``; a resume runs that step anew."""
     completed = 0
     with contextlib.suppress(DamagedCheckpoint, OSError, ValueError, KeyError):
-        with np.load(_bytes.BytesIO(read_checkpoint(staging / CHECKPOINT))) as z:
+        with np.load(io.BytesIO(read_checkpoint(staging / CHECKPOINT))) as z:
             completed = len(json.loads(str(z["meta"]))["steps"])
     f = staging / f"kymograph_step{completed}.h5"
     if f.exists():

@@ -58,7 +58,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..accuracy import LEVELS
-from ..io import figure_format
+from ..atomic import figure_format
 from ..model import EPPLY
 from ..protocols import Protocol, parse_step, step_table
 from ..protocols.grammar import StepError

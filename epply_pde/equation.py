@@ -31,7 +31,8 @@ from .drives import (
     control_law,
     stress_target,
 )
-from .engine.lattice import DomainError, cells, lattice_from_field
+from .engine.errors import DomainError
+from .engine.lattice import cells, lattice_from_field
 from .engine.stepper import node_arrays
 from .model import EPPLY
 from .solvers import EPPLYSolver as _EPPLYSolver  # noqa: F401 (registers "epply")

@@ -28,8 +28,8 @@ from pde.pdes.base import PDEBase
 
 from ..drives import KIND_RATE, KIND_STRESS, as_drive, control_law
 from ..engine.stepper import node_arrays
+from ..equation import _rhs
 from ..model import EPPLY
-from ..pde import _rhs
 from .cooperativity import activity_factors, operator
 from .geometry import Gap, local_rates
 from .kernels import wall_rate
