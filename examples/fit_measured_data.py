@@ -244,7 +244,7 @@ def plot_foam(fits):
 
 def main_more(out, parts, progress=print):
     """The joint fit and the posterior: JSON and PNG files into `out`."""
-    from epply_pde import atomic
+    from epply_pde.atomic import save_figure, write_text
     from epply_pde.fitting.plot import corner_plot
     from epply_pde.plotting import _pyplot
 
@@ -255,19 +255,19 @@ def main_more(out, parts, progress=print):
         fit = fits["joint"] = fit_joint_example(progress)
         d = {"truth": JOINT_TRUTH, "fit": fit.to_dict(),
              "wall_s": round(time.perf_counter() - t0, 1)}  # fmt: skip
-        files.append(atomic.write_text(out / "joint.json", json.dumps(d, indent=1) + "\n"))
+        files.append(write_text(out / "joint.json", json.dumps(d, indent=1) + "\n"))
         fig = fit.plot(title="joint fit: synthetic flow curve + SAOS")
-        files.append(atomic.save_figure(fig, out / "joint_flow_saos.png", dpi=110))
+        files.append(save_figure(fig, out / "joint_flow_saos.png", dpi=110))
         plt.close(fig)
     if "posterior" in parts:
         t0 = time.perf_counter()
         fit = fits["posterior"] = fit_foam_posterior(progress)
         d = {"fit": fit.to_dict(), "wall_s": round(time.perf_counter() - t0, 1)}
         files.append(
-            atomic.write_text(out / "foam_posterior.json", json.dumps(d, indent=1) + "\n")
+            write_text(out / "foam_posterior.json", json.dumps(d, indent=1) + "\n")
         )
         fig = corner_plot(fit.posterior)
-        files.append(atomic.save_figure(fig, out / "foam_posterior_corner.png", dpi=100))
+        files.append(save_figure(fig, out / "foam_posterior_corner.png", dpi=100))
         plt.close(fig)
     return files, fits
 
