@@ -15,7 +15,6 @@ gets a grid for the strain it imposes, not one sized for steady flow at its rate
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 
 import numpy as np
@@ -118,10 +117,11 @@ def core_extent(model: EPPLY) -> float:
     return core
 
 
-def steady_tail(model: EPPLY, gdot: float) -> float:
-    """How far beyond 0 the steady state at `gdot` reaches (TAIL_EFOLDS e-folds)."""
+def steady_tail(model: EPPLY, gdot: float, core: float | None = None) -> float:
+    """How far beyond 0 the steady state at `gdot` reaches (TAIL_EFOLDS e-folds);
+    `core`: :func:`core_extent` of the model, if already known."""
     tail = max(
-        core_extent(model),
+        core_extent(model) if core is None else core,
         model.l_y + _decay_length(model, gdot, TAIL_EFOLDS) + 2 * model.l0,
     )
     if model.alpha > 0:  # noise slows the downstream decay (see _noise_lengths)
@@ -177,7 +177,6 @@ def _noise_lengths(model: EPPLY, gdot: float, efolds: float) -> tuple[float, flo
     return _efolds_length(model, up, efolds), _efolds_length(model, down, efolds)
 
 
-@functools.lru_cache(maxsize=64)
 def _noise_rest_extent(model: EPPLY) -> float:
     """How far the rest state of a liquid reaches (TAIL_EFOLDS e-folds of
     sqrt(r/D0)); 0 for a glass (Y = 0 at rest, see epply_pde.noise.rest)."""
@@ -201,7 +200,9 @@ class Reach:
     Steps update it through the methods below; :func:`scene_grid` takes the
     envelope. ``stress`` is the estimated stress (model units) that a stress hold
     jumps from, and ``rates`` the (signed) shear rates whose boundary layers the
-    grid must resolve.
+    grid must resolve. ``core`` is :func:`core_extent` of the model (computed
+    when the first Reach of a scene is made; the ones its steps derive from it
+    carry it on, so a scene's grid computes it once and nothing keeps it after).
     """
 
     model: EPPLY
@@ -211,6 +212,11 @@ class Reach:
     high: float
     stress: float = 0.0
     rates: tuple[float, ...] = ()
+    core: float = math.nan
+
+    def __post_init__(self) -> None:
+        if math.isnan(self.core):
+            object.__setattr__(self, "core", core_extent(self.model))
 
     @classmethod
     def start(cls, model: EPPLY, state=None) -> Reach:
@@ -223,7 +229,7 @@ class Reach:
             held = np.nonzero(P > 1e-30 * P.max())[0]
             if held.size:
                 lo, hi = min(lo, float(x[held[0]])), max(hi, float(x[held[-1]]))
-        return cls(model, lo, hi, lo, hi, stress)
+        return cls(model, lo, hi, lo, hi, stress, core=c)
 
     def _moved(self, lo, hi, **kw) -> Reach:
         return dataclasses.replace(
@@ -246,8 +252,8 @@ class Reach:
         stress reached, if known (else estimated, from the flow curve for a long
         shear)."""
         m = self.model
-        tail = steady_tail(m, rate)
-        c = core_extent(m)
+        tail = steady_tail(m, rate, self.core)
+        c = self.core
         rates = (*self.rates, rate) if resolve else self.rates
         if stress is None and (strain is None or abs(strain) > 2 * m.l_y):
             from .steady import flow_curve
@@ -281,8 +287,8 @@ class Reach:
         if amplitude == 0:
             return self
         m = self.model
-        c = core_extent(m)
-        tail = steady_tail(m, amplitude * omega)
+        c = self.core
+        tail = steady_tail(m, amplitude * omega, self.core)
         lo = max(min(self.lo, -c) - 2 * amplitude, min(self.lo, -tail))
         hi = min(max(self.hi, c) + 2 * amplitude, max(self.hi, tail))
         return self._moved(lo, hi, rates=(*self.rates, amplitude * omega))
@@ -515,8 +521,8 @@ def _reach_of_rates(model: EPPLY, rates, strain_range) -> Reach:
     left = right = c
     for r in rates:
         if r > 0:
-            right = max(right, steady_tail(model, r))
+            right = max(right, steady_tail(model, r, c))
         else:
-            left = max(left, steady_tail(model, r))
+            left = max(left, steady_tail(model, r, c))
     lo, hi = -left + lo_s, right + hi_s
-    return Reach(model, lo, hi, lo, hi, rates=tuple(rates))
+    return Reach(model, lo, hi, lo, hi, rates=tuple(rates), core=c)

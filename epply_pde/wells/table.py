@@ -133,17 +133,11 @@ def tabulate(well: Well, lo: float, hi: float) -> Table:
     return Table(np.append(a, b[-1]), coef, icoef, totals)
 
 
-@functools.lru_cache(maxsize=16)
-def _cached(well: Well, lo: float, hi: float) -> np.ndarray:
-    return tabulate(well, lo, hi).packed()
-
-
 def packed_table(well: Well, lo: float, hi: float) -> np.ndarray:
-    """The packed table of `well` on [lo, hi], computed once per well and range."""
-    try:
-        return _cached(well, lo, hi)
-    except TypeError:  # an unhashable well: no cache
-        return tabulate(well, lo, hi).packed()
+    """The packed table of `well` on [lo, hi] (about 1 ms): the
+    :class:`Tabulated` well that holds it, which the engine makes once per
+    lattice, computes it once (no module-level cache: issue 23)."""
+    return tabulate(well, lo, hi).packed()
 
 
 # ------------------------------------------------- evaluation (numpy and compiled)
