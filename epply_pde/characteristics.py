@@ -473,18 +473,20 @@ class _Solution:
             pa, pb = edges[pp], edges[pp + 1]
             u = (x[ss] - pa) / (pb - pa)
             qs = self.Qs[pp]
-            val = _barycentric(u, qs)
+            val = barycentric(u, qs)
             trans = (qa[slow] - qs[:, 0]) * np.exp(-prob.dK(pa, x[ss]))
             out[ss] = val + trans
         return out
 
 
-def _barycentric(u, values):
-    """Evaluate the Chebyshev interpolant of each row of `values` at u (one per row)."""
-    diff = u[:, None] - _CH_U[None, :]
+def barycentric(u, values, nodes=_CH_U, bary=_CH_BARY):
+    """Evaluate the Chebyshev interpolant of each row of `values` at u (one per
+    row), from its values at the Lobatto `nodes` with barycentric weights `bary`
+    (:func:`lobatto`; by default the panels' own, ``N_CHEB`` points)."""
+    diff = u[:, None] - nodes[None, :]
     exact = np.isclose(diff, 0.0, atol=1e-15)
     with np.errstate(divide="ignore", invalid="ignore"):
-        wts = _CH_BARY / diff
+        wts = bary / diff
         res = np.sum(wts * values, axis=1) / np.sum(wts, axis=1)
     hit = exact.any(axis=1)
     if np.any(hit):

@@ -83,9 +83,6 @@ class Oscillation:
     def params(self) -> np.ndarray:
         return np.array([self.amplitude, self.omega, self.phase - self.omega * self.t0])
 
-    def strain_at(self, t):
-        return self.amplitude * np.sin(self.omega * (t - self.t0) + self.phase)
-
     def shear_rate(self, t: float) -> float:
         return (
             self.amplitude
@@ -185,9 +182,6 @@ class StressOscillation(_StressDrive):
     def params(self) -> np.ndarray:
         ph = self.phase - self.omega * self.t0
         return np.array([self.mean, 0.0, self.amplitude, self.omega, ph])
-
-
-STRESS_DRIVES = (HoldStress, StressRamp, StressOscillation)
 
 
 @nb.njit(cache=True)

@@ -107,11 +107,13 @@ def parse(text, decimal: str) -> float | None:
         return None
 
 
-def decide(cells, delimiter: str | None):
-    """Decide a table's decimal mark from its number-shaped text cells.
+def decide_marks(marks, delimiter: str | None):
+    """Decide a table's decimal mark from ``(place, text, evidence)`` triples
+    of its number-shaped cells, the :func:`evidence` computed already (a block of
+    clean numbers gives one triple per mark it shows: :mod:`.fast`).
 
     Args:
-        cells: (place, text) pairs, place naming the cell's line for messages
+        marks: the triples, place naming the cell's line for messages
         delimiter: the field separator (a comma-separated file defaults to '.')
 
     Returns:
@@ -119,13 +121,6 @@ def decide(cells, delimiter: str | None):
         or holds only ambiguous numbers such as ``1,234`` (the message names the
         line and the fix)
     """
-    return decide_marks(((p, t, evidence(t)) for p, t in cells), delimiter)
-
-
-def decide_marks(marks, delimiter: str | None):
-    """:func:`decide` from ``(place, text, evidence)`` triples, the evidence
-    computed already (a block of clean numbers gives one triple per mark it shows:
-    :mod:`epply_pde.datafiles.fast`)."""
     shown: dict[str, tuple[str, str]] = {}
     ambiguous = None
     for place, text, mark in marks:

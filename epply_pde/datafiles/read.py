@@ -479,21 +479,6 @@ def _factor(sel: Selection, role: str) -> float:
     return unit_factor(sel.table, sel.columns[role], sel.quantity[role])[0]
 
 
-def check_positive(sel: Selection, role: str, why: str) -> None:
-    """Refuse non-positive values of `role`, naming the first line."""
-    v = sel.values[role]
-    bad = np.nonzero(~(v > 0))[0]
-    if bad.size:
-        n = bad[0]
-        word = QUANTITIES[sel.quantity[role]].word
-        msg = (
-            f"{sel.where(n)}: {word} {_shown(sel, role, v[n])} (column "
-            f"{sel.columns[role].header!r}) is not positive ({bad.size} such rows); "
-            f"{why}"
-        )
-        raise DataFileError(msg)
-
-
 def check_increasing(sel: Selection, role: str = "time", strict=True) -> None:
     """Refuse times that do not increase (strictly), naming the line."""
     t = sel.values[role]

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ..cache import ResultCache
-from .parameters import PARAMETERS, SCALES, Space
+from .parameters import SCALES, Space
 
 __all__ = ["Evaluation", "Problem"]
 
@@ -145,10 +145,6 @@ class Problem:
     def residuals(self, x, exact=False) -> np.ndarray:
         return self.stack(self.parts(x, exact))
 
-    def curve_residuals(self, x, exact=False) -> list[np.ndarray]:
-        """Each curve's unweighted residuals at `x`."""
-        return [r for r, _ in self.parts(x, exact)]
-
     @property
     def fd_step(self) -> float:
         """The difference step of the flow curve in transformed coordinates: it
@@ -210,6 +206,3 @@ class Problem:
         except UNCOMPUTABLE as err:  # the other side, where the model computes
             self.failures.append(f"{type(err).__name__}: {err}")
             return (r - shifted(-h)) / h
-
-    def is_log(self, name: str) -> bool:
-        return PARAMETERS[name][0] == "log"

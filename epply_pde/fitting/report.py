@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from .choice import choose, hb_reference, information_criteria
+from .choice import choose, hb_reference
 from .readings import accuracy_name
 from .result import FitResult
 from .uncertainty import covariance, derived, parameter_table
@@ -298,8 +298,3 @@ def _reference_lines(fit) -> list[str]:
                        f"BIC {f.bic:.1f}")  # fmt: skip
     out += [f"  {s}" for s in fit.comparison]
     return out
-
-
-def bic_of(residuals, k: int) -> float:
-    """BIC of one curve's log residuals with k parameters (variance counted)."""
-    return information_criteria(np.asarray(residuals), k)[0]

@@ -37,7 +37,7 @@ import math
 import numpy as np
 from scipy.linalg import solve_banded
 
-from ..characteristics import lobatto
+from ..characteristics import barycentric, lobatto
 
 SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond this * l0
 TAIL_DECAY = 42.0  # e-folds of decay beyond the outermost structure
@@ -423,7 +423,7 @@ class Solution:
             k = np.clip(np.searchsorted(e, xm, side="right") - 1, 0, e.size - 2)
             uu = (xm - e[k]) / (e[k + 1] - e[k])
             pn = self.panels
-            val = _barycentric(uu, self.values[k], pn.u, pn.bary)
+            val = barycentric(uu, self.values[k], pn.u, pn.bary)
             lay = self.layer[k]
             if np.any(lay):
                 kk, dx = k[lay], xm[lay] - e[k[lay] + 1]
@@ -434,18 +434,6 @@ class Solution:
 
 def model_post_hop(x, l0):
     return np.exp(-0.5 * (x / l0) ** 2) / (l0 * math.sqrt(2.0 * math.pi))
-
-
-def _barycentric(u, values, nodes, bary):
-    diff = u[:, None] - nodes[None, :]
-    exact = diff == 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        wts = bary / diff
-        res = np.sum(wts * values, axis=1) / np.sum(wts, axis=1)
-    hit = exact.any(axis=1)
-    if np.any(hit):
-        res[hit] = values[hit][exact[hit]]
-    return res
 
 
 def solve(rate: Rates, g, D, l0, rtol, panels=None) -> Solution:
