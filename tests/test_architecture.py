@@ -206,3 +206,23 @@ def test_the_checks_see_a_broken_map(tmp_path, monkeypatch):
     broken = r"model\.py: model \(layer 1\) imports cli"
     with pytest.raises(AssertionError, match=broken):
         test_no_import_breaks_a_layer()
+
+
+OLD_PATHS = {"epply_pde.pde", "epply_pde.io", "epply_pde.gap.pde"}
+
+
+def test_nothing_imports_a_deprecated_path():
+    """The package, its tests, examples, benchmarks and validation import the
+    renamed modules by their new names (only tests/test_names.py imports the
+    old ones, to check them)."""
+    found = []
+    for folder in ("epply_pde", "tests", "examples", "benchmarks", "validation"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            if path.name == "test_names.py":
+                continue
+            rel = path.relative_to(ROOT).with_suffix("").parts
+            is_package = rel[-1] == "__init__"
+            module = ".".join(rel[:-1] if is_package else rel)
+            names = set(_imports(path, module, is_package))
+            found += [f"{path.relative_to(ROOT)}: {n}" for n in names & OLD_PATHS]
+    assert found == []
