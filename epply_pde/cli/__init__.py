@@ -3,7 +3,7 @@
 Every subcommand validates its input and fails with a one-line message and a
 non-zero exit status, without a traceback. Outputs are written atomically. The
 commands live by role: :mod:`.simulate` (flow-curve, rsp, startup, creep, saos,
-laos), :mod:`.scenes` (run, materials, sweep), :mod:`.fit` and :mod:`.inspect`
+laos), :mod:`.scenes` (run, materials, sweep), :mod:`.fit` and :mod:`.inspection`
 (the steps of a data file); :mod:`.common` holds what they share, and
 :mod:`.datasource` how a fit command reads its step of a file. Library modules
 never import this package.
@@ -21,7 +21,7 @@ __all__ = ["CLIError", "build_parser", "main"]
 
 
 def build_parser() -> Parser:
-    from . import explore, fit, fit_kinds, inspect, scenes, simulate
+    from . import explore, fit, fit_kinds, inspection, scenes, simulate
 
     parser = Parser(
         prog="epply",
@@ -32,7 +32,7 @@ def build_parser() -> Parser:
     simulate.add_commands(sub)
     scenes.add_commands(sub)
     fit_kinds.add_commands(*fit.add_commands(sub))
-    inspect.add_commands(sub)
+    inspection.add_commands(sub)
     explore.add_commands(sub)
     return parser
 

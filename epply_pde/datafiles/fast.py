@@ -5,7 +5,7 @@ no empty cells between numbers, no thousands separators, no ``nan``/``inf``. A r
 of such rows of one width is handed whole to numpy's C reader
 (:func:`numpy.loadtxt`, C tokenizer and correctly rounded conversion since numpy
 1.23), which returns the same floats as the careful path
-(:func:`epply_pde.datafiles.numbers.parse`) at a small fraction of the time and
+(:func:`epply_pde.datafiles.decimals.parse`) at a small fraction of the time and
 memory. Everything else -- and any run the C reader refuses -- stays on the
 careful path, so the rules of the package docstring hold unchanged; the tests
 compare both paths on the same files.
@@ -34,7 +34,7 @@ CLEAN_NUMBER = re.compile(r"[+-]?(?:\d+(?:[.,]\d*)?|[.,]\d+)(?:[eE][+-]?\d+)?")
 
 def _shows(mark: str) -> re.Pattern:
     """A number whose `mark` is a decimal mark beyond doubt (see
-    :func:`epply_pde.datafiles.numbers.evidence`): not three digits after it, or
+    :func:`epply_pde.datafiles.decimals.evidence`): not three digits after it, or
     an exponent, or nothing or a lone 0 before it, or four or more digits before."""
     m = re.escape(mark)
     return re.compile(

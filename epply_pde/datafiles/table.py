@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..quantities import lookup_unit
-from . import numbers, vendors
+from . import decimals, vendors
 from .fast import Block
 from .names import known_name, normalise, split_unit, unit_key
 
@@ -202,7 +202,7 @@ class Section:
 
     def number(self, cell) -> float | None:
         """One cell as a float (None if it is not a number)."""
-        return numbers.parse(cell, self.decimal)
+        return decimals.parse(cell, self.decimal)
 
     def names(self) -> str:
         """str: the column headers, quoted and comma-separated (for messages)."""
@@ -238,7 +238,7 @@ class Table:
 
     def number(self, cell) -> float | None:
         """One cell as a float (None if it is not a number in this file)."""
-        return numbers.parse(cell, self.decimal)
+        return decimals.parse(cell, self.decimal)
 
 
 # --------------------------------------------------------------- row shapes
@@ -251,7 +251,7 @@ def _text(fields) -> list:
 
 
 def _numeric(fields) -> int:
-    return sum(numbers.is_number_shaped(f) for f in fields if f != "")
+    return sum(decimals.is_number_shaped(f) for f in fields if f != "")
 
 
 def _key_first(fields) -> bool:
@@ -263,7 +263,7 @@ def _key_first(fields) -> bool:
 def _key_value(fields) -> bool:
     """``Number of points<TAB>3``: a text key and one value (a TRIOS header block)."""
     text = _text(fields)
-    return len(text) == 2 and not numbers.is_number_shaped(text[0])
+    return len(text) == 2 and not decimals.is_number_shaped(text[0])
 
 
 def _names_known(fields) -> bool:
@@ -619,10 +619,10 @@ def _decimal(path, opened, delimiter, given, place):
                     yield from x.evidence
                     continue
                 for c in x.fields:
-                    if isinstance(c, str) and numbers.is_number_shaped(c):
-                        yield f"{place} {x.no}", c, numbers.evidence(c)
+                    if isinstance(c, str) and decimals.is_number_shaped(c):
+                        yield f"{place} {x.no}", c, decimals.evidence(c)
 
-    mark, problem = numbers.decide_marks(marks(), delimiter)
+    mark, problem = decimals.decide_marks(marks(), delimiter)
     if problem is not None:
         raise DataFileError(f"{path} {problem}")
     return mark
@@ -739,7 +739,7 @@ def _beyond(o: _Open, named: int, place, spreadsheet) -> list[str]:
             continue
         for j in range(named, len(x.fields)):
             c = x.fields[j]
-            if isinstance(c, str) and c and not numbers.is_number_shaped(c):
+            if isinstance(c, str) and c and not decimals.is_number_shaped(c):
                 where = (
                     f"{place.removesuffix(' row')} cell {column_letter(j)}{x.no}"
                     if spreadsheet

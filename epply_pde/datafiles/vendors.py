@@ -110,7 +110,7 @@ class Context:
 
 def parameters(fields) -> list[tuple[str, str]]:
     """``[(name, value as written)]`` of a parameter line (``Stress<TAB>12 Pa``)."""
-    from .numbers import is_number_shaped
+    from .decimals import is_number_shaped
 
     text = [str(f) for f in fields if f != ""]
     if len(text) < 2 or is_number_shaped(text[0]):
