@@ -61,3 +61,17 @@ def test_domain_error_is_pydes_and_a_runtime_error(young_foam):
         run = engine.Engine(young_foam, ep.ShearRate(1.0), engine.Controls(rtol=1e-4))
         with pytest.raises(catch, match="upper edge"):
             run.advance(lat, 50.0)
+
+
+def test_domain_error_crosses_a_process_boundary():
+    """A sweep worker's DomainError reaches the parent as itself: pickled and
+    unpickled, it keeps its class, fields and message."""
+    import pickle
+
+    from epply_pde.engine.errors import DomainError
+
+    err = DomainError("upper", 0.02, 3.5)
+    back = pickle.loads(pickle.dumps(err))
+    assert type(back) is DomainError
+    assert (back.side, back.mass, back.position) == ("upper", 0.02, 3.5)
+    assert str(back) == str(err)

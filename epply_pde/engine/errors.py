@@ -31,3 +31,8 @@ class DomainError(_PDEDomainError, RuntimeError):
             f"near l={position:.4g}); widen the domain, e.g. with a larger "
             "`strain_range` or explicit `bounds`"
         )
+
+    def __reduce__(self) -> tuple:
+        """Pickled by its fields, so that it crosses a process pool (a sweep's
+        workers, the explorer's) as itself."""
+        return type(self), (self.side, self.mass, self.position)
