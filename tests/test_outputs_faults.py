@@ -92,7 +92,7 @@ def no_work(monkeypatch):
 
     monkeypatch.setattr(Protocol, "run", refuse)
     monkeypatch.setattr(Engine, "advance", refuse)
-    monkeypatch.setattr("epply_pde.cli.fit.fit_flow_curve", refuse)
+    monkeypatch.setattr("epply_pde.fitting.fit_flow_curve", refuse)  # (imported on use)
 
 
 def commands(tmp_path, target):
