@@ -66,7 +66,7 @@ def _layer_nodes(wkind, wp, ly, l0, x0, shift, dl, r, q):  # pragma: no cover
     engine's Gaussian recurrence (relative error < 1e-13, a fifth of the cost of
     an exp per node), the split delta for l0 = 0."""
     if l0 == 0.0:
-        _nodes(wkind, wp, ly, l0, x0, shift, dl, r, q, False)
+        _nodes(wkind, wp, ly, l0, x0, shift, dl, r, q, False, 0, 0)  # a built-in well
         return
     for i in range(r.shape[0]):
         r[i] = kernel_rate(wkind, wp, ly, x0 + shift + i * dl)
