@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pde import CartesianGrid, ScalarField
@@ -25,15 +25,28 @@ from ..drives import KIND_RATE, KIND_STRESS, HoldStress, ShearRate
 from ..engine import EDGE_CELLS, EDGE_MASS, Controls, DomainError, Lattice
 from ..engine.kernels import relabel
 from ..grid import check_stiffness
+from ..protocols.continuation import flows_far
 from ..protocols.result import Result, Snapshot
-from ..protocols.runner import TIME_RESOLUTION, WIDENINGS, Run, initial_lattice
+from ..protocols.runner import (
+    TIME_RESOLUTION,
+    WIDENINGS,
+    Run,
+    check_cells,
+    initial_lattice,
+)
 from ..protocols.steps import Record
 from ..response import survivor_stress
 from ..steady import steady_state
-from ..trackers import kymograph_storage
 from .cooperativity import operator
 from .geometry import NO_FLUX, Gap, dilation, perturbation_factors
 from .kernels import gap_loop, layer_state
+
+if TYPE_CHECKING:
+    from pde.trackers.base import TrackerCollection
+
+    from ..accuracy import Accuracy
+    from ..model import EPPLY
+    from ..protocols.runner import Drive, Initial, Protocol
 
 _logger = logging.getLogger(__name__)
 
@@ -66,11 +79,12 @@ class GapLattice:
         return self.x0[:, None] + self.dl * np.arange(self.P.shape[1])[None, :]
 
     def copy(self) -> GapLattice:
+        """A deep copy (P, x0 and strain copied)."""
         return dataclasses.replace(
             self, P=self.P.copy(), x0=self.x0.copy(), strain=self.strain.copy()
         )
 
-    def shift(self, delta) -> None:
+    def shift(self, delta: float | np.ndarray) -> None:
         """Move layer j's nodes by delta_j (exact strain steps), relabelling."""
         delta = np.broadcast_to(np.asarray(delta, float), self.x0.shape)
         for j in range(len(self.x0)):
@@ -100,7 +114,9 @@ class GapLattice:
 class GapEngine:
     """Advance a :class:`GapLattice` under one drive (the compiled gap step)."""
 
-    def __init__(self, model, gap: Gap, drive, controls: Controls):
+    def __init__(
+        self, model: EPPLY, gap: Gap, drive: Drive, controls: Controls
+    ) -> None:
         if model.well.kernel_id is None:
             msg = (
                 f"well {model.well.name!r} has no compiled kernel; a gap runs on the "
@@ -144,7 +160,9 @@ class GapEngine:
         return state(self.model, self.gap, self.drive, lat, self.operator)
 
 
-def state(model, gap: Gap, drive, lat: GapLattice, ops=None) -> dict[str, np.ndarray]:
+def state(
+    model: EPPLY, gap: Gap, drive: Drive, lat: GapLattice, ops: tuple | None = None
+) -> dict[str, np.ndarray]:
     """The layers' local rates ``shear_rate``, yield rates ``yield_rate`` and
     stresses ``stress`` (N,) of a state under a drive (closed form)."""
     ops = operator(gap) if ops is None else ops
@@ -161,8 +179,17 @@ class GapRun(Run):
 
     Built by :meth:`start`; ``Protocol.run(..., gap=...)`` does it."""
 
-    def __init__(self, model, gap: Gap, lattice: GapLattice, grid_n, acc, *,
-                 trackers, kymograph):  # fmt: skip
+    def __init__(
+        self,
+        model: EPPLY,
+        gap: Gap,
+        lattice: GapLattice,
+        grid_n: int,
+        acc: Accuracy,
+        *,
+        trackers: TrackerCollection,
+        kymograph: str | None,
+    ) -> None:
         if model.alpha > 0:
             msg = (
                 f"alpha={model.alpha:g}: a gap runs without mechanical noise for now; "
@@ -177,7 +204,17 @@ class GapRun(Run):
         self._volume = gap.radius(gap.positions) / gap.radius(gap.positions).sum()
 
     @classmethod
-    def start(cls, model, gap: Gap, initial, grid, acc, *, trackers, kymograph):
+    def start(
+        cls,
+        model: EPPLY,
+        gap: Gap,
+        initial: Initial,
+        grid: CartesianGrid,
+        acc: Accuracy,
+        *,
+        trackers: TrackerCollection,
+        kymograph: str | None,
+    ) -> GapRun:
         """A run from `initial` (a named state, a field, a Lattice or a Result,
         copied into every layer; a gap Result's own state) on the l-grid `grid`,
         with the gap's seeded perturbation."""
@@ -201,9 +238,10 @@ class GapRun(Run):
     # ------------------------------------------------------------ bookkeeping
     @property
     def wall_strain(self) -> float:
+        """The wall's strain: the layers' strains weighted by their rate weights."""
         return float((self._a * self.lat.strain).sum())
 
-    def _row(self, drive) -> tuple[dict, dict]:
+    def _row(self, drive: Drive) -> tuple[dict, dict]:
         """The wall's observables and the layers' profiles under `drive`."""
         lat, gap = self.lat, self.gap
         s = state(self.model, gap, drive, lat)
@@ -231,18 +269,21 @@ class GapRun(Run):
         }
         return row, profile
 
-    def observables(self, shear_rate=0.0) -> dict[str, float]:
+    def observables(self, shear_rate: float = 0.0) -> dict[str, float]:
+        """The wall's observables now (under the step's drive; `shear_rate` is
+        not used: the wall's rate follows from the layers)."""
         return self._row(self._drive)[0]
 
-    def record_now(self, shear_rate=0.0):
+    def record_now(self, shear_rate: float = 0.0) -> None:
+        """Add a row of the wall and the layers' profiles now."""
         self._add_rows([self._row(self._drive)])
 
-    def _add_rows(self, rows):
+    def _add_rows(self, rows: list[tuple[dict, dict]]) -> None:
         for r, profile in rows:
             self.rows.append({**r, "step": self._index})
             self.profile_rows.append(profile)
 
-    def snapshot(self, label: str):
+    def snapshot(self, label: str) -> None:
         """The gap's P (the layers' volume average on the run's cells)."""
         lat = self.lat
         P = self._volume @ lat.values_on(self.anchor)
@@ -267,22 +308,19 @@ class GapRun(Run):
         """P(y, l) on the (y, l) grid (exact in mass and stress, layer by layer),
         one field updated in place (a new one only if the grid was widened)."""
         data = self.lat.values_on(self.anchor)
-        f = getattr(self, "_field", None)
-        if f is None or f.data.shape != data.shape:
-            self._field = f = ScalarField(self.gap_grid, data, label="P")
-        else:
-            f.data[:] = data
-        return f
+        return self.tracking.field(data, lambda: self.gap_grid)
 
-    def _handle_trackers(self, atol) -> None:
+    def _handle_trackers(self, atol: float) -> None:
+        """Hand P(y, l) and the wall's observables to the trackers due now."""
         t = self.lat.t
-        if len(self.trackers) and t > self._next_action - atol:
-            self.solver_info["observables"] = self._row(self._drive)[0]
-            self._next_action = self.trackers.handle(self.field(), t, atol=atol)
+        if self.tracking.due(t, atol):
+            obs = self._row(self._drive)[0]
+            self.tracking.hand(self.field(), t, atol, obs)
 
-    def start_trackers(self, t_end) -> None:
+    def start_trackers(self, t_end: float) -> None:
+        """Initialise the trackers once (``info["solver"]["gap"]`` is the gap)."""
         super().start_trackers(t_end)
-        self.solver_info["gap"] = self.gap
+        self.tracking.solver_info["gap"] = self.gap
 
     # --------------------------------------------------------- instantaneous steps
     def strain_step(self, strain: float) -> None:
@@ -337,12 +375,14 @@ class GapRun(Run):
         self.record_now()
         self._drive = ShearRate(0.0)
 
-    def _profile_now(self, rate) -> np.ndarray:
+    def _profile_now(self, rate: float) -> np.ndarray:
         s = state(self.model, self.gap, ShearRate(rate), self.lat)
         return np.concatenate([[self.observables()["stress"]], s["shear_rate"],
                                s["yield_rate"]])  # fmt: skip
 
-    def shear_until_steady(self, rate: float, tol: float, max_strain: float = 2e3):
+    def shear_until_steady(
+        self, rate: float, tol: float, max_strain: float = 2e3
+    ) -> None:
         """Time-step at `rate` in chunks of unit strain until the whole profile
         settles: the wall stress, every local rate and every yield rate change by
         less than `tol` (relative to the largest of each) over a chunk."""
@@ -361,14 +401,26 @@ class GapRun(Run):
                 raise RuntimeError(msg)
             prev = now
 
-    def shear_for(self, rate, duration, record, steady_tol=None) -> None:
+    def shear_for(
+        self,
+        rate: float,
+        duration: float,
+        record: Record,
+        steady_tol: float | None = None,
+    ) -> None:
         """Shear at `rate` for `duration`, time-stepped in full (a gap's steady
         profile is continued exactly only under a held stress, :meth:`hold_stress`;
         `steady_tol` is accepted for the step's interface)."""
         times = self.lat.t + record.offsets(duration)
         self._evolve_at(ShearRate(rate), duration, times)
 
-    def hold_stress(self, stress, duration, record, steady_tol=None) -> None:
+    def hold_stress(
+        self,
+        stress: float,
+        duration: float,
+        record: Record,
+        steady_tol: float | None = None,
+    ) -> None:
         """Hold the inner wall stress for `duration`; with `steady_tol`, stop
         time-stepping once the whole profile flows steadily and continue exactly.
 
@@ -383,8 +435,8 @@ class GapRun(Run):
         times = t0 + record.offsets(duration)
         if (
             not steady_tol
-            or self.kymograph is not None
-            or not self._flows_far(stress, duration)
+            or self.kymographs.enabled
+            or not flows_far(self.model, stress, duration)
         ):
             self._evolve_at(drive, duration, times)
             return
@@ -405,7 +457,9 @@ class GapRun(Run):
                 return
             prev = now
 
-    def _continue_steady_flow(self, rates, t_end, times) -> None:
+    def _continue_steady_flow(
+        self, rates: np.ndarray, t_end: float, times: np.ndarray
+    ) -> None:
         """Steady flow at the local `rates` from now to `t_end`: rows at `times`."""
         lat = self.lat
         t1, strain1 = lat.t, lat.strain.copy()
@@ -422,7 +476,14 @@ class GapRun(Run):
                      self._index, t1)  # fmt: skip
 
     # -------------------------------------------------------------- time stepping
-    def _evolve_at(self, drive, duration: float, times, keep=None, settle=None):
+    def _evolve_at(
+        self,
+        drive: Drive,
+        duration: float,
+        times: np.ndarray,
+        keep: np.ndarray | None = None,
+        settle: tuple[float, float] | None = None,
+    ) -> None:
         """As :meth:`Run._evolve_at`; a gap's layers are time-stepped in full
         (`settle`, the single material's stationary shortcut, is not taken)."""
         t0 = self.lat.t
@@ -452,13 +513,15 @@ class GapRun(Run):
             rows = [r for r in rows if np.any(np.abs(keep - r[0]["time"]) <= scale)]
         self._add_rows(rows)
 
-    def _solve(self, drive, t0, duration, times):
+    def _solve(
+        self, drive: Drive, t0: float, duration: float, times: np.ndarray
+    ) -> list[tuple[dict, dict]]:
         """Step the gap from event to event: record times, trackers, the end."""
         lat = self.lat
         self._drive = drive
         engine = GapEngine(self.model, self.gap, drive,
                            Controls(rtol=self.accuracy.rtol))  # fmt: skip
-        frames = self._start_frames(self.gap_grid)
+        frames = self.kymographs.start(self._index, self.gap_grid)
         t_end = t0 + duration
         times = np.asarray(times, float)
         tol = TIME_RESOLUTION * max(abs(t_end), 1e-300)
@@ -476,8 +539,8 @@ class GapRun(Run):
                 if lat.t >= t_end - tol:
                     break
                 nxt = min(times[k] if k < len(times) else t_end, t_end)
-                if lat.t + tol < self._next_action < nxt - tol:
-                    nxt = self._next_action
+                if lat.t + tol < self.tracking.next_action < nxt - tol:
+                    nxt = self.tracking.next_action
                 engine.advance(lat, nxt)
         finally:
             if frames is not None:
@@ -486,32 +549,12 @@ class GapRun(Run):
         lat.t = t_end
         self._drive = ShearRate(0.0)
         if frames is not None:
-            self.kymographs[self._index] = frames
+            self.kymographs.keep(self._index, frames)
         return rows
-
-    def _start_frames(self, grid):
-        """The kymograph storage of this step: P(y, l) frames at its record times
-        (memory, or ``<stem>_step<i>.h5``)."""
-        if self.kymograph is None:
-            return None
-        path = None
-        if self.kymograph != "memory":
-            p = Path(self.kymograph)
-            path = p.with_name(f"{p.stem}_step{self._index}{p.suffix or '.h5'}")
-            path.unlink(missing_ok=True)
-        storage = kymograph_storage(path)
-        storage.start_writing(ScalarField(grid, label="P"))
-        return storage
 
     def _pad(self, lat: GapLattice, side: str, pad: int, reason: str = "") -> None:
         """Add `pad` empty cells on `side` of every layer."""
-        if self.n + pad > self.accuracy.max_cells:
-            msg = (
-                f"the distribution needs {self.n + pad} cells on the {side} side, more "
-                f"than max_cells={self.accuracy.max_cells}; use a coarser accuracy "
-                "or raise max_cells"
-            )
-            raise RuntimeError(msg)
+        check_cells(self.n + pad, side, self.accuracy)
         zeros = np.zeros((lat.P.shape[0], pad))
         if side == "lower":
             lat.P = np.concatenate([zeros, lat.P], axis=1)
@@ -521,12 +564,10 @@ class GapRun(Run):
             lat.P = np.concatenate([lat.P, zeros], axis=1)
         lat.anchor = self.anchor
         self.n += pad
-        note = f"step {self._index}: widened the {side} side by {pad} cells"
-        self.widened.append(note)
-        _logger.warning("%s%s", note, f" ({reason})" if reason else "")
+        self._note_widened(side, pad, reason)
 
     # ---------------------------------------------------------------- the result
-    def result(self, protocol, wall: float, resumed: int = 0) -> Result:
+    def result(self, protocol: Protocol, wall: float, resumed: int = 0) -> Result:
         """The record so far, with the profiles (recorded times x layers)."""
         res = super().result(protocol, wall, resumed)
         res.profiles = {
@@ -548,7 +589,7 @@ def _homogeneous(gap: Gap, lat: GapLattice) -> bool:
     return bool(np.all(lat.P == lat.P[0]) and np.all(lat.x0 == lat.x0[0]))
 
 
-def _settled(now, prev, n, tol) -> bool:
+def _settled(now: np.ndarray, prev: np.ndarray, n: int, tol: float) -> bool:
     """Whether the wall stress, the local rates and the yield rates (packed as
     [stress, rates (n), Y (n)]) changed by less than tol, each relative to the
     largest of its kind."""
@@ -560,7 +601,7 @@ def _settled(now, prev, n, tol) -> bool:
     return True
 
 
-def _replicated(model, gap: Gap, base: Lattice) -> GapLattice:
+def _replicated(model: EPPLY, gap: Gap, base: Lattice) -> GapLattice:
     """`base` in every layer, dilated by the gap's seeded factors, each layer's
     mean strain set to w_j times the base's (the inner wall's stress)."""
     N = gap.cells

@@ -17,7 +17,7 @@ import logging
 import math
 import time as _time
 from collections.abc import Callable, Sequence
-from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pde import CartesianGrid, ScalarField
@@ -25,7 +25,7 @@ from pde.trackers.base import TrackerCollection
 
 from ..accuracy import Accuracy
 from ..accuracy import resolve as resolve_accuracy
-from ..drives import KIND_RATE, HoldStress, ShearRate
+from ..drives import KIND_RATE, ShearRate
 from ..engine import (
     EDGE_CELLS,
     EDGE_MASS,
@@ -33,36 +33,40 @@ from ..engine import (
     DomainError,
     Engine,
     Lattice,
-    hold_rate,
     lattice_from_field,
 )
 from ..engine.stepper import observables
-from ..grid import FLOWS_FAR, Reach, check_stiffness, scene_grid
+from ..grid import Reach, check_stiffness, scene_grid
 from ..model import EPPLY
 from ..response import survivor_stress
 from ..steady import steady_state
 from ..trackers import COLUMNS, kymograph_storage
+from .checkpoint import restore, result_of, steps_done
+from .continuation import SteadyFlow
 from .grammar import parse_step
-from .long import (
-    FLOW_TOL,
-    LONG_SHEAR,
-    SHEAR_TOL,
-    TIME_RESOLUTION,
-    check_steps,
-    flows_far_stress,
-    hold_steady_rate,
-    settle_time,
-)
+from .long import TIME_RESOLUTION, check_steps, settle_time
+from .recording import Kymographs, TrackerRelay
 from .result import Result, Snapshot, StepRecord
 from .steps import Record, Step
+
+if TYPE_CHECKING:
+    from ..drives import HoldStress, Oscillation, StressOscillation, StressRamp
+    from ..gap import Gap
+
+    Drive = ShearRate | Oscillation | HoldStress | StressRamp | StressOscillation
 
 _logger = logging.getLogger(__name__)
 
 INITIAL_STATES = ("rest", "post_hop")
 WIDENINGS = 6  # a step that needs more widenings of the grid fails
 
+Initial = str | ScalarField | Lattice | Result
+"""A starting state: a name of INITIAL_STATES, a field, a Lattice or a Result."""
 
-def initial_lattice(model: EPPLY, initial, grid: CartesianGrid | None) -> Lattice:
+
+def initial_lattice(
+    model: EPPLY, initial: Initial, grid: CartesianGrid | None
+) -> Lattice:
     """The exact starting lattice: "rest", "post_hop", a field, a Lattice or a
     Result's end."""
     if isinstance(initial, Result):
@@ -94,7 +98,9 @@ def initial_lattice(model: EPPLY, initial, grid: CartesianGrid | None) -> Lattic
     return Lattice(P, float(x[0]), dl, float(x[0]))
 
 
-def _state_arrays(model, initial):
+def _state_arrays(
+    model: EPPLY, initial: Initial
+) -> tuple[np.ndarray, np.ndarray, float] | None:
     """(x, P, stress) of a given starting state, or None for the named ones."""
     if isinstance(initial, str):
         return None
@@ -104,31 +110,57 @@ def _state_arrays(model, initial):
 
 
 class Run:
-    """The state of a protocol run, and the operations steps apply to it."""
+    """The state of a protocol run, and the operations steps apply to it: the
+    stepping core.
 
-    def __init__(self, model, lattice, grid_n, acc: Accuracy, *, trackers, kymograph):
+    It holds the exact state (:class:`~epply_pde.engine.Lattice`, on a grid of
+    `n` cells from `anchor`) and the record (rows, step records, snapshots), and
+    advances the engine from event to event. The other roles are composed:
+    `tracking` (:class:`~.recording.TrackerRelay`, the py-pde trackers),
+    `kymographs` (:class:`~.recording.Kymographs`, the frames), `flow`
+    (:class:`~.continuation.SteadyFlow`, long shears and holds continued exactly
+    once steady) and :mod:`.checkpoint` (the Result so far, and a resume).
+
+    Args:
+        model: the material
+        lattice: the starting state (the run owns it)
+        grid_n: the number of cells of the run's grid
+        acc: the accuracy (step tolerance, grid cap)
+        trackers: the py-pde trackers of the whole run
+        kymograph: None, ``"memory"`` or an HDF5 path (see ``Protocol.run``)
+    """
+
+    def __init__(
+        self,
+        model: EPPLY,
+        lattice: Lattice,
+        grid_n: int,
+        acc: Accuracy,
+        *,
+        trackers: TrackerCollection,
+        kymograph: str | None,
+    ) -> None:
         self.model = model
         self.lat = lattice
         self.n = grid_n
         self.anchor = lattice.anchor
         self.accuracy = acc
-        self.kymograph = kymograph
-        self.trackers = trackers
+        self.tracking = TrackerRelay(trackers)
+        self.kymographs = Kymographs(kymograph, kymograph_storage)
+        self.flow = SteadyFlow(self)
         self.rows: list[dict] = []
         self.steps: list[StepRecord] = []
         self.snapshots: list[Snapshot] = []
-        self.kymographs: dict[int, object] = {}
         self.widened: list[str] = []
         self.steady_from: list[tuple[int, float]] = []  # (step, time) of steady flow
         self.solver_steps = 0
-        self.solver_info: dict = {}
         self._index = -1
-        self._next_action = math.inf
         self._drive = ShearRate(0.0)  # the drive of the step being run
 
     # --------------------------------------------------------------- bookkeeping
     @property
     def t(self) -> float:
+        """The protocol's time now (model time)."""
         return self.lat.t
 
     @property
@@ -137,7 +169,8 @@ class Run:
         lo = self.anchor - 0.5 * self.lat.dl
         return CartesianGrid([[lo, lo + self.n * self.lat.dl]], [self.n])
 
-    def observables(self, shear_rate=0.0) -> dict[str, float]:
+    def observables(self, shear_rate: float = 0.0) -> dict[str, float]:
+        """The observables of the state now (model units), at `shear_rate`."""
         lat, m = self.lat, self.model
         x, P, dl = lat.x, lat.P, lat.dl
         return {
@@ -149,20 +182,23 @@ class Run:
             "mass": float(P.sum() * dl),
         }
 
-    def _add_rows(self, rows):
+    def _add_rows(self, rows: list[dict]) -> None:
         for r in rows:
             self.rows.append({**r, "step": self._index})
 
-    def record_now(self, shear_rate=0.0):
+    def record_now(self, shear_rate: float = 0.0) -> None:
+        """Add a row of the state now, at `shear_rate`."""
         self._add_rows([self.observables(shear_rate)])
 
-    def snapshot(self, label: str):
+    def snapshot(self, label: str) -> None:
+        """Keep a copy of P now as a :class:`Snapshot` named `label`."""
         lat = self.lat
         self.snapshots.append(
             Snapshot(label, lat.t, self._index, lat.x.copy(), lat.P.copy())
         )
 
     def node_grid(self) -> CartesianGrid:
+        """The grid of the lattice's own nodes (the cells of a step's frames)."""
         lat = self.lat
         lo = lat.x0 - 0.5 * lat.dl
         return CartesianGrid([[lo, lo + self.n * lat.dl]], [self.n])
@@ -173,38 +209,27 @@ class Run:
 
         One field, updated in place as py-pde's controller does (a new one only if
         the grid was widened), so a tracker holding it sees the present state."""
-        data = self.lat.values_on(self.anchor)
-        f = getattr(self, "_field", None)
-        if f is None or f.data.shape != data.shape:
-            self._field = f = ScalarField(self.grid, data, label="P")
-        else:
-            f.data[:] = data
-        return f
+        return self.tracking.field(self.lat.values_on(self.anchor), lambda: self.grid)
 
-    def start_trackers(self, t_end) -> None:
-        info = {
-            "controller": {"t_start": self.lat.t, "t_end": t_end},
-            "solver": self.solver_info,
-            "protocol": {"rows": self.rows},
-        }
-        self._info = info
-        self.solver_info["observables"] = self.observables()
-        if len(self.trackers):
-            self._next_action = self.trackers.initialize(self.field(), info)
+    def start_trackers(self, t_end: float) -> None:
+        """Initialise the trackers once for the protocol, which ends at `t_end`."""
+        self.tracking.start(self.field, self.lat.t, t_end, self.rows,
+                            self.observables())  # fmt: skip
 
-    def _handle_trackers(self, atol, rows=None, obs=None) -> None:
+    def _handle_trackers(
+        self, atol: float, rows: list[dict] | None = None, obs: dict | None = None
+    ) -> None:
         """Hand P to the trackers due at the present time, with the observables
         StressTracker reads: those of the last row at this time (of the step's
         `rows`, else of the run's), the row the same state produced, so a tracker
         and the rows agree; else those of the state."""
         t = self.lat.t
-        if len(self.trackers) and t > self._next_action - atol:
+        if self.tracking.due(t, atol):
             if obs is None:
                 obs = self._row_at(t, atol, rows)
-            self.solver_info["observables"] = obs
-            self._next_action = self.trackers.handle(self.field(), t, atol=atol)
+            self.tracking.hand(self.field(), t, atol, obs)
 
-    def _row_at(self, t, atol, rows) -> dict[str, float]:
+    def _row_at(self, t: float, atol: float, rows: list[dict] | None) -> dict:
         """The observables of the last row at time `t`, or of the state."""
         last = rows[-1] if rows else (self.rows[-1] if self.rows else None)
         if last is not None and abs(last["time"] - t) <= atol:
@@ -212,24 +237,18 @@ class Run:
         return observables(self.model, self._drive, self.lat)
 
     def finish_trackers(self, successful: bool, reason: str) -> None:
-        if not len(self.trackers):
-            return
-        t = self.lat.t
-        ctl = self._info["controller"]
-        ctl.update(t_final=t, successful=successful, stop_reason=reason)
-        try:
-            if successful:
-                self._handle_trackers(TIME_RESOLUTION * max(abs(t), 1e-300))
-        finally:
-            self._info["state"] = self.field()
-            self.trackers.finalize(info=self._info)
+        """Finalise the trackers once, at the end of the run or at its failure."""
+        self.tracking.finish(self.lat.t, successful, reason, self._handle_trackers,
+                             self.field)  # fmt: skip
 
     # --------------------------------------------------------- instantaneous steps
     def strain_step(self, strain: float) -> None:
+        """Shift P exactly by `strain` (a step strain), and record."""
         self._jump(strain)
         self.record_now()
 
     def elastic_jump_to(self, stress: float) -> None:
+        """Jump elastically to `stress` (model units), and record."""
         now = self.observables()["stress"]
         self._jump((stress - now) / self.model.modulus)
         self.record_now()
@@ -251,6 +270,7 @@ class Run:
         self.lat.check_edges()
 
     def jump_to_steady_state(self, rate: float) -> None:
+        """Set P to the exact steady state at `rate`, and record."""
         ss = steady_state(self.model, rate, self.node_grid())
         if ss.mass_defect > 1e-6:
             _logger.warning(
@@ -260,195 +280,37 @@ class Run:
         self.lat.check_edges()
         self.record_now(rate)
 
-    def shear_until_steady(self, rate: float, tol: float, max_strain: float = 2e3):
-        """Time-step at `rate` in chunks of unit strain until sigma and Y settle."""
-        chunk = self.model.l_y / abs(rate)
-        prev = None
-        strained = 0.0
-        while True:
-            self.evolve(ShearRate(rate), chunk, Record(spacing="linear", points=4))
-            strained += self.model.l_y
-            obs = self.observables()
-            now = np.array([obs["stress"], obs["yield_rate"]])
-            if prev is not None and np.all(np.abs(now - prev) <= tol * np.abs(now)):
-                return
-            if strained > max_strain:
-                msg = f"no steady state within a strain of {max_strain:g} at {rate:g}"
-                raise RuntimeError(msg)
-            prev = now
-
-    def hold_stress(self, stress, duration, record, steady_tol=None) -> None:
-        """Hold the stress for `duration`; with `steady_tol`, stop time-stepping once
-        the flow is steady and continue it exactly (:meth:`_until_steady_flow`).
-
-        Only holds whose steady flow would strain the material by more than
-        FLOWS_FAR are chunked (the chunks restart the step-size control, a change
-        at the step tolerance); the others, the zero-stress training and creep
-        below or near the yield stress among them, are one time-stepped run
-        exactly as with ``steady_tol=None``. With a kymograph the hold is always
-        time-stepped in full (the frames need it).
-        """
-        drive = HoldStress(stress)
-        t0 = self.lat.t
-        t_end = t0 + duration
-        times = t0 + record.offsets(duration)
-        t_settled = settle_time(self.model, self.lat, t0) if steady_tol else math.inf
-        if (
-            not steady_tol
-            or self.kymograph is not None
-            or not self._flows_far(stress, duration)
-        ):
-            settle = None
-            if t_settled < t_end:  # stationary long before the end (see .long)
-                settle = (t_settled, hold_steady_rate(self.model, stress))
-            self._evolve_at(drive, duration, times, settle=settle)
-            return
-
-        def state():
-            gdot = hold_rate(self.model, self.lat)
-            return gdot, np.array([gdot, self.observables()["yield_rate"]])
-
-        near = []  # chunk ends whose flow is within FLOW_TOL of the exact one
-
-        def exact(mean_rate, now):
-            if t_settled <= self.lat.t or self._near_steady(
-                stress, mean_rate, now[1], near
-            ):
-                return hold_steady_rate(self.model, stress)
-            return None
-
-        self._until_steady_flow(drive, duration, times, steady_tol, state, exact)
-
-    def shear_for(self, rate, duration, record, steady_tol=None) -> None:
-        """Shear at `rate` for `duration`; once the flow is steady (the stress and
-        the yield rate settled to `steady_tol` between chunk ends) stop
-        time-stepping and continue it exactly, as :meth:`hold_stress` does.
-
-        Only a shear that strains the material by more than FLOWS_FAR (with
-        `steady_tol`) or LONG_SHEAR (without: the tolerance is then SHEAR_TOL, or
-        1e-2 of the step tolerance if larger, see :mod:`.long`) is chunked; with a
-        kymograph it is time-stepped in full.
-        """
-        drive = ShearRate(rate)
-        t0 = self.lat.t
-        times = t0 + record.offsets(duration)
-        strain = abs(rate) * duration
-        far = strain > (FLOWS_FAR if steady_tol else LONG_SHEAR) * self.model.l_y
-        if rate == 0.0 or self.kymograph is not None or not far:
-            self._evolve_at(drive, duration, times)
-            return
-        tol = steady_tol or max(SHEAR_TOL, 1e-2 * self.accuracy.rtol)
-        t_settled = settle_time(self.model, self.lat, t0)
-
-        def state():
-            obs = self.observables(rate)
-            return rate, np.array([obs["stress"], obs["yield_rate"]])
-
-        def exact(mean_rate, now):
-            return rate if t_settled <= self.lat.t else None
-
-        self._until_steady_flow(drive, duration, times, tol, state, exact)
-
-    def _until_steady_flow(
-        self, drive, duration, times, steady_tol, state, exact
+    # ------------------------------------------- long steps (continuation.py)
+    def shear_until_steady(
+        self, rate: float, tol: float, max_strain: float = 2e3
     ) -> None:
-        """Time-step `drive` in chunks until steady, then continue exactly.
+        """Time-step at `rate` in chunks of unit strain until sigma and Y settle."""
+        self.flow.shear_until_steady(rate, tol, max_strain)
 
-        Each chunk is at least as long as the time already run and at least a
-        unit strain at the present rate. When two successive chunk ends give the
-        same `state()` measures (relative `steady_tol`), P is stationary to that
-        tolerance, and the rest is steady flow: the stress stays where it is, the
-        rate and Y too, and the strain grows linearly. A long flow then costs what
-        its transient costs, not a time-stepped flow of thousands of strain units.
+    def hold_stress(
+        self,
+        stress: float,
+        duration: float,
+        record: Record,
+        steady_tol: float | None = None,
+    ) -> None:
+        """Hold the stress for `duration`, continued exactly once the flow is
+        steady to `steady_tol` (:meth:`.SteadyFlow.hold_stress`)."""
+        self.flow.hold_stress(stress, duration, record, steady_tol)
 
-        Args:
-            state: () -> (shear rate now, the array of measures compared)
-            exact: (the chunk's mean rate, the measures) -> the exact steady rate
-                to continue at from now, or None (not known steady yet)
-        """
-        ly = self.model.l_y
-        t0 = self.lat.t
-        t_end = t0 + duration
-        prev = None
-        t = t0
-        while t < t_end:
-            strain0, t_chunk = self.lat.strain, t
-            gdot, _ = state()
-            chunk = max(t - t0, ly / abs(gdot) if gdot != 0 else math.inf)
-            stop = t_end if chunk >= t_end - t else t + chunk
-            inside = times[(times > t) & (times < stop)]
-            wanted = times[(times >= t if t == t0 else times > t) & (times <= stop)]
-            self._evolve_at(
-                drive, stop - t, np.concatenate([[t], inside, [stop]]), keep=wanted
-            )
-            t = self.lat.t
-            gdot, now = state()
-            if prev is not None and t < t_end:
-                if np.all(np.abs(now - prev) <= steady_tol * np.abs(now)):
-                    self._continue_steady_flow(gdot, t_end, times[times > t])
-                    return
-            rate = exact((self.lat.strain - strain0) / (t - t_chunk), now)
-            if t < t_end and rate is not None:
-                self._continue_steady_flow(rate, t_end, times[times > t])
-                return
-            prev = now
-
-    def _near_steady(self, stress, mean_rate, yield_rate, near: list) -> bool:
-        """Whether the last two of at least 8 chunks of a hold flowing far ended
-        within FLOW_TOL of its exact steady flow (chunk-mean rate, yield rate): a
-        steady flow whose time-stepped rate is noisier than steady_tol."""
-        near.append(None)
-        if len(near) < 8:
-            return False
-        if not hasattr(self, "_exact_flow") or self._exact_flow[0] != stress:
-            rate = hold_steady_rate(self.model, stress)
-            y = steady_state(self.model, rate, rtol=1e-7).yield_rate if rate else 0.0
-            self._exact_flow = (stress, rate, y)
-        _, rate, y = self._exact_flow
-        near[-1] = abs(mean_rate - rate) <= FLOW_TOL * abs(rate) and abs(
-            yield_rate - y
-        ) <= FLOW_TOL * abs(y)
-        return bool(near[-1] and near[-2])
-
-    def _flows_far(self, stress, duration) -> bool:
-        """Whether steady flow at `stress` would strain the material by more than
-        FLOWS_FAR in `duration`: only such holds are worth chunking. The others
-        (training at zero stress, creep below or near the yield stress) stay one
-        time-stepped run, bit for bit as without the steady-flow test, so that a
-        fit sees no chunk boundaries move with its parameters."""
-        m = self.model
-        if stress == 0 or (stress < 0 and not m.well.symmetric):
-            return False
-        # the flow curve is monotonic: above sigma(rate) the steady rate is faster
-        return abs(stress) > flows_far_stress(m, duration)
-
-    def _continue_steady_flow(self, gdot, t_end, times) -> None:
-        """Steady flow from now to `t_end`: rows at `times`, then the end state."""
-        lat = self.lat
-        t1, strain1 = lat.t, lat.strain
-        obs = self.observables()
-
-        def at(t):
-            return {**obs, "time": float(t), "strain": strain1 + gdot * (t - t1),
-                    "shear_rate": gdot}  # fmt: skip
-
-        self._add_rows([at(t) for t in times])
-        tol = TIME_RESOLUTION * max(abs(t_end), 1e-300)
-        while len(self.trackers) and self._next_action < t_end - tol:
-            # trackers due during the steady flow (from its start on) see it then
-            lat.t = max(self._next_action, t1)
-            lat.strain = strain1 + gdot * (lat.t - t1)
-            self._handle_trackers(tol, obs=at(lat.t))
-        lat.t = t_end
-        lat.strain = strain1 + gdot * (t_end - t1)
-        self.steady_from.append((self._index, float(t1)))
-        _logger.info(
-            "step %d: steady flow at rate %.6g from t = %.6g; continued exactly",
-            self._index, gdot, t1,
-        )  # fmt: skip
+    def shear_for(
+        self,
+        rate: float,
+        duration: float,
+        record: Record,
+        steady_tol: float | None = None,
+    ) -> None:
+        """Shear at `rate` for `duration`, continued exactly once the flow is
+        steady (:meth:`.SteadyFlow.shear_for`)."""
+        self.flow.shear_for(rate, duration, record, steady_tol)
 
     # -------------------------------------------------------------- time stepping
-    def evolve(self, drive, duration: float, record) -> None:
+    def evolve(self, drive: Drive, duration: float, record: Record) -> None:
         """Advance under `drive` for `duration`, recording at `record`'s times
         (a long constant-rate shear, or a relaxation long after it settles,
         continued exactly once steady: :mod:`.long`)."""
@@ -461,7 +323,14 @@ class Run:
         settle = (t_settled, 0.0) if t_settled < t0 + duration else None
         self._evolve_at(drive, duration, t0 + record.offsets(duration), settle=settle)
 
-    def _evolve_at(self, drive, duration: float, times, keep=None, settle=None):
+    def _evolve_at(
+        self,
+        drive: Drive,
+        duration: float,
+        times: np.ndarray,
+        keep: np.ndarray | None = None,
+        settle: tuple[float, float] | None = None,
+    ) -> None:
         """Advance under `drive` for `duration`, recording at the absolute `times`
         (of which only those in `keep` are kept, if given); `settle`: (time,
         rate) from which the state is stationary (:attr:`Engine.settled`)."""
@@ -485,7 +354,14 @@ class Run:
             ]
         self._add_rows(rows)
 
-    def _solve(self, drive, t0, duration, times, settle=None):
+    def _solve(
+        self,
+        drive: Drive,
+        t0: float,
+        duration: float,
+        times: np.ndarray,
+        settle: tuple[float, float] | None = None,
+    ) -> list[dict]:
         """Step the engine from event to event: record times, trackers, the end."""
         lat = self.lat
         lat.anchor = lat.x0  # report on the nodes' own grid during the step
@@ -494,11 +370,13 @@ class Run:
         engine.interpreted_steps = self.accuracy.interpreted_steps
         engine.settled = settle
         frame_grid = self.node_grid()
-        frames = self._start_frames(frame_grid)
+        frames = self.kymographs.start(self._index, frame_grid)
         t_end = t0 + duration
         times = np.asarray(times, float)
-        survivors = self._survivors(drive)
-        exact = None if survivors is None else self._stress_after(survivors, t0)
+        survivors = survivor_start(self.model, drive, lat)
+        exact = None
+        if survivors is not None:
+            exact = stress_after(self.model, survivors, t0, lat.t)
         rows = []
         k = 0
         try:
@@ -517,12 +395,13 @@ class Run:
                     break  # trackers due now see the state after any jump that follows
                 self._handle_trackers(tol, rows)
                 nxt = min(times[k] if k < len(times) else t_end, t_end)
-                if self._next_action - lat.t > tol and nxt - self._next_action > tol:
-                    nxt = self._next_action
+                due = self.tracking.next_action
+                if due - lat.t > tol and nxt - due > tol:
+                    nxt = due
                 engine.advance(lat, nxt)
                 if survivors is not None:
-                    exact = self._stress_after(survivors, t0)
-                    self._shift_to_stress(exact)
+                    exact = stress_after(self.model, survivors, t0, lat.t)
+                    shift_to_stress(self.model, lat, exact)
         finally:
             if frames is not None:
                 frames.end_writing()
@@ -532,58 +411,10 @@ class Run:
         self.lat.anchor = self.anchor
         self.lat.shift(0.0)  # relabel onto the protocol grid
         if frames is not None:
-            self.kymographs[self._index] = frames
+            self.kymographs.keep(self._index, frames)
         return rows
 
-    def _survivors(self, drive) -> Lattice | None:
-        """At zero rate under a symmetric well (no noise) the reborn elements carry
-        no stress, so the stress is the survivor sum over the state at the step's
-        start (exact, :func:`~epply_pde.response.survivor_stress`): that state, or
-        None where that does not hold."""
-        m = self.model
-        rest = drive.kind == KIND_RATE and drive.rate == 0.0
-        if rest and m.well.symmetric and not m.alpha:
-            return self.lat.copy()
-        return None
-
-    def _stress_after(self, start: Lattice, t0: float) -> float:
-        """The exact stress now of a relaxation from `start` at `t0` (the
-        survivor sum)."""
-        dt = [self.lat.t - t0]
-        return float(survivor_stress(self.model, start.x, start.P * start.dl, dt)[0])
-
-    def _shift_to_stress(self, stress: float) -> None:
-        """Give the state the exact `stress` of its relaxation.
-
-        On a lattice offset from 0 the reborn part's quadrature carries a spurious
-        stress (~1e-5 at the fast level); an exact sub-cell shift of P on its nodes
-        (mass and first moment exact, the strain untouched) removes it, so the rows,
-        the trackers, the frames and the final state are one state, at the exact
-        stress (to the round-off of the state's first moment, ~1e-16)."""
-        lat = self.lat
-        x, P, dl = lat.x, lat.P, lat.dl
-        now = float((x * P).sum() * dl)
-        delta = (stress / self.model.modulus - now) / float(P.sum() * dl)
-        if delta != 0.0:
-            x0 = lat.x0
-            lat.x0 = x0 + delta
-            lat.P = lat.values_on(x0)
-            lat.x0 = x0
-
-    def _start_frames(self, grid):
-        """The kymograph storage of this step: exact frames on the nodes' grid."""
-        if self.kymograph is None:
-            return None
-        path = None
-        if self.kymograph != "memory":
-            p = Path(self.kymograph)
-            path = p.with_name(f"{p.stem}_step{self._index}{p.suffix or '.h5'}")
-            if path.exists():
-                path.unlink()
-        storage = kymograph_storage(path)
-        storage.start_writing(ScalarField(grid, label="P"))
-        return storage
-
+    # ------------------------------------------------------------------ the grid
     def _widen(self, err: DomainError, start: Lattice) -> None:
         # double the grid: a flow far above yield may need several widenings
         self._pad(start, err.side, max(self.n, 16), reason=str(err))
@@ -591,13 +422,7 @@ class Run:
 
     def _pad(self, lat: Lattice, side: str, pad: int, reason: str = "") -> None:
         """Add `pad` empty cells on `side` of the grid (and of `lat`)."""
-        if self.n + pad > self.accuracy.max_cells:
-            msg = (
-                f"the distribution needs {self.n + pad} cells on the {side} side, more "
-                f"than max_cells={self.accuracy.max_cells}; use a coarser accuracy "
-                "or raise max_cells"
-            )
-            raise RuntimeError(msg)
+        check_cells(self.n + pad, side, self.accuracy)
         if side == "lower":
             lat.P = np.concatenate([np.zeros(pad), lat.P])
             lat.x0 -= pad * lat.dl
@@ -606,17 +431,22 @@ class Run:
             lat.P = np.concatenate([lat.P, np.zeros(pad)])
         lat.anchor = self.anchor
         self.n += pad
-        note = f"step {self._index}: widened the {side} side by {pad} cells"
-        self.widened.append(note)
-        _logger.warning("%s%s", note, f" ({reason})" if reason else "")
-        if len(self.trackers):
+        self._note_widened(side, pad, reason)
+        if len(self.tracking):
             _logger.warning(
                 "the run's grid changed; trackers are handed P on the wider grid "
                 "from now on"
             )
 
+    def _note_widened(self, side: str, pad: int, reason: str) -> None:
+        """Note and log that the grid grew by `pad` cells on `side`."""
+        note = f"step {self._index}: widened the {side} side by {pad} cells"
+        self.widened.append(note)
+        _logger.warning("%s%s", note, f" ({reason})" if reason else "")
+
     # ----------------------------------------------------------------- the loop
     def apply(self, index: int, step: Step) -> None:
+        """Apply step `index` of the protocol, with its snapshots and record."""
         self._index = index
         t_start = self.lat.t
         row_start = len(self.rows)
@@ -641,31 +471,56 @@ class Run:
             )
         )
 
-    def result(self, protocol, wall: float, resumed: int = 0) -> Result:
+    def result(self, protocol: Protocol, wall: float, resumed: int = 0) -> Result:
         """The record so far as a :class:`Result` (copies: the run goes on)."""
-        columns = {c: np.array([r[c] for r in self.rows]) for c in COLUMNS}
-        columns["step"] = np.array([r["step"] for r in self.rows], int)
-        info = {
-            "accuracy": self.accuracy.name,
-            "rtol": self.accuracy.rtol,
-            "cells": self.n,
-            "dl": self.lat.dl,
-            "widened": list(self.widened),
-            "wall_time": wall,
-            "solver_steps": self.solver_steps,
-            "resumed_from": resumed,
-        }
-        return Result(
-            model=self.model,
-            protocol=protocol,
-            columns=columns,
-            steps=list(self.steps),
-            final=self.lat.copy(),
-            snapshots=list(self.snapshots),
-            kymographs=dict(self.kymographs),
-            info=info,
-            grid=self.grid,
+        return result_of(self, protocol, wall, resumed)
+
+
+def check_cells(cells: int, side: str, acc: Accuracy) -> None:
+    """Refuse a grid of more than the accuracy's `max_cells` (RuntimeError)."""
+    if cells > acc.max_cells:
+        msg = (
+            f"the distribution needs {cells} cells on the {side} side, more "
+            f"than max_cells={acc.max_cells}; use a coarser accuracy "
+            "or raise max_cells"
         )
+        raise RuntimeError(msg)
+
+
+def survivor_start(model: EPPLY, drive: Drive, lat: Lattice) -> Lattice | None:
+    """At zero rate under a symmetric well (no noise) the reborn elements carry
+    no stress, so the stress is the survivor sum over the state at the step's
+    start (exact, :func:`~epply_pde.response.survivor_stress`): a copy of that
+    state `lat`, or None where that does not hold."""
+    rest = drive.kind == KIND_RATE and drive.rate == 0.0
+    if rest and model.well.symmetric and not model.alpha:
+        return lat.copy()
+    return None
+
+
+def stress_after(model: EPPLY, start: Lattice, t0: float, t: float) -> float:
+    """The exact stress at `t` of a relaxation from `start` at `t0` (the
+    survivor sum)."""
+    dt = [t - t0]
+    return float(survivor_stress(model, start.x, start.P * start.dl, dt)[0])
+
+
+def shift_to_stress(model: EPPLY, lat: Lattice, stress: float) -> None:
+    """Give the state `lat` the exact `stress` of its relaxation.
+
+    On a lattice offset from 0 the reborn part's quadrature carries a spurious
+    stress (~1e-5 at the fast level); an exact sub-cell shift of P on its nodes
+    (mass and first moment exact, the strain untouched) removes it, so the rows,
+    the trackers, the frames and the final state are one state, at the exact
+    stress (to the round-off of the state's first moment, ~1e-16)."""
+    x, P, dl = lat.x, lat.P, lat.dl
+    now = float((x * P).sum() * dl)
+    delta = (stress / model.modulus - now) / float(P.sum() * dl)
+    if delta != 0.0:
+        x0 = lat.x0
+        lat.x0 = x0 + delta
+        lat.P = lat.values_on(x0)
+        lat.x0 = x0
 
 
 class Protocol:
@@ -679,7 +534,9 @@ class Protocol:
             :class:`Result` to continue
     """
 
-    def __init__(self, steps: Sequence[Step | str], *, initial="rest"):
+    def __init__(
+        self, steps: Sequence[Step | str], *, initial: Initial = "rest"
+    ) -> None:
         self.steps = [parse_step(s) for s in steps]
         if not self.steps:
             raise ValueError("a protocol needs at least one step")
@@ -687,7 +544,7 @@ class Protocol:
         _check_initial(initial)
         self.initial = initial
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return f"Protocol([{', '.join(repr(s.label) for s in self.steps)}])"
 
     @property
@@ -695,7 +552,7 @@ class Protocol:
         """The protocol's time-stepped duration (model time; 0 for jumps)."""
         return float(sum(getattr(s, "duration", None) or 0.0 for s in self.steps))
 
-    def reach(self, model: EPPLY, initial=None) -> Reach:
+    def reach(self, model: EPPLY, initial: Initial | None = None) -> Reach:
         """Where P goes during the protocol, step by step (see :class:`Reach`)."""
         initial = self.initial if initial is None else initial
         reach = Reach.start(model, _state_arrays(model, initial))
@@ -704,7 +561,12 @@ class Protocol:
         return reach
 
     def grid_for(
-        self, model: EPPLY, accuracy="default", *, initial=None, **overrides
+        self,
+        model: EPPLY,
+        accuracy: str | Accuracy = "default",
+        *,
+        initial: Initial | None = None,
+        **overrides: Any,
     ) -> CartesianGrid:
         """The grid this protocol needs for `model`: sized for where its steps move
         the material (see :func:`~epply_pde.grid.scene_grid`; `overrides` are its
@@ -717,14 +579,14 @@ class Protocol:
         self,
         model: EPPLY,
         *,
-        initial=None,
+        initial: Initial | None = None,
         accuracy: str | Accuracy = "default",
         grid: CartesianGrid | None = None,
-        tracker=None,
+        tracker: object = None,
         kymograph: str | None = None,
         on_step: Callable[[Result], None] | None = None,
         resume: Result | None = None,
-        gap=None,
+        gap: Gap | None = None,
     ) -> Result:
         """Run the protocol on `model`.
 
@@ -763,30 +625,8 @@ class Protocol:
         wall = _time.perf_counter()
         if resume is not None and gap is not None:
             raise ValueError("resume= does not continue a gap run yet; run it afresh")
-        if resume is not None:
-            run, done = self._resumed(model, resume, acc, trackers, kymograph)
-        elif gap is not None:
-            from ..gap.run import GapRun
-
-            if grid is None and isinstance(initial, Result):
-                grid = initial.grid
-            grid = grid or self.grid_for(model, acc, initial=initial)
-            run = GapRun.start(model, gap, initial, grid, acc, trackers=trackers,
-                               kymograph=kymograph)  # fmt: skip
-            done = 0
-        else:
-            if grid is None and isinstance(initial, Result | Lattice):
-                lat = initial_lattice(model, initial, None)
-                grid = _lattice_grid(lat)  # continue on the lattice's own grid
-            if grid is None:
-                grid = self.grid_for(model, acc, initial=initial)
-            model.check_rates(grid.cell_coords[:, 0], "on the run's grid")
-            lattice = initial_lattice(model, initial, grid)
-            check_stiffness(model, acc, lattice)
-            run = Run(model, lattice, grid.shape[0], acc, trackers=trackers,
-                      kymograph=kymograph)  # fmt: skip
-            run.record_now()
-            done = 0
+        run, done = self._start(model, initial, acc, grid, trackers, kymograph,
+                                resume, gap)  # fmt: skip
         run.start_trackers(run.t + sum(
             getattr(s, "duration", None) or 0.0 for s in self.steps[done:]
         ))  # fmt: skip
@@ -801,42 +641,70 @@ class Protocol:
         run.finish_trackers(True, "Reached the end of the protocol")
         return run.result(self, _time.perf_counter() - wall, done)
 
-    def _resumed(self, model, part: Result, acc, trackers, kymograph):
+    def _start(
+        self,
+        model: EPPLY,
+        initial: Initial,
+        acc: Accuracy,
+        grid: CartesianGrid | None,
+        trackers: TrackerCollection,
+        kymograph: str | None,
+        resume: Result | None,
+        gap: Gap | None,
+    ) -> tuple[Run, int]:
+        """The run at its start (a resumed one, across a gap, or of one material
+        point), and the number of steps already done."""
+        options = {"trackers": trackers, "kymograph": kymograph}
+        if resume is not None:
+            return self._resumed(model, resume, acc, **options)
+        if gap is not None:
+            from ..gap.run import GapRun
+
+            if grid is None and isinstance(initial, Result):
+                grid = initial.grid
+            grid = grid or self.grid_for(model, acc, initial=initial)
+            return GapRun.start(model, gap, initial, grid, acc, **options), 0
+        if grid is None and isinstance(initial, Result | Lattice):
+            lat = initial_lattice(model, initial, None)
+            grid = _lattice_grid(lat)  # continue on the lattice's own grid
+        if grid is None:
+            grid = self.grid_for(model, acc, initial=initial)
+        model.check_rates(grid.cell_coords[:, 0], "on the run's grid")
+        lattice = initial_lattice(model, initial, grid)
+        check_stiffness(model, acc, lattice)
+        run = Run(model, lattice, grid.shape[0], acc, **options)
+        run.record_now()
+        return run, 0
+
+    def _resumed(
+        self,
+        model: EPPLY,
+        part: Result,
+        acc: Accuracy,
+        *,
+        trackers: TrackerCollection,
+        kymograph: str | None,
+    ) -> tuple[Run, int]:
         """A Run set to the end of `part`, the result of this protocol's first
-        steps."""
-        done = len(part.steps)
-        labels = [s.label for s in self.steps[:done]]
-        if done > len(self.steps) or [s.label for s in part.steps] != labels:
-            msg = (
-                "resume: the partial result is of another protocol ("
-                + ", ".join(s.label for s in part.steps)
-                + "); run it afresh"
-            )
-            raise ValueError(msg)
+        steps (:mod:`.checkpoint`), and their number."""
+        done = steps_done(self.steps, part)
         lat = part.final.copy()
         grid = part.grid if part.grid is not None else _lattice_grid(lat)
         run = Run(model, lat, grid.shape[0], acc, trackers=trackers,
                   kymograph=kymograph)  # fmt: skip
         run.anchor = float(grid.cell_coords[0, 0])
-        cols = part.columns
-        run.rows = [
-            {**{c: float(cols[c][i]) for c in COLUMNS}, "step": int(cols["step"][i])}
-            for i in range(len(cols["time"]))
-        ]
-        run.steps = list(part.steps)
-        run.snapshots = list(part.snapshots)
-        run.kymographs = dict(part.kymographs)
-        run.widened = list(part.info.get("widened", []))
-        run.solver_steps = part.info.get("solver_steps", 0)
+        restore(run, part)
         return run, done
 
 
 def _lattice_grid(lat: Lattice) -> CartesianGrid:
+    """The grid of `lat`'s own cells (from its anchor)."""
     lo = lat.anchor - 0.5 * lat.dl
     return CartesianGrid([[lo, lo + len(lat.P) * lat.dl]], [len(lat.P)])
 
 
-def _check_initial(initial) -> None:
+def _check_initial(initial: object) -> None:
+    """Refuse an unknown name of a starting state (ValueError)."""
     if isinstance(initial, str) and initial not in INITIAL_STATES:
         msg = (
             f"initial={initial!r}: use one of {INITIAL_STATES}, a field, a Lattice "
