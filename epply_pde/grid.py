@@ -445,7 +445,7 @@ def scene_grid(
     )
     model.check_rates()  # a plugin well's rate, before it sizes anything
     check_stiffness(model, acc)
-    ly, l0 = model.l_y, model.l0
+    ly = model.l_y
     given = [float(r) for r in np.atleast_1d(rates)]
     for r in given:
         if not math.isfinite(r):
@@ -456,8 +456,27 @@ def scene_grid(
         reach = _reach_of_rates(model, rates, strain_range)
     slow = [abs(r) for r in (*rates, *reach.rates) if r != 0.0]
     sym_default = dataclasses.replace(reach, rates=(*reach.rates, *rates)).symmetric
-    # resolution: l0 (none for rebirth exactly at 0), the well, and the boundary
-    # layer at the slowest rate (with noise the thinner, upstream, noise layer)
+    dl = _spacing(model, acc, slow)
+    if bounds is None:
+        sym = symmetric if symmetric is not None else sym_default
+        lo, hi, dl = _domain(reach, ly, dl, sym)
+    else:
+        lo, hi = (float(b) for b in bounds)
+        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+            msg = f"bounds {bounds!r} must be finite and increasing"
+            raise ValueError(msg)
+    n = int(cells) if cells is not None else int(round((hi - lo) / dl))
+    _check_cells(n, lo, hi, acc)
+    grid = CartesianGrid([[lo, hi]], [n])
+    model.check_rates(grid.cell_coords[:, 0], "on the grid")
+    return grid
+
+
+def _spacing(model: EPPLY, acc: Accuracy, slow: list[float]) -> float:
+    """The cell size: l0 (none for rebirth exactly at 0), the well, and the
+    boundary layer at the slowest of the rates `slow` (> 0; with noise the
+    thinner, upstream, noise layer) resolved at the accuracy's cells per length."""
+    ly, l0 = model.l_y, model.l0
     dl = ly / acc.cells_per_ly
     if l0 > 0:
         dl = min(dl, l0 / acc.cells_per_l0)
@@ -470,23 +489,30 @@ def scene_grid(
             layer = _decay_length(model, min(slow), 1.0)
         # the layer holds a mass ~ P(l_y) * layer: refine for it, but at most 8x
         dl = min(dl, max(layer / 2.0, dl / 8.0))
-    if bounds is None:
-        lo, hi = reach.low, reach.high
-        if symmetric if symmetric is not None else sym_default:
-            half = max(-lo, hi)
-            lo, hi = -half, half
-        # room beyond the watched edge cells (engine.EDGE_CELLS), and cell faces on
-        # 0 and +-l_y: a rest state truncated at the well edge (eps = 0) is then
-        # represented exactly, and it stays on faces when P is shifted by whole cells
-        dl = ly / math.ceil(ly / dl)
-        lo = dl * math.floor(lo / dl - MARGIN_CELLS)
-        hi = dl * math.ceil(hi / dl + MARGIN_CELLS)
-    else:
-        lo, hi = (float(b) for b in bounds)
-        if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
-            msg = f"bounds {bounds!r} must be finite and increasing"
-            raise ValueError(msg)
-    n = int(cells) if cells is not None else int(round((hi - lo) / dl))
+    return dl
+
+
+def _domain(
+    reach: Reach, ly: float, dl: float, symmetric: bool
+) -> tuple[float, float, float]:
+    """(low, high, spacing) of the domain that holds `reach`, about 0 if
+    `symmetric`, with cell faces on 0 and +-l_y."""
+    lo, hi = reach.low, reach.high
+    if symmetric:
+        half = max(-lo, hi)
+        lo, hi = -half, half
+    # room beyond the watched edge cells (engine.EDGE_CELLS), and cell faces on
+    # 0 and +-l_y: a rest state truncated at the well edge (eps = 0) is then
+    # represented exactly, and it stays on faces when P is shifted by whole cells
+    dl = ly / math.ceil(ly / dl)
+    lo = dl * math.floor(lo / dl - MARGIN_CELLS)
+    hi = dl * math.ceil(hi / dl + MARGIN_CELLS)
+    return lo, hi, dl
+
+
+def _check_cells(n: int, lo: float, hi: float, acc: Accuracy) -> None:
+    """Refuse fewer than 8 cells, or more than the accuracy's max_cells, before
+    anything is allocated (ValueError giving the numbers and the fixes)."""
     if n < 8:
         msg = f"cells={n} is too few; use at least 8"
         raise ValueError(msg)
@@ -499,9 +525,6 @@ def scene_grid(
             "or raise max_cells"
         )
         raise ValueError(msg)
-    grid = CartesianGrid([[lo, hi]], [n])
-    model.check_rates(grid.cell_coords[:, 0], "on the grid")
-    return grid
 
 
 def _reach_of_rates(model: EPPLY, rates, strain_range) -> Reach:

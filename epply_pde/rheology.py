@@ -316,6 +316,29 @@ def eta0_from_relaxation(
     Raises:
         ValueError: for bad input (the message names the value and the fix)
     """
+    t, s, g = _relaxation_input(times, stress, step, tail)
+    measured = float(integrate.simpson(s * t, x=np.log(t)))
+    head = float(s[0] * t[0])
+    params: dict = {}
+    tail_value = 0.0
+    if tail != "none":
+        tail_value, params = _tail_integral(t, s, tail, fit_from)
+    total = head + measured + tail_value
+    return RelaxationIntegral(
+        eta0=total / g,
+        measured=measured / g,
+        head=head / g,
+        tail=tail_value / g,
+        tail_model=tail,
+        tail_params=params,
+    )
+
+
+def _relaxation_input(
+    times: np.typing.ArrayLike, stress: np.typing.ArrayLike, step: float, tail: str
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(times, stress, step) of :func:`eta0_from_relaxation`, checked (ValueError
+    naming the bad value and the fix)."""
     t = np.asarray(times, float)
     s = np.asarray(stress, float)
     if t.ndim != 1 or t.shape != s.shape or len(t) < 5:
@@ -333,54 +356,46 @@ def eta0_from_relaxation(
     if tail not in TAILS:
         msg = f"tail={tail!r}: use one of {', '.join(TAILS)}"
         raise ValueError(msg)
+    return t, s, g
 
-    measured = float(integrate.simpson(s * t, x=np.log(t)))
-    head = float(s[0] * t[0])
-    params: dict = {}
-    tail_value = 0.0
-    if tail != "none":
-        start = t[-1] / math.sqrt(10.0) if fit_from is None else float(fit_from)
-        sel = t >= start
-        if sel.sum() < 5:
-            sel = np.zeros_like(sel)
-            sel[-5:] = True
-        ts, ss = t[sel], s[sel]
-        sign = np.sign(ss[-1])
-        if sign == 0 or np.any(np.sign(ss) != sign):
-            msg = (
-                "the stress changes sign (or is zero) in the tail window "
-                f"t >= {ts[0]:g}; move fit_from or use tail='none'"
-            )
-            raise ValueError(msg)
-        y = np.log(sign * ss)
-        params = {"fit_from": float(ts[0]), "points": int(sel.sum())}
-        if tail == "exponential":
-            slope, icpt = np.polyfit(ts, y, 1)
-            if slope >= 0:
-                tail_value = math.inf
-                params["tau"] = math.inf
-            else:
-                tau = -1.0 / slope
-                tail_value = sign * math.exp(icpt + slope * t[-1]) * tau
-                params["tau"] = float(tau)
-        else:
-            slope, icpt = np.polyfit(np.log(ts), y, 1)
-            alpha = -slope
-            params["alpha"] = float(alpha)
-            if alpha <= 1:
-                tail_value = math.inf
-            else:
-                fit_end = math.exp(icpt + slope * math.log(t[-1]))
-                tail_value = sign * fit_end * t[-1] / (alpha - 1.0)
-    total = head + measured + tail_value
-    return RelaxationIntegral(
-        eta0=total / g,
-        measured=measured / g,
-        head=head / g,
-        tail=tail_value / g,
-        tail_model=tail,
-        tail_params=params,
-    )
+
+def _tail_integral(
+    t: np.ndarray, s: np.ndarray, tail: str, fit_from: float | None
+) -> tuple[float, dict]:
+    """The integral of σ past the last point, t[-1], of the `tail` model
+    (``"exponential"`` or ``"power_law"``) fitted to the points from `fit_from`
+    (default: the last half decade, at least 5 points), and the fit's
+    parameters (see :func:`eta0_from_relaxation`)."""
+    start = t[-1] / math.sqrt(10.0) if fit_from is None else float(fit_from)
+    sel = t >= start
+    if sel.sum() < 5:
+        sel = np.zeros_like(sel)
+        sel[-5:] = True
+    ts, ss = t[sel], s[sel]
+    sign = np.sign(ss[-1])
+    if sign == 0 or np.any(np.sign(ss) != sign):
+        msg = (
+            "the stress changes sign (or is zero) in the tail window "
+            f"t >= {ts[0]:g}; move fit_from or use tail='none'"
+        )
+        raise ValueError(msg)
+    y = np.log(sign * ss)
+    params: dict = {"fit_from": float(ts[0]), "points": int(sel.sum())}
+    if tail == "exponential":
+        slope, icpt = np.polyfit(ts, y, 1)
+        if slope >= 0:
+            params["tau"] = math.inf
+            return math.inf, params
+        tau = -1.0 / slope
+        params["tau"] = float(tau)
+        return sign * math.exp(icpt + slope * t[-1]) * tau, params
+    slope, icpt = np.polyfit(np.log(ts), y, 1)
+    alpha = -slope
+    params["alpha"] = float(alpha)
+    if alpha <= 1:
+        return math.inf, params
+    fit_end = math.exp(icpt + slope * math.log(t[-1]))
+    return sign * fit_end * t[-1] / (alpha - 1.0), params
 
 
 # --------------------------------------------------------- the eps flow-curve form

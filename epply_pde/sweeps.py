@@ -58,7 +58,7 @@ import numpy as np
 
 from . import io
 from .notation import GRID_SYNTAX
-from .scenes import SceneError, load_scene
+from .scenes import Scene, SceneError, load_scene
 from .scenes.outputs import FolderLock
 
 __all__ = [
@@ -389,6 +389,23 @@ def sweep(
     rows = _table_rows(base, times) * n_points
     _check_size(n_points, rows)  # before a single point is built
     points = grid_points(grid)
+    _check_names(base, grid)
+    scenes = _point_scenes(base, points, times)
+    columns = _column_names(base, grid)
+    keys = [_point_key(s, accuracy, rtol, times) for s in scenes]
+    folder = Path(out) if out is not None else None
+    if folder is None:
+        return _run(base, grid, scenes, points, keys, columns, None, {}, times,
+                    accuracy, rtol, executor, workers, log)  # fmt: skip
+    planned = _planned(folder, parquet, force, rows, len(points))
+    with FolderLock(folder, "sweep"):
+        return _run(base, grid, scenes, points, keys, columns, folder, planned,
+                    times, accuracy, rtol, executor, workers, log)  # fmt: skip
+
+
+def _check_names(base: Scene, grid: dict) -> None:
+    """Refuse a swept name that is no parameter of the scene (SweepError listing
+    the parameters)."""
     known = base.parameters()
     for name in grid:
         if name not in known:
@@ -400,8 +417,15 @@ def sweep(
                 f"{base.name!r} are: {', '.join(known)}"
             )
             raise SweepError(msg)
+
+
+def _point_scenes(
+    base: Scene, points: list[dict], times: list[float] | None
+) -> list[Scene]:
+    """The scene of every point, each validated before any runs (SweepError
+    naming the point), with the recorded `times` [s] within its last step."""
     scenes = []
-    for k, p in enumerate(points):  # every point is validated before any runs
+    for k, p in enumerate(points):
         try:
             scenes.append(base.replace(**p))
         except SceneError as err:
@@ -415,16 +439,7 @@ def sweep(
                 f"({last:g} s); drop the later times or lengthen the step"
             )
             raise SweepError(msg)
-    columns = _column_names(base, grid)
-    keys = [_point_key(s, accuracy, rtol, times) for s in scenes]
-    folder = Path(out) if out is not None else None
-    if folder is None:
-        return _run(base, grid, scenes, points, keys, columns, None, {}, times,
-                    accuracy, rtol, executor, workers, log)  # fmt: skip
-    planned = _planned(folder, parquet, force, rows, len(points))
-    with FolderLock(folder, "sweep"):
-        return _run(base, grid, scenes, points, keys, columns, folder, planned,
-                    times, accuracy, rtol, executor, workers, log)  # fmt: skip
+    return scenes
 
 
 MAX_POINTS = 10_000

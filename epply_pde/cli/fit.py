@@ -297,69 +297,81 @@ def add_commands(subparsers):
     fit = subparsers.add_parser("fit", help="fit EP-PLY to measured data")
     sub = fit.add_subparsers(dest="fit_command", parser_class=type(fit))
     sub.required = True
+    _add_flow_curve(sub)
+    _add_relaxation(sub)
+    return sub, add_fit_options
 
-    def common(p, data=True):
-        if data:
-            p.add_argument(
-                "data", help="data file (CSV, TSV, TRIOS, RheoCompass text, .xlsx)"
-            )
-            p.add_argument(
-                "--sample", help="the curve to fit when the file holds several"
-            )
-            datasource.add_step_option(p)
-        p.add_argument("--json", required=True, help="output JSON of the fit")
-        p.add_argument("--plot", help="optional PNG: data, fit and residuals")
-        p.add_argument("--well", default="power_law", help="the well")
+
+def add_fit_options(p: argparse.ArgumentParser, data: bool = True) -> None:
+    """Add the options every ``epply fit`` command shares (with `data`: the data
+    file, its curve and its step) and the posterior's."""
+    if data:
         p.add_argument(
-            "--fix", action="append", metavar="NAME=VALUE",
-            help="hold a parameter fixed, e.g. --fix nu=2 (repeatable)",
-        )  # fmt: skip
-        p.add_argument(
-            "--nu", type=float,
-            help="the well's power-law incline (default: auto: fitted where a flow "
-            "curve is among the curves, its shape fixes it; else held at 2, the "
-            "paper's value)",
-        )  # fmt: skip
-        p.add_argument("--starts", type=int, default=3, help="starting points polished")
-        p.add_argument(
-            "--screen", type=int,
-            help="candidates screened for the starts (default: 12 with a flow "
-            "curve, 8 for a conditioned probe, 16 for other time-stepped curves, "
-            "24 for the others)",
-        )  # fmt: skip
-        p.add_argument("--seed", type=int, default=0, help="seed of the candidates")
-        p.add_argument(
-            "--solvent", choices=("compare", "yes", "no"), default="compare",
-            help="the solvent term eta_s*rate (a flow curve, a start-up; "
-            "eta_s*omega in G''): compare fits without and with it where a curve "
-            "sees it and keep the lower BIC, yes: fit it, no: eta_s = 0 (--fix "
-            "eta_s=V holds a known viscosity)",
-        )  # fmt: skip
-        p.add_argument("--eta-s", action="store_true", help=argparse.SUPPRESS)
-        p.add_argument("--force", action="store_true", help="overwrite outputs")
-        g = p.add_argument_group("posterior (emcee)")
-        g.add_argument("--posterior", action="store_true",
-                       help="sample the posterior (log-normal errors, bounds as "
-                       "priors)")  # fmt: skip
-        g.add_argument("--samples", help="CSV of the samples (default: beside --json)")
-        g.add_argument("--corner", help="corner plot PNG (default: beside --json)")
-        g.add_argument(
-            "--walkers", type=int,
-            help="emcee walkers (default: max(24, 4 x the free parameters))",
-        )  # fmt: skip
-        g.add_argument("--steps", type=int, default=400, help="steps per walker")
-        g.add_argument(
-            "--noise",
-            type=float,
-            help="the data's log-normal sigma if known (default: fitted)",
+            "data", help="data file (CSV, TSV, TRIOS, RheoCompass text, .xlsx)"
         )
-        g.add_argument("--jobs", type=int, default=1,
-                       help="processes for the walkers")  # fmt: skip
+        p.add_argument("--sample", help="the curve to fit when the file holds several")
+        datasource.add_step_option(p)
+    p.add_argument("--json", required=True, help="output JSON of the fit")
+    p.add_argument("--plot", help="optional PNG: data, fit and residuals")
+    p.add_argument("--well", default="power_law", help="the well")
+    p.add_argument(
+        "--fix", action="append", metavar="NAME=VALUE",
+        help="hold a parameter fixed, e.g. --fix nu=2 (repeatable)",
+    )  # fmt: skip
+    p.add_argument(
+        "--nu", type=float,
+        help="the well's power-law incline (default: auto: fitted where a flow "
+        "curve is among the curves, its shape fixes it; else held at 2, the "
+        "paper's value)",
+    )  # fmt: skip
+    p.add_argument("--starts", type=int, default=3, help="starting points polished")
+    p.add_argument(
+        "--screen", type=int,
+        help="candidates screened for the starts (default: 12 with a flow "
+        "curve, 8 for a conditioned probe, 16 for other time-stepped curves, "
+        "24 for the others)",
+    )  # fmt: skip
+    p.add_argument("--seed", type=int, default=0, help="seed of the candidates")
+    p.add_argument(
+        "--solvent", choices=("compare", "yes", "no"), default="compare",
+        help="the solvent term eta_s*rate (a flow curve, a start-up; "
+        "eta_s*omega in G''): compare fits without and with it where a curve "
+        "sees it and keep the lower BIC, yes: fit it, no: eta_s = 0 (--fix "
+        "eta_s=V holds a known viscosity)",
+    )  # fmt: skip
+    p.add_argument("--eta-s", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--force", action="store_true", help="overwrite outputs")
+    _posterior_options(p)
 
+
+def _posterior_options(p: argparse.ArgumentParser) -> None:
+    """Add the options of the posterior sampling (emcee)."""
+    g = p.add_argument_group("posterior (emcee)")
+    g.add_argument("--posterior", action="store_true",
+                   help="sample the posterior (log-normal errors, bounds as "
+                   "priors)")  # fmt: skip
+    g.add_argument("--samples", help="CSV of the samples (default: beside --json)")
+    g.add_argument("--corner", help="corner plot PNG (default: beside --json)")
+    g.add_argument(
+        "--walkers", type=int,
+        help="emcee walkers (default: max(24, 4 x the free parameters))",
+    )  # fmt: skip
+    g.add_argument("--steps", type=int, default=400, help="steps per walker")
+    g.add_argument(
+        "--noise",
+        type=float,
+        help="the data's log-normal sigma if known (default: fitted)",
+    )
+    g.add_argument("--jobs", type=int, default=1,
+                   help="processes for the walkers")  # fmt: skip
+
+
+def _add_flow_curve(sub: argparse._SubParsersAction) -> None:
+    """Register ``epply fit flow-curve``."""
     p = sub.add_parser(
         "flow-curve", help="fit a steady flow curve (and Herschel-Bulkley)"
     )
-    common(p)
+    add_fit_options(p)
     p.add_argument("--rate-column", help="name or number of the shear-rate column")
     p.add_argument("--stress-column", help="name or number of the stress column")
     p.add_argument("--sample-column", help="the column telling curves apart")
@@ -369,8 +381,11 @@ def add_commands(subparsers):
     )  # fmt: skip
     p.set_defaults(func=cmd_fit_flow_curve)
 
+
+def _add_relaxation(sub: argparse._SubParsersAction) -> None:
+    """Register ``epply fit relaxation``."""
     p = sub.add_parser("relaxation", help="fit a stress relaxation or G(t) curve")
-    common(p)
+    add_fit_options(p)
     p.add_argument("--time-column", help="name or number of the time column")
     p.add_argument("--value-column", help="name or number of the stress/G(t) column")
     p.add_argument("--kind", choices=("stress", "modulus"), help="what the values are")
@@ -383,4 +398,3 @@ def add_commands(subparsers):
     p.add_argument("--stress-column", help="stress column of --flow-curve")
     add_accuracy_options(p, default="fast")
     p.set_defaults(func=cmd_fit_relaxation)
-    return sub, common

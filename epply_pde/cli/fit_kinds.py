@@ -5,6 +5,7 @@ parameters)."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from . import datasource
 from .common import CLIError, add_accuracy_options
@@ -18,6 +19,10 @@ from .fit import (
     _write_outputs,
     fit_options,
 )
+
+if TYPE_CHECKING:
+    import argparse
+    from collections.abc import Callable
 
 
 def _finite(args, *flags):
@@ -281,10 +286,14 @@ def cmd_fit_joint(args) -> int:
 
 def add_commands(sub, common) -> None:
     """Register saos, startup, creep, probe and joint under ``epply fit``."""
+    _add_saos(sub, common)
+    _add_startup_and_creep(sub, common)
+    _add_probe(sub, common)
+    _add_joint(sub, common)
 
-    def extra(p, accuracy="fast"):
-        add_accuracy_options(p, default=accuracy)
 
+def _add_saos(sub: argparse._SubParsersAction, common: Callable) -> None:
+    """Register ``epply fit saos``; `common` adds the options fits share."""
     p = sub.add_parser(
         "saos", help="fit G', G'' against omega or f (rest, or after a protocol)"
     )
@@ -309,21 +318,27 @@ def add_commands(sub, common) -> None:
     )  # fmt: skip
     # the rest state is exact at any level; after a prior 'fast' is off by more
     # than a 1 % noise (docs/fitting.md)
-    extra(p, accuracy="default")
+    add_accuracy_options(p, default="default")
     p.set_defaults(func=cmd_fit_kind, kind="saos")
 
+
+def _add_startup_and_creep(sub: argparse._SubParsersAction, common: Callable) -> None:
+    """Register ``epply fit startup`` and ``epply fit creep``."""
     p = sub.add_parser("startup", help="fit a start-up from rest at a stated rate")
     common(p)
     p.add_argument("--rate", type=float, help="the shear rate [1/s] (or a rate column)")
-    extra(p)
+    add_accuracy_options(p, default="fast")
     p.set_defaults(func=cmd_fit_kind, kind="startup")
 
     p = sub.add_parser("creep", help="fit a creep from rest at a stated stress")
     common(p)
     p.add_argument("--stress", type=float, help="the creep stress [Pa] (or a column)")
-    extra(p)
+    add_accuracy_options(p, default="fast")
     p.set_defaults(func=cmd_fit_kind, kind="creep")
 
+
+def _add_probe(sub: argparse._SubParsersAction, common: Callable) -> None:
+    """Register ``epply fit probe``."""
     p = sub.add_parser("probe", help="fit residual-stress-probe readings")
     common(p)
     p.add_argument("--rate", type=float, help="conditioning rate magnitude [1/s]")
@@ -334,9 +349,12 @@ def add_commands(sub, common) -> None:
         help="a scene file whose protocol is the probe: its rate, training and step "
         "(instead of --rate, --t-train, --step)",
     )
-    extra(p)
+    add_accuracy_options(p, default="fast")
     p.set_defaults(func=cmd_fit_probe)
 
+
+def _add_joint(sub: argparse._SubParsersAction, common: Callable) -> None:
+    """Register ``epply fit joint``."""
     p = sub.add_parser("joint", help="fit several curves of one material at once")
     common(p, data=False)
     p.add_argument("--flow-curve", help="a steady flow curve file")
@@ -358,5 +376,5 @@ def add_commands(sub, common) -> None:
         metavar="CURVE=W",
         help="weight of a curve, e.g. --weight saos=2 (repeatable)",
     )
-    extra(p)
+    add_accuracy_options(p, default="fast")
     p.set_defaults(func=cmd_fit_joint)

@@ -325,18 +325,7 @@ class Engine:
                 rate0 += stress_target(d.params, lat.t)[1] / G
             if fitted:
                 kappa = fitted_decay(lat.P, r0, q0, dl)
-            h = min(self.h, ctl.h_max, t_end - lat.t)
-            if d.kind == KIND_OSCILLATION:
-                h = min(h, 2 * math.pi / (16 * d.omega))
-            elif d.kind == KIND_STRESS and len(d.params) > 4 and d.params[3] > 0:
-                h = min(h, 2 * math.pi / (16 * d.params[3]))
-            last = lat.t + h >= t_end
-            if last:
-                h = t_end - lat.t
-            if crossing:
-                cross = next_crossing(lat.x0, dl, jumps, d.rate) / abs(d.rate)
-                if h > cross * (1.0 + 1e-12):
-                    h, last = cross, False
+            h, last = self._step_size(lat, t_end, jumps if crossing else None)
             slope = (rate0 - rate_prev) / h_prev if h_prev > 0 else 0.0
             dh, d1 = path(d.kind, d.params, lat.t, h, rate0, slope)
             for _ in range(2 if d.kind == KIND_STRESS else 1):
@@ -371,28 +360,60 @@ class Engine:
                 dh, d1 = new_dh, new_d1
             neg = negative(out)
             if not err <= ctl.rtol or neg:  # (a nan error is a rejection too)
-                self.rejected += 1
-                if neg:
-                    self.h = h * 0.25
-                elif alpha > 0:
-                    self.h = h * noise_factor(err, ctl.rtol)
-                else:
-                    self.h = h * max(0.2, 0.9 * (ctl.rtol / err) ** (1 / 3))
-                if self.h < 1e-300:
-                    msg = "the step size underflowed; the state is not resolvable"
-                    raise FloatingPointError(msg)
+                self._reject(h, err, neg)
                 continue
-            # accept: move the lattice along the path and take the new state
-            lat.P = out.copy()
-            lat.t = t_end if last else lat.t + h
-            lat.shift(d1)
-            if d.kind == KIND_STRESS:
-                target = stress_target(d.params, lat.t)[0] / G
-                delta = target - (lat.x * lat.P).sum() / lat.P.sum()
-                lat.shift(delta)  # exact elastic correction of the drift
+            self._accept(lat, out, t_end if last else lat.t + h, d1)
             rate_prev, h_prev = rate0, h
             self.steps += 1
             factor = noise_factor if alpha > 0 else step_factor
             self.h = h * factor(err, ctl.rtol)
             lat.check_edges()
         self._rate_prev, self._h_prev = rate_prev, h_prev
+
+    def _step_size(
+        self, lat: Lattice, t_end: float, jumps: np.ndarray | None
+    ) -> tuple[float, bool]:
+        """(h, whether the step ends at `t_end`) of the numpy loop's next trial:
+        the controller's h, at most 1/16 of a period of an oscillating drive, and
+        ending on the next crossing of a jump of r (`jumps`, under shear)."""
+        d, ctl = self.drive, self.controls
+        h = min(self.h, ctl.h_max, t_end - lat.t)
+        if d.kind == KIND_OSCILLATION:
+            h = min(h, 2 * math.pi / (16 * d.omega))
+        elif d.kind == KIND_STRESS and len(d.params) > 4 and d.params[3] > 0:
+            h = min(h, 2 * math.pi / (16 * d.params[3]))
+        last = lat.t + h >= t_end
+        if last:
+            h = t_end - lat.t
+        if jumps is not None:
+            cross = next_crossing(lat.x0, lat.dl, jumps, d.rate) / abs(d.rate)
+            if h > cross * (1.0 + 1e-12):
+                h, last = cross, False
+        return h, last
+
+    def _reject(self, h: float, err: float, negative: bool) -> None:
+        """Shrink the step after a rejected trial of size `h` with error `err`
+        (a quarter if P went `negative`); FloatingPointError if h underflows."""
+        ctl = self.controls
+        self.rejected += 1
+        if negative:
+            self.h = h * 0.25
+        elif self._run.alpha > 0:
+            self.h = h * noise_factor(err, ctl.rtol)
+        else:
+            self.h = h * max(0.2, 0.9 * (ctl.rtol / err) ** (1 / 3))
+        if self.h < 1e-300:
+            msg = "the step size underflowed; the state is not resolvable"
+            raise FloatingPointError(msg)
+
+    def _accept(self, lat: Lattice, out: np.ndarray, t: float, d1: float) -> None:
+        """Take the accepted state `out` at time `t`: move the lattice along the
+        path by `d1`, and under a stress correct its elastic drift exactly."""
+        d = self.drive
+        lat.P = out.copy()
+        lat.t = t
+        lat.shift(d1)
+        if d.kind == KIND_STRESS:
+            target = stress_target(d.params, lat.t)[0] / self._run.modulus
+            delta = target - (lat.x * lat.P).sum() / lat.P.sum()
+            lat.shift(delta)  # exact elastic correction of the drift

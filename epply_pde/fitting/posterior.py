@@ -29,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -305,6 +306,66 @@ def _refit(problem: Problem, x, j: int, v: float):
     return z if np.isfinite(sol.cost) else None
 
 
+def _walker_starts(
+    problem: Problem,
+    x_best: np.ndarray,
+    cov: np.ndarray,
+    s_hat: float,
+    walkers: int,
+    fit_noise: bool,
+    seed: int,
+) -> np.ndarray:
+    """(walkers, p [+ 1 for the noise]) starting points: balls of 0.1 sd (from
+    `cov`, capped at 5 % of each bound's span) around `x_best` and the ridge
+    points of its weak parameters, inside the bounds; the log noise starts near
+    the fit's residual scale `s_hat`."""
+    p = len(problem.names)
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array(problem.lower), np.array(problem.upper)
+    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    sd = np.sqrt(np.clip(np.nan_to_num(np.diag(cov), nan=0.0, posinf=0.0), 0, None))
+    weak = ridge_parameters(sd, span)
+    sd = np.where(sd > 0, np.minimum(sd, 0.05 * span), 1e-3 * span)
+    seeds = [x_best, *ridge_points(problem, x_best, weak, s_hat)]
+    base = np.array([seeds[i % len(seeds)] for i in range(walkers)])
+    start = base + 0.1 * sd * rng.standard_normal((walkers, p))
+    start = np.clip(start, lo + 1e-6 * span, hi - 1e-6 * span)
+    if fit_noise:
+        ln_s = math.log(max(s_hat, 2 * NOISE_PRIOR[0]))
+        start = np.column_stack([start, ln_s + 0.05 * rng.standard_normal(walkers)])
+    return start
+
+
+def _diagnostics(
+    sampler: Any,
+    labels: list[str],
+    walkers: int,
+    steps: int,
+    burn: int,
+    t0: float,
+) -> dict:
+    """The chain's diagnostics: acceptance, autocorrelation times and effective
+    sample sizes by parameter (`labels`), convergence (kept steps > 50 tau_max)
+    and the wall time since `t0` (s)."""
+    tau = np.asarray(sampler.get_autocorr_time(discard=burn, tol=0), float)
+    kept = steps - burn
+    ess = walkers * kept / np.maximum(tau, 1.0)
+    return {
+        "walkers": walkers,
+        "steps": steps,
+        "burn": burn,
+        "kept_steps": kept,
+        "acceptance": float(np.mean(sampler.acceptance_fraction)),
+        "autocorrelation_time": {k: float(v) for k, v in zip(labels, tau)},
+        "tau_max": float(np.max(tau)),
+        "effective_sample_size": {k: float(v) for k, v in zip(labels, ess)},
+        "ess_min": float(np.min(ess)),
+        "converged": bool(kept > 50 * np.max(tau)),
+        "seconds": round(time.perf_counter() - t0, 2),
+        "evaluations": int(walkers * steps),
+    }
+
+
 def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=None,
            kind: str = "flow_curve") -> Posterior:  # fmt: skip
     """Run emcee from balls drawn from `cov` around `x_best` and the ridge points of
@@ -326,19 +387,8 @@ def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=No
     ndim = p + fit_noise
     walkers = options.walkers or max(24, 4 * ndim)
     walkers += walkers % 2
-    rng = np.random.default_rng(options.seed)
-    lo, hi = np.array(problem.lower), np.array(problem.upper)
-    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
-    sd = np.sqrt(np.clip(np.nan_to_num(np.diag(cov), nan=0.0, posinf=0.0), 0, None))
-    weak = ridge_parameters(sd, span)
-    sd = np.where(sd > 0, np.minimum(sd, 0.05 * span), 1e-3 * span)
-    seeds = [x_best, *ridge_points(problem, x_best, weak, s_hat)]
-    base = np.array([seeds[i % len(seeds)] for i in range(walkers)])
-    start = base + 0.1 * sd * rng.standard_normal((walkers, p))
-    start = np.clip(start, lo + 1e-6 * span, hi - 1e-6 * span)
-    if fit_noise:
-        ln_s = math.log(max(s_hat, 2 * NOISE_PRIOR[0]))
-        start = np.column_stack([start, ln_s + 0.05 * rng.standard_normal(walkers)])
+    start = _walker_starts(problem, x_best, cov, s_hat, walkers, fit_noise,
+                           options.seed)  # fmt: skip
     log_prob = LogPosterior(problem, options.noise)
     sampler = emcee.EnsembleSampler(walkers, ndim, log_prob, pool=options.pool)
     # emcee draws its moves from a legacy RandomState: seed it (reproducible)
@@ -347,9 +397,6 @@ def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=No
     burn = options.burn if options.burn is not None else options.steps // 4
     chain = sampler.get_chain(discard=burn, flat=True)
     lp = sampler.get_log_prob(discard=burn, flat=True)
-    tau = np.asarray(sampler.get_autocorr_time(discard=burn, tol=0), float)
-    kept = options.steps - burn
-    ess = walkers * kept / np.maximum(tau, 1.0)
     samples = chain[:, :p]
     noise = np.exp(chain[:, p]) if fit_noise else np.full(len(chain), options.noise)
     names = problem.names
@@ -358,20 +405,7 @@ def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=No
     keys = [k for k in dvals[0] if all(k in d for d in dvals)]
     derived = {k: np.array([d[k] for d in dvals]) for k in keys}
     labels = [*names, "noise_sigma"] if fit_noise else list(names)
-    diag = {
-        "walkers": walkers,
-        "steps": options.steps,
-        "burn": burn,
-        "kept_steps": kept,
-        "acceptance": float(np.mean(sampler.acceptance_fraction)),
-        "autocorrelation_time": {k: float(v) for k, v in zip(labels, tau)},
-        "tau_max": float(np.max(tau)),
-        "effective_sample_size": {k: float(v) for k, v in zip(labels, ess)},
-        "ess_min": float(np.min(ess)),
-        "converged": bool(kept > 50 * np.max(tau)),
-        "seconds": round(time.perf_counter() - t0, 2),
-        "evaluations": int(walkers * options.steps),
-    }
+    diag = _diagnostics(sampler, labels, walkers, options.steps, burn, t0)
     if progress:
         progress(
             f"posterior: {walkers} walkers x {options.steps} steps in "

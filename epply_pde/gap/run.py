@@ -426,7 +426,8 @@ class GapRun(Run):
 
         As :meth:`Run.hold_stress`: chunks at least as long as the time held and a
         unit strain at the wall's rate, only for holds whose steady flow strains
-        far (:meth:`Run._flows_far`, of the material at the inner wall's stress);
+        far (:func:`~epply_pde.protocols.continuation.flows_far`, of the material at
+        the inner wall's stress);
         steady means every local rate and yield rate changed by less than
         `steady_tol` (relative to the largest) over a chunk."""
         drive = HoldStress(stress)

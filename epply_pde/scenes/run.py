@@ -16,7 +16,9 @@ import json
 import os
 import shutil
 import warnings
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -41,6 +43,12 @@ from .outputs import (
     write_outputs,
 )
 from .schema import Scene, fail
+
+if TYPE_CHECKING:
+    from pde import CartesianGrid
+
+    from ..accuracy import Accuracy
+    from ..protocols import Protocol, Result
 
 __all__ = ["SceneResult", "run_scene"]
 
@@ -118,25 +126,11 @@ def run_scene(
             anything runs)
         KeyboardInterrupt: when interrupted; the completed steps are checkpointed
     """
-    from .. import __version__
-
     scene = load_scene(scene)
-    try:
-        acc = resolve(accuracy or scene.run_options["accuracy"])
-        acc = acc.replace(rtol=rtol if rtol is not None else scene.run_options["rtol"])
-    except ValueError as err:
-        fail(scene.name, str(err))
+    acc = _accuracy(scene, accuracy, rtol)
     progress = scene.run_options["progress"] if progress is None else progress
     protocol = scene.protocol()
     folder = Path(out if out is not None else scene.output["folder"])
-    manifest = {
-        "fingerprint": scene.fingerprint(),
-        "scene": scene.name,
-        "accuracy": acc.name,
-        "rtol": acc.rtol,
-        "version": __version__,
-        "steps": len(scene.steps),
-    }
     trackers = ["progress"] if progress else []
     live = scene.run_options["live_plot"]
     if not write:
@@ -147,52 +141,115 @@ def run_scene(
         result = protocol.run(scene.model, accuracy=acc, tracker=trackers,
                               gap=scene.gap)  # fmt: skip
         return SceneResult(scene, result, None, {}, 0)
+    manifest = _manifest(scene, acc)
     grid = _check_before_work(scene, protocol, acc, folder, live, resume)
     with FolderLock(folder):
-        staging = folder / UNFINISHED
-        if (staging / COMMIT).exists():  # a set was interrupted while moving in
-            apply_commit(folder, staging)
-        planned = planned_outputs(scene, folder)
-        partial = None
-        if resume and scene.gap is not None:
-            fail(scene.name, "a gap run cannot be resumed yet; run it afresh (--force)")
-        if resume:
-            partial = _resumable(scene, protocol, staging, manifest, log)
-        else:
-            _fresh(staging, planned, force)
-        staging.mkdir(parents=True, exist_ok=True)
-        io.write_text(staging / "manifest.json", json.dumps(manifest, indent=1))
-        io.write_text(staging / "scene.toml", scene.to_toml())
+        staging, planned, partial = _prepare(scene, protocol, folder, manifest,
+                                             resume, force, log)  # fmt: skip
         if live:
             trackers.append(LivePlotTracker(folder / live))
         done = len(partial.steps) if partial is not None else 0
         if done and log is not None:
             log(f"  resumed after {done} completed steps (checkpoint in {staging})")
-        kymograph = str(staging / "kymograph") if scene.output["kymograph"] else None
-        try:
-            result = protocol.run(
-                scene.model,
-                accuracy=acc,
-                tracker=trackers,
-                kymograph=kymograph,
-                on_step=(
-                    _checkpointer(scene, staging, manifest, log)
-                    if scene.gap is None
-                    else None
-                ),
-                resume=partial,
-                grid=None if partial is not None or scene.gap is not None else grid,
-                gap=scene.gap,
-            )
-        except KeyboardInterrupt:
-            _keep_partial_kymograph(staging)
-            raise
-        except OSError as err:  # the kymograph stream found the disk full
-            if err.errno in io.FULL:
-                raise io.full_disk_error(err, staging) from None
-            raise
+        if partial is not None or scene.gap is not None:
+            grid = None
+        result = _run_staged(scene, protocol, acc, trackers, staging, manifest,
+                             partial, grid, log)  # fmt: skip
         files = write_outputs(scene, result, folder, staging, planned)
     return SceneResult(scene, result, folder, files, done)
+
+
+def _accuracy(
+    scene: Scene, accuracy: str | Accuracy | None, rtol: float | None
+) -> Accuracy:
+    """The scene's accuracy with the overrides of `accuracy` and `rtol`
+    (SceneError for a bad one)."""
+    try:
+        acc = resolve(accuracy or scene.run_options["accuracy"])
+        return acc.replace(rtol=rtol if rtol is not None else scene.run_options["rtol"])
+    except ValueError as err:
+        fail(scene.name, str(err))
+
+
+def _manifest(scene: Scene, acc: Accuracy) -> dict:
+    """What a checkpoint must match to be resumed: the scene, accuracy, version."""
+    from .. import __version__
+
+    return {
+        "fingerprint": scene.fingerprint(),
+        "scene": scene.name,
+        "accuracy": acc.name,
+        "rtol": acc.rtol,
+        "version": __version__,
+        "steps": len(scene.steps),
+    }
+
+
+def _prepare(
+    scene: Scene,
+    protocol: Protocol,
+    folder: Path,
+    manifest: dict,
+    resume: bool,
+    force: bool,
+    log: Callable[[str], None] | None,
+) -> tuple[Path, dict, Result | None]:
+    """Inside the folder's lock: finish an interrupted commit, then set up the
+    staging folder for a fresh run or a resume. Returns (staging, the planned
+    outputs, the partial Result to resume or None)."""
+    staging = folder / UNFINISHED
+    if (staging / COMMIT).exists():  # a set was interrupted while moving in
+        apply_commit(folder, staging)
+    planned = planned_outputs(scene, folder)
+    partial = None
+    if resume and scene.gap is not None:
+        fail(scene.name, "a gap run cannot be resumed yet; run it afresh (--force)")
+    if resume:
+        partial = _resumable(scene, protocol, staging, manifest, log)
+    else:
+        _fresh(staging, planned, force)
+    staging.mkdir(parents=True, exist_ok=True)
+    io.write_text(staging / "manifest.json", json.dumps(manifest, indent=1))
+    io.write_text(staging / "scene.toml", scene.to_toml())
+    return staging, planned, partial
+
+
+def _run_staged(
+    scene: Scene,
+    protocol: Protocol,
+    acc: Accuracy,
+    trackers: list,
+    staging: Path,
+    manifest: dict,
+    partial: Result | None,
+    grid: CartesianGrid | None,
+    log: Callable[[str], None] | None,
+) -> Result:
+    """Run the protocol, checkpointing every step into `staging` (kymograph
+    frames too); on Ctrl-C keep the frames so far, and say a full disk in one
+    line."""
+    kymograph = str(staging / "kymograph") if scene.output["kymograph"] else None
+    on_step = None
+    if scene.gap is None:
+        on_step = _checkpointer(scene, staging, manifest, log)
+    try:
+        return protocol.run(
+            scene.model,
+            accuracy=acc,
+            tracker=trackers,
+            kymograph=kymograph,
+            on_step=on_step,
+            resume=partial,
+            grid=grid,
+            gap=scene.gap,
+        )
+    except KeyboardInterrupt:
+        _keep_partial_kymograph(staging)
+        raise
+    except OSError as err:  # the kymograph stream found the disk full
+        if err.errno in io.FULL:
+            raise io.full_disk_error(err, staging) from None
+        raise
 
 
 def _fresh(staging: Path, planned: dict, force: bool) -> None:
