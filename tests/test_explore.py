@@ -392,7 +392,7 @@ def test_latency_from_a_slider_to_the_repainted_views(page):
 
 def test_step_slider_gives_the_reading_of_epply_rsp(page, tmp_path):
     redrawn(page, lambda: page.get_by_role("button", name="model", exact=True).click())
-    updated(page, lambda: type_into(page, "rate", 0.01))
+    assert float(page.locator(".input-rate input").input_value()) == 0.01
     handle = page.locator(".slider-step-0 .noUi-handle")
     handle.focus()
     before = source(page, "reading")["ys"][0]
@@ -423,8 +423,11 @@ def test_bad_input_shows_the_message_beside_the_control(page, server):
     message.wait_for(state="visible")
     assert text(page, ".message-l0") == str(own.value)
     # back to a valid value: the message goes, the page and server keep working
-    updated(page, lambda: type_into(page, "l0", 0.8))
-    assert message.is_hidden()
+    # (the views the session holds for l0 = 0.8 are shown again, nothing is sent)
+    before_job = job(page)[0]
+    type_into(page, "l0", 0.8)
+    message.wait_for(state="hidden")
+    settle(page, before_job)
     assert source(page, "reading")["label"] == before["label"]
     # a grid the cap refuses: the package's own message, beside the step typed
     before = job(page)[0]
@@ -434,8 +437,10 @@ def test_bad_input_shows_the_message_beside_the_control(page, server):
     settle(page, before)
     assert "more than max_cells=2000000" in text(page, ".message-step-3")
     assert text(page, ".message-step-3").startswith("the scene needs ")
-    updated(page, lambda: type_into(page, "step-3", 0.3))
-    assert cap.is_hidden()
+    before_job = job(page)[0]
+    type_into(page, "step-3", 0.3)
+    cap.wait_for(state="hidden")
+    settle(page, before_job)
     with urllib.request.urlopen(server, timeout=10) as r:
         assert r.status == 200
 

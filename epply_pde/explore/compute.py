@@ -16,13 +16,13 @@ the exact survivor sum, ``epply run`` time-steps it; ``tests/test_explore.py``).
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 import time
 
 import numpy as np
 
 from .errors import ExploreError
+from .format import num
 
 # --------------------------------------------------------------------- choices
 
@@ -46,9 +46,20 @@ FLOW_WINDOW = (1e-4, 1e3)
 FLOW_POINTS = 19
 
 
-def _accuracy(level: str) -> dict:
+def draft_accuracy():
+    """The accuracy a slider being dragged is computed at: the ``fast`` level with
+    a 100x looser step tolerance and half its cells, about twice as fast; the
+    reading of the default probe moves by 0.2 % of its peak (a line width). The
+    page refines at the accuracy chosen when the slider is let go."""
+    from ..accuracy import LEVELS
+
+    fast = LEVELS["fast"]
+    return fast.replace(rtol=0.1, cells_per_l0=3, cells_per_ly=15, name="draft")
+
+
+def _accuracy(level: str, draft: bool = False) -> dict:
     """The keyword the package's run functions take for an accuracy level."""
-    return {"accuracy": level}
+    return {"accuracy": draft_accuracy() if draft else level}
 
 
 # ------------------------------------------------------------------ parameters
@@ -92,12 +103,12 @@ SCALE_PARAMETERS = (
     Param("stress_scale", "stress scale", 32.85, 1e-2, 1e5, log=True, unit="Pa"),
 )
 PROTOCOL_PARAMETERS = (
-    Param("rate", "conditioning rate |γ̇|", 0.01, 1e-4, 10.0, log=True),
-    Param("t_train", "training time", 1.0, 1e-2, 1e3, log=True),
+    Param("rate", "conditioning rate |γ̇|", 0.01, 1e-4, 10.0, log=True, unit="1/τ0"),
+    Param("t_train", "training time", 1.0, 1e-2, 1e3, log=True, unit="τ0"),
 )
 READING_PARAMETERS = (
-    Param("t_first", "reading from", 1e-3, 1e-4, 1.0, log=True),
-    Param("t_read", "reading to", 1e4, 1.0, 1e6, log=True),
+    Param("t_first", "reading from", 1e-3, 1e-4, 1.0, log=True, unit="τ0"),
+    Param("t_read", "reading to", 1e4, 1.0, 1e6, log=True, unit="τ0"),
 )
 STEP_PARAMETER = Param("step", "step strain", 0.01, 1e-4, 1.0, log=True)
 
@@ -282,7 +293,7 @@ def scene_data(s: Settings, step: float | None = None) -> dict:
     name = s.material_name.removesuffix("_explored") + "_explored"
     notation = f"({s.direction.replace('none', '0')},+)"
     desc = (
-        f"from the explorer: {notation} probe, step {step:g}, started from "
+        f"from the explorer: {notation} probe, step {num(step)}, started from "
         f"{s.material_name}"
     )
     return {
@@ -338,15 +349,27 @@ def scene_toml(s: Settings) -> str:
     scene(s)  # only valid settings are exported
     head = (
         "# written by `epply explore`; run it with `epply run <this file>`\n"
-        f"# model units: conditioning {DIRECTIONS[s.direction] * s.rate:g}, training "
-        f"{s.t_train:g}, step {s.focus_step:g}, reading {s.t_first:g}..{s.t_read:g}\n"
+        f"# model units: conditioning {num(DIRECTIONS[s.direction] * s.rate)}, "
+        f"training {num(s.t_train)}, step {num(s.focus_step)}, reading "
+        f"{num(s.t_first)}..{num(s.t_read)}\n"
     )
     return head + dumps_toml(scene_data(s))
 
 
 def protocol_text(s: Settings) -> list[str]:
-    """The protocol of the exported scene in physical units, one label a step."""
-    return [spec.label for spec in scene(s).steps]
+    """The protocol of the exported scene in physical units (s, Pa, 1/s), one
+    label a step, as the scene reader describes it."""
+    return scene(s).labels()
+
+
+def validate(s: Settings) -> None:
+    """Raise the package's :class:`ExploreError` for settings it refuses, without
+    computing anything (the material, the scales, the scene, the accuracy): what
+    the page checks before it shows a result it already has."""
+    if not s.steps:
+        raise ExploreError("add a step", "steps")
+    scene(s)
+    _run_kw(s)
 
 
 _FIELD_WORDS = {
@@ -370,11 +393,11 @@ def _named_field(message: str, s: Settings) -> str | None:
     return None
 
 
-def _run_kw(s: Settings) -> dict:
+def _run_kw(s: Settings, draft: bool = False) -> dict:
     if s.accuracy not in ACCURACY_LEVELS:
         msg = f"accuracy {s.accuracy!r}: use one of {', '.join(ACCURACY_LEVELS)}"
         raise ExploreError(msg, "accuracy")
-    return _accuracy(s.accuracy)
+    return _accuracy(s.accuracy, draft)
 
 
 def _package_call(fn, *args, **kwargs):
@@ -428,15 +451,23 @@ def _probe(sc):
     )
 
 
-def reading(s: Settings) -> Reading:
+def reading(s: Settings, *, draft: bool = False, cache=None) -> Reading:
     """The reading stress of every step, by the package's exact survivor sum
     (:meth:`ResidualStressProbe.reading_stress`: one conditioning and training for
-    all steps, no time-stepping of the reading)."""
+    all steps, no time-stepping of the reading).
+
+    Args:
+        s: the settings
+        draft: compute at :func:`draft_accuracy` (a slider being dragged)
+        cache: a :class:`~epply_pde.cache.ResultCache` (owned by the caller, a
+            browser session) keeping the trained state at the step, so that
+            another step strain or reading window costs only the survivor sum
+    """
     start = time.perf_counter()
     if not s.steps:
         raise ExploreError("add a step", "steps")
     sc = scene(s)
-    kw = _run_kw(s)
+    kw = {**_run_kw(s, draft), "cache": cache}
     probe = _probe(sc)
     times = probe.reading.offsets(probe.t_read)[1:]
     steps = [float(sc.scaling.strain_model(x)) for x in s.steps]
@@ -487,11 +518,12 @@ class States:
     wall: float
 
 
-def states(s: Settings) -> States:
-    """The focus step's exported scene, time-stepped with a kymograph in memory."""
+def states(s: Settings, *, draft: bool = False) -> States:
+    """The focus step's exported scene, time-stepped with a kymograph in memory
+    (at :func:`draft_accuracy` with `draft`)."""
     start = time.perf_counter()
     sc = scene(s)
-    kw = _run_kw(s)
+    kw = _run_kw(s, draft)
     res = _package_call(sc.protocol().run, sc.model, kymograph="memory", **kw)
     t, x, P = res.kymograph_data("relax", "P")
     _, _, dlnt = res.kymograph_data("relax", "dlnt")
@@ -550,7 +582,7 @@ def flow(s: Settings, rates=None) -> FlowCurve:
     # plateau "well above eps" (scenes.model_yield_stress): fit from 10 eps, a choice
     low = max(float(g.min()), 10.0 * m.eps)
     fit = g >= low
-    hb, note = None, f"HB fit over γ̇ ≥ {low:.3g}" + (" (10 ε)" if m.eps > 0 else "")
+    hb, note = None, f"HB fit over γ̇ ≥ {num(low)}" + (" (10 ε)" if m.eps > 0 else "")
     try:
         hb = fit_herschel_bulkley(g[fit], stress[fit])
     except ValueError as err:
@@ -558,17 +590,26 @@ def flow(s: Settings, rates=None) -> FlowCurve:
     return FlowCurve(g, stress, hb, low, note, time.perf_counter() - start)
 
 
-# ------------------------------------------------------- cached, for the page
+# ------------------------------------------- what each result depends on
+
+
+def _model_units(s: Settings) -> Settings:
+    # the results are in model units: the scales and the name only label them
+    # (the scene converts through them and back, to round-off)
+    return dataclasses.replace(s, material_name="", tau0=1.0, stress_scale=1.0)
 
 
 def reading_key(s: Settings) -> Settings:
-    """The settings the reading depends on (not the step shown in detail)."""
-    return dataclasses.replace(s, focus=0)
+    """The settings the reading depends on (not the step shown in detail, not
+    the physical scales)."""
+    return dataclasses.replace(_model_units(s), focus=0)
 
 
 def states_key(s: Settings) -> Settings:
     """The settings P(l) and the kymograph depend on (only the focus step)."""
-    return dataclasses.replace(s, steps=(s.focus_step,), focus=0, mirror=False)
+    return dataclasses.replace(
+        _model_units(s), steps=(s.focus_step,), focus=0, mirror=False
+    )
 
 
 def flow_key(s: Settings) -> Settings:
@@ -576,24 +617,11 @@ def flow_key(s: Settings) -> Settings:
     return Settings(well=s.well, material=s.material)
 
 
-@functools.lru_cache(maxsize=16)
-def _cached(fn, key):
-    return fn(key)
-
-
-def cached_reading(s: Settings) -> Reading:
-    """:func:`reading`, remembered (the page asks again for what it showed)."""
-    return _cached(reading, reading_key(s))
-
-
-def cached_states(s: Settings) -> States:
-    """:func:`states`, remembered."""
-    return _cached(states, states_key(s))
-
-
-def cached_flow(s: Settings) -> FlowCurve:
-    """:func:`flow`, remembered."""
-    return _cached(flow, flow_key(s))
+def reading_job(s: Settings, draft: bool, cache) -> tuple[Reading, object]:
+    """:func:`reading` in a worker process, handing back the session's `cache`
+    (a :class:`~epply_pde.cache.ResultCache`) with what it learnt: the session
+    owns the cache, the worker keeps nothing between jobs."""
+    return reading(s, draft=draft, cache=cache), cache
 
 
 def snapshot_times(s: Settings) -> list[float]:
@@ -613,7 +641,7 @@ def sigma_y_text(s: Settings) -> str:
     except (ExploreError, SceneError):
         return ""
     return (
-        f"model yield stress {sy:.4g}: σ_y = {sy * s.stress_scale:.4g} Pa "
+        f"model yield stress {num(sy)}: σ_y = {num(sy * s.stress_scale)} Pa "
         f"(stress scale × model yield stress)"
     )
 
@@ -623,7 +651,8 @@ def sigma_y_text(s: Settings) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class Units:
-    """Factors from model units to what the page shows, and the axis labels."""
+    """Factors from model units to what the page shows, the axis labels and the
+    units themselves ("" in model units)."""
 
     time: float
     stress: float
@@ -631,9 +660,14 @@ class Units:
     time_label: str
     stress_label: str
     rate_label: str
+    time_unit: str = ""
+    stress_unit: str = ""
+    rate_unit: str = ""
 
 
 def units(s: Settings, which: str) -> Units:
+    """The units the page shows: "physical" (s, Pa, 1/s, by the settings'
+    scales) or "model" (τ0, the stress scale of the model, 1/τ0)."""
     if which == "physical":
         return Units(
             s.tau0,
@@ -642,9 +676,12 @@ def units(s: Settings, which: str) -> Units:
             "t [s]",
             "σ [Pa]",
             "γ̇ [1/s]",
+            "s",
+            "Pa",
+            "1/s",
         )
     if which == "model":
-        return Units(1.0, 1.0, 1.0, "t (model)", "σ (model)", "γ̇ (model)")
+        return Units(1.0, 1.0, 1.0, "t [τ0]", "σ (model)", "γ̇ [1/τ0]", "τ0", "", "1/τ0")
     raise ExploreError(f"units {which!r}: use one of {', '.join(UNITS)}", "units")
 
 
@@ -698,6 +735,7 @@ __all__ = [
     "Units",
     "csv_text",
     "default_settings",
+    "draft_accuracy",
     "flow",
     "material_settings",
     "materials",
@@ -709,6 +747,7 @@ __all__ = [
     "scene_toml",
     "states",
     "units",
+    "validate",
     "well_controls",
     "wells",
 ]

@@ -13,6 +13,46 @@ from collections.abc import Mapping
 import numpy as np
 
 from .errors import ExploreError
+from .format import num
+
+#: the largest file the page reads (bytes, as the browser counts a "MB"): a
+#: rheometer's export of a few curves is well under 1 MB; 20 MB is ~1e6 rows
+MAX_BYTES = 20_000_000
+#: the points of a measured curve the page compares and draws; a longer curve
+#: keeps this many, evenly spaced in log x (what a log axis shows)
+MAX_POINTS = 5000
+
+
+def size_text(nbytes: int) -> str:
+    """A file size in MB at its significant digits ("20 MB")."""
+    return f"{num(nbytes / 1e6, 3)} MB"
+
+
+def check_size(filename: str, nbytes: int) -> None:
+    """Refuse a file above :data:`MAX_BYTES` in one line, before reading it."""
+    if nbytes > MAX_BYTES:
+        msg = (
+            f"{os.path.basename(filename)} is {size_text(nbytes)}, above the "
+            f"explorer's limit of {size_text(MAX_BYTES)}: drop a shorter export "
+            "(one curve, fewer rows), or fit it with `epply fit`"
+        )
+        raise ExploreError(msg, None)
+
+
+def thinned(x: np.ndarray, most: int = MAX_POINTS) -> np.ndarray | None:
+    """The indices (in the data's order) of at most `most` points evenly spaced
+    in log x (linearly in x where some x <= 0); None if all are kept."""
+    n = len(x)
+    if n <= most:
+        return None
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    if xs[0] > 0:
+        targets = np.geomspace(xs[0], xs[-1], most)
+        pick = np.unique(np.searchsorted(xs, targets).clip(0, n - 1))
+    else:
+        pick = np.unique(np.linspace(0, n - 1, most).round().astype(int))
+    return np.sort(order[pick])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,9 +79,13 @@ class Measured:
 def read_measured(filename: str, content: bytes, kind: str) -> Measured:
     """Read a dropped file with :func:`epply_pde.datafiles.read_relaxation`
     (kind "reading") or :func:`~epply_pde.datafiles.read_flow_curve` ("flow").
-    A file with several curves gives its first; the package's message otherwise."""
+    A file with several curves gives its first; the package's message otherwise.
+    A file above :data:`MAX_BYTES` is refused before it is read; a curve of more
+    than :data:`MAX_POINTS` points keeps that many (:func:`thinned`), and says so.
+    """
     from ..datafiles import DataFileError, curves, read_flow_curve, read_relaxation
 
+    check_size(filename, len(content))
     suffix = os.path.splitext(filename)[1] or ".csv"
     field = f"data_{kind}"
     with tempfile.TemporaryDirectory() as tmp:
@@ -70,7 +114,15 @@ def read_measured(filename: str, content: bytes, kind: str) -> Measured:
         note += (
             "; " if note else ""
         ) + f"no unit given for {', '.join(d.assumed_units)}: SI assumed"
-    return Measured(kind, np.asarray(x, float), np.asarray(y, float), q, label, note)
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    keep = thinned(x)
+    if keep is not None:
+        note += ("; " if note else "") + (
+            f"{len(keep)} of its {len(x)} points kept, evenly spaced in log "
+            + ("time" if kind == "reading" else "rate")
+        )
+        x, y = x[keep], y[keep]
+    return Measured(kind, x, y, q, label, note)
 
 
 def csv_text(columns: Mapping[str, object], comments=()) -> str:
@@ -89,4 +141,13 @@ def csv_text(columns: Mapping[str, object], comments=()) -> str:
     return buf.getvalue()
 
 
-__all__ = ["Measured", "csv_text", "read_measured"]
+__all__ = [
+    "MAX_BYTES",
+    "MAX_POINTS",
+    "Measured",
+    "check_size",
+    "csv_text",
+    "read_measured",
+    "size_text",
+    "thinned",
+]

@@ -25,8 +25,12 @@ from bokeh.palettes import Category10_10, RdBu11, Viridis256
 from bokeh.plotting import figure
 
 from . import compute as C
+from .format import DIGITS, HOVER, num, quantity
 
-FIG = {"width": 540, "height": 300}
+#: the views' sizes [px]: two columns of views beside the controls fit a
+#: 1280 px wide window without sideways scrolling
+WIDTH = 460
+FIG = {"width": WIDTH, "height": 280}
 TOOLS = "pan,wheel_zoom,box_zoom,reset,save"
 #: the protocol snapshots P(l) can be shown at (Fig. 1b), by step kind
 SNAPSHOTS = {
@@ -45,6 +49,9 @@ def _legend_outside(f):
     f.legend.label_text_font_size = "8pt"
     f.legend.spacing = 0
     f.legend.padding = 4
+    # wide enough for "(+,+) 0.0001234": another step's label keeps the legend's
+    # size, so the figure repaints without laying itself out again
+    f.legend.label_width = 75
     f.add_layout(f.legend[0], "right")
 
 
@@ -59,8 +66,27 @@ def _log_time_formatter():
     )
 
 
+def _formatters(tooltips) -> dict:
+    # every "{%...}" field is a printf format (HOVER: significant digits)
+    out = {}
+    for _, field in tooltips:
+        if "{%" in field:
+            out[field.split("{")[0]] = "printf"
+    return out
+
+
 def _hover(tooltips, renderer, **kw):
-    return HoverTool(tooltips=tooltips, renderers=[renderer], **kw)
+    formatters = {**_formatters(tooltips), **kw.pop("formatters", {})}
+    return HoverTool(
+        tooltips=tooltips, renderers=[renderer], formatters=formatters, **kw
+    )
+
+
+def _retip(hover: HoverTool, tooltips) -> None:
+    """New tooltips (other units) for a hover tool; unchanged ones send nothing."""
+    if list(map(tuple, hover.tooltips)) != list(tooltips):
+        hover.tooltips = tooltips
+        hover.formatters = {**hover.formatters, **_formatters(tooltips)}
 
 
 def snapshot_options(s: C.Settings) -> dict[str, str]:
@@ -68,7 +94,7 @@ def snapshot_options(s: C.Settings) -> dict[str, str]:
     whole decades of the reading (model time, with seconds)."""
     out = {label: key for key, label in SNAPSHOTS.items()}
     for t in C.snapshot_times(s):
-        out[f"t = {t:g} ({t * s.tau0:.3g} s)"] = f"t:{t!r}"
+        out[f"t = {num(t)} τ0 ({quantity(t * s.tau0, 's')})"] = f"t:{t!r}"
     return out
 
 
@@ -95,7 +121,8 @@ class Views:
         self.diff = ColumnDataSource(
             {"xs": [], "ys": [], "color": [], "label": []}, name="difference"
         )
-        tips = [("", "@label"), ("t", "$x{0.000e0}"), ("σ", "$y{0.0000e0}")]
+        tips = [("", "@label"), ("t", f"$x{{{HOVER}}}"), ("σ", f"$y{{{HOVER}}}")]
+        self.reading_hovers = []
         self.f_log = figure(
             x_axis_type="log", y_axis_type="log", tools=TOOLS, title="reading", **FIG
         )
@@ -118,12 +145,14 @@ class Views:
                 size=4,
                 legend_label="data",
             )
-            f.add_tools(_hover(tips, r, line_policy="nearest"))
+            hover = _hover(tips, r, line_policy="nearest")
+            f.add_tools(hover)
+            self.reading_hovers.append(hover)
             _legend_outside(f)
         self.f_log.y_range = Range1d(1e-3, 1.0)
         self.f_lin.visible = False
         self.f_diff = figure(
-            x_axis_type="log", tools=TOOLS, title="difference", width=540, height=220
+            x_axis_type="log", tools=TOOLS, title="difference", width=WIDTH, height=200
         )
         r = self.f_diff.multi_line(
             "xs",
@@ -133,8 +162,9 @@ class Views:
             line_width=2,
             legend_field="label",
         )
-        tips = [("step", "@label"), ("t", "$x{0.000e0}"), ("Δσ", "$y{0.0000e0}")]
-        self.f_diff.add_tools(_hover(tips, r, line_policy="nearest"))
+        tips = [("step", "@label"), ("t", f"$x{{{HOVER}}}"), ("Δσ", f"$y{{{HOVER}}}")]
+        self.diff_hover = _hover(tips, r, line_policy="nearest")
+        self.f_diff.add_tools(self.diff_hover)
         _legend_outside(self.f_diff)
         self.f_diff.visible = False
 
@@ -144,7 +174,7 @@ class Views:
             {"xs": [], "ys": [], "color": [], "label": []}, name="P"
         )
         self.f_p = figure(
-            tools=TOOLS, title="P(l)", width=380, height=300, x_axis_label="l"
+            tools=TOOLS, title="P(l)", width=290, height=280, x_axis_label="l"
         )
         self.f_p.x_range = Range1d(-3, 3)
         r = self.f_p.multi_line(
@@ -155,7 +185,7 @@ class Views:
             line_width=2,
             legend_field="label",
         )
-        tips = [("", "@label"), ("l", "$x{0.000}"), ("P", "$y{0.0000}")]
+        tips = [("", "@label"), ("l", f"$x{{{HOVER}}}"), ("P", f"$y{{{HOVER}}}")]
         self.f_p.add_tools(_hover(tips, r, line_policy="nearest"))
         self.f_p.legend.label_text_font_size = "8pt"
         self.f_p.legend.location = "top_left"
@@ -165,13 +195,13 @@ class Views:
             tools=TOOLS,
             y_axis_type="log",
             title="well r(l)",
-            width=200,
-            height=300,
+            width=WIDTH - 290,
+            height=280,
             x_range=self.f_p.x_range,
             x_axis_label="l",
         )
         r = self.f_r.line("x", "r", source=self.well, line_width=2, color="#555")
-        tips = [("l", "$x{0.000}"), ("r", "@r{0.000e0}")]
+        tips = [("l", f"$x{{{HOVER}}}"), ("r", f"@r{{{HOVER}}}")]
         self.f_r.add_tools(_hover(tips, r, mode="vline"))
 
         # the kymograph of P or dP/dln t (Fig. 3b, d); x is log10 of the time
@@ -182,8 +212,8 @@ class Views:
         self.f_k = figure(
             tools=TOOLS,
             title="kymograph",
-            width=540,
-            height=300,
+            width=WIDTH,
+            height=280,
             x_axis_label="t",
             y_axis_label="l",
             x_range=Range1d(-3, 4),
@@ -201,9 +231,13 @@ class Views:
         self.f_k.xaxis.formatter = _log_time_formatter()
         self.f_k.xaxis.ticker = SingleIntervalTicker(interval=1)
         self.f_k.add_layout(ColorBar(color_mapper=self.kymo_mapper, width=8), "right")
-        pow10 = CustomJSHover(code="return Math.pow(10, value).toPrecision(3)")
-        tips = [("t", "$x{custom}"), ("l", "$y{0.000}"), ("value", "@image{0.000e0}")]
-        self.f_k.add_tools(_hover(tips, r, formatters={"$x": pow10}))
+        pow10 = CustomJSHover(
+            code=f"return String(+Math.pow(10, value).toPrecision({DIGITS}))"
+        )
+        tips = [("t", "$x{custom}"), ("l", f"$y{{{HOVER}}}"),
+                ("value", f"@image{{{HOVER}}}")]  # fmt: skip
+        self.kymo_hover = _hover(tips, r, formatters={"$x": pow10})
+        self.f_k.add_tools(self.kymo_hover)
 
     def _flow_figure(self):
         # the flow curve with its Herschel-Bulkley fit (Fig. 2)
@@ -236,11 +270,12 @@ class Views:
             location=1.0, dimension="height", line_dash="dotted", line_color="#999"
         )
         self.f_f.add_layout(self.rate_mark)
-        tips = [("γ̇", "@x{0.000e0}"), ("σ", "@y{0.0000e0}")]
-        self.f_f.add_tools(_hover(tips, r, mode="vline"))
+        tips = [("γ̇", f"@x{{{HOVER}}}"), ("σ", f"@y{{{HOVER}}}")]
+        self.flow_hover = _hover(tips, r, mode="vline")
+        self.f_f.add_tools(self.flow_hover)
         self.f_f.legend.location = "top_left"
         self.f_f.legend.label_text_font_size = "8pt"
-        self.hb_text = pn.pane.HTML("", width=540, styles={"font-size": "12px"})
+        self.hb_text = pn.pane.HTML("", width=WIDTH, styles={"font-size": "12px"})
 
     # -------------------------------------------------------------- drawing
     def set_log_reading(self, log: bool) -> None:
@@ -261,7 +296,7 @@ class Views:
                 ys.append(y)
                 ylog.append(np.where(y > 0, y, np.nan))
                 cols.append(palette[k])
-                labels.append(f"{notation} {step:g}")
+                labels.append(f"{notation} {num(step)}")
                 dashes.append(dash)
         self.reading.data = {
             "xs": xs,
@@ -274,13 +309,16 @@ class Views:
         finite = [float(np.nanmax(y)) for y in ylog if np.isfinite(y).any()]
         top = max(finite, default=1.0)
         self.f_log.y_range.start, self.f_log.y_range.end = 1e-3 * top, 3 * top
-        material = ", ".join(f"{k}={v:g}" for k, v in s.material)
-        for f in (self.f_log, self.f_lin):
+        material = ", ".join(f"{k}={num(v)}" for k, v in s.material)
+        tips = [("", "@label"), (u.time_label, f"$x{{{HOVER}}}"),
+                (u.stress_label, f"$y{{{HOVER}}}")]  # fmt: skip
+        for f, hover in zip((self.f_log, self.f_lin), self.reading_hovers):
             f.xaxis.axis_label = u.time_label
             f.yaxis.axis_label = u.stress_label
             f.title.text = (
                 f"reading {r.notation} after each step ({s.well}, {material})"
             )
+            _retip(hover, tips)
         if r.mirrored is None:
             self.f_diff.visible = False
             return
@@ -289,8 +327,10 @@ class Views:
             "xs": [t] * len(r.steps),
             "ys": list(d),
             "color": palette,
-            "label": [f"{x:g}" for x in r.steps],
+            "label": [num(x) for x in r.steps],
         }
+        _retip(self.diff_hover, [("step", "@label"), (u.time_label, f"$x{{{HOVER}}}"),
+                                 ("Δ" + u.stress_label, f"$y{{{HOVER}}}")])  # fmt: skip
         self.f_diff.title.text = f"difference σ{r.notation} − σ{r.mirror_notation}"
         self.f_diff.xaxis.axis_label = u.time_label
         self.f_diff.yaxis.axis_label = "Δ" + u.stress_label
@@ -303,11 +343,12 @@ class Views:
             g = f.rates[f.rates >= f.fit_from]
             self.hb.data = {"x": g * u.rate, "y": f.hb(g) * u.stress}
             k = f.hb.k * u.stress / u.rate**f.hb.n
-            unit, kunit = (" Pa", " Pa sⁿ") if physical else ("", "")
+            unit, kunit = ("Pa", "Pa sⁿ") if physical else ("", "")
             self.hb_text.object = (
-                f"Herschel-Bulkley: σ<sub>y</sub> = {f.hb.sigma_y * u.stress:.4g}"
-                f"{unit}, k = {k:.4g}{kunit}, n = {f.hb.n:.3f}; rms log residual "
-                f"{f.hb.rms_log_residual:.2g} ({f.hb_message})"
+                f"Herschel-Bulkley: σ<sub>y</sub> = "
+                f"{quantity(f.hb.sigma_y * u.stress, unit)}, k = {quantity(k, kunit)}"
+                f", n = {num(f.hb.n, 3)}; rms log residual "
+                f"{num(f.hb.rms_log_residual, 2)} ({f.hb_message})"
             )
         else:
             self.hb.data = {"x": [], "y": []}
@@ -316,8 +357,10 @@ class Views:
         self.rate_mark.location = s.rate * u.rate if s.direction != "none" else None
         self.f_f.xaxis.axis_label = u.rate_label
         self.f_f.yaxis.axis_label = u.stress_label
+        _retip(self.flow_hover, [(u.rate_label, f"@x{{{HOVER}}}"),
+                                 (u.stress_label, f"@y{{{HOVER}}}")])  # fmt: skip
 
-    def show_states(self, st: C.States, u: C.Units, selection, quantity) -> None:
+    def show_states(self, st: C.States, u: C.Units, selection, field: str) -> None:
         xs, ys, labels = [], [], []
         snaps = {kind: (label, x, p) for kind, label, x, p in st.snapshots}
         for key in selection or []:
@@ -330,12 +373,12 @@ class Views:
                 i = int(np.argmin(np.abs(np.log(st.times / float(key[2:])))))
                 xs.append(st.x)
                 ys.append(st.P[i])
-                labels.append(f"t = {st.times[i] * u.time:.3g}")
+                labels.append(f"t = {quantity(st.times[i] * u.time, u.time_unit)}")
         self.p.data = {"xs": xs, "ys": ys, "color": colors(len(xs)), "label": labels}
-        self.f_p.title.text = f"P(l), step {st.step:g} ({st.cells} cells)"
+        self.f_p.title.text = f"P(l), step {num(st.step)} ({st.cells} cells)"
         self.f_p.x_range.start, self.f_p.x_range.end = float(st.x[0]), float(st.x[-1])
         self.well.data = {"x": st.x, "r": np.where(st.rate > 0, st.rate, np.nan)}
-        values = st.P if quantity == "P" else st.dlnt
+        values = st.P if field == "P" else st.dlnt
         lt = np.log10(st.times * u.time)
         dlt = (lt[-1] - lt[0]) / max(len(lt) - 1, 1)
         dl = float(st.x[1] - st.x[0])
@@ -347,14 +390,16 @@ class Views:
             "dh": [len(st.x) * dl],
         }
         m = self.kymo_mapper
-        if quantity == "P":
+        if field == "P":
             m.palette, m.low, m.high = Viridis256, 0.0, float(values.max())
         else:
             top = float(np.abs(values).max()) or 1.0
             m.palette, m.low, m.high = tuple(reversed(RdBu11)), -top, top
-        name = "P" if quantity == "P" else "∂P/∂ln t"
-        self.f_k.title.text = f"kymograph of {name}, step {st.step:g}"
+        name = "P" if field == "P" else "∂P/∂ln t"
+        self.f_k.title.text = f"kymograph of {name}, step {num(st.step)}"
         self.f_k.xaxis.axis_label = u.time_label
+        _retip(self.kymo_hover, [(u.time_label, "$x{custom}"), ("l", f"$y{{{HOVER}}}"),
+                                 (name, f"@image{{{HOVER}}}")])  # fmt: skip
         self.f_k.x_range.start, self.f_k.x_range.end = lt[0] - dlt / 2, lt[-1] + dlt / 2
         self.f_k.y_range.start, self.f_k.y_range.end = float(st.x[0]), float(st.x[-1])
 
