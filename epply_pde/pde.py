@@ -34,6 +34,7 @@ from .drives import (
 from .engine.lattice import DomainError, cells, lattice_from_field
 from .engine.stepper import node_arrays
 from .model import EPPLY
+from .solvers import EPPLYSolver as _EPPLYSolver  # noqa: F401 (registers "epply")
 
 FEEDBACK = 10.0
 """The default gain (per model time) with which a stress drive's state returns to

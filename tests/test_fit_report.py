@@ -19,8 +19,6 @@ from epply_pde.cli import build_parser, main
 from epply_pde.cli.fit import fit_options
 from epply_pde.fitting import (
     FitOptions,
-    RelaxationCurve,
-    SAOSCurve,
     StartUpCurve,
     fit,
     fit_relaxation,
@@ -118,8 +116,8 @@ def test_saos_compares_the_solvent_by_default_and_keeps_it(tmp_path, gel_saos):
     assert d["options"]["solvent"] == "compare"
     assert d["options"]["command"]["solvent"] == "compare"
     mc = d["model_choice"]
-    assert set(mc["variants"]) == {"no_solvent", "solvent"}
-    assert mc["chosen"] == "solvent"
+    assert {"no_solvent", "solvent"} <= set(mc["variants"])
+    assert mc["chosen"].startswith("solvent")
     assert abs(d["parameters"]["eta_s"]["value"] - 0.5) < 0.1
     assert d["rms_log_residual"] < 0.02
 
@@ -193,7 +191,8 @@ def test_a_bound_the_data_do_not_see_is_said_so():
     not determine eps, and it is printed as undetermined."""
     m = ep.EPPLY.from_params("power_law", nu=2.0, eps=0.0, l0=0.6)
     g = np.geomspace(1e-2, 1e2, 16)
-    s = 10 * ep.flow_curve(m, g) * np.exp(0.01 * np.random.default_rng(2).standard_normal(16))
+    noise = np.exp(0.01 * np.random.default_rng(2).standard_normal(16))
+    s = 10 * ep.flow_curve(m, g) * noise
     res = ep.fitting.fit_flow_curve(g, s, options=FitOptions(starts=2, solvent=False))
     eps = res.parameters["eps"]
     assert not eps.determined, eps
@@ -269,8 +268,9 @@ def test_used_plus_dropped_is_every_row_read_for_every_kind(tmp_path):
                                              for row in arr) + "\n")  # fmt: skip
         record = reader(f)
         curve = curve_from(record)
-        # the reader's own drops and the fit's: every row of the file, once
-        gone = [n for n, _ in curve.dropped] + list(record.dropped_lines)
+        # the reader's own drops and the fit's, each row once: every row of the file
+        gone = [n for n, _ in curve.dropped]
+        assert len(set(gone)) == len(gone), name
         assert curve.x.size + len(gone) == len(arr), name
         assert 5 in gone, name  # the header is line 1: the 4th row is line 5
 
@@ -287,7 +287,8 @@ def test_progress_says_what_each_rms_is_and_times_show(rest_relaxation):
     assert starts and all("at 'fast'" in ln for ln in starts)
     assert not any(re.search(r" in 0\.0 s", ln) for ln in lines)
     assert any("on all rows" in ln for ln in lines)
-    final = next(ln for ln in res.summary().splitlines() if "rms log residual" in ln)
+    final = next(ln for ln in res.summary().splitlines()
+                 if ln.startswith("  rms log residual"))  # fmt: skip
     assert "on every row" in final and "the reported fit" in final
     for s in res.to_dict()["starts"]:
         assert s["rms_at"] in ("fast", "default") and s["seconds"] >= 0

@@ -3,12 +3,15 @@
 Every subcommand validates its input and fails with a one-line message and a
 non-zero exit status, without a traceback. Outputs are written atomically. The
 commands live by role: :mod:`.simulate` (flow-curve, rsp, startup, creep, saos,
-laos), :mod:`.scenes` (run, materials, sweep) and :mod:`.fit`; :mod:`.common`
-holds what they share. Library modules never import this package.
+laos), :mod:`.scenes` (run, materials, sweep), :mod:`.fit` and :mod:`.inspect`
+(the steps of a data file); :mod:`.common` holds what they share, and
+:mod:`.datasource` how a fit command reads its step of a file. Library modules
+never import this package.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 
@@ -18,7 +21,7 @@ __all__ = ["CLIError", "build_parser", "main"]
 
 
 def build_parser() -> Parser:
-    from . import explore, fit, fit_kinds, scenes, simulate
+    from . import explore, fit, fit_kinds, inspect, scenes, simulate
 
     parser = Parser(
         prog="epply",
@@ -29,12 +32,13 @@ def build_parser() -> Parser:
     simulate.add_commands(sub)
     scenes.add_commands(sub)
     fit_kinds.add_commands(*fit.add_commands(sub))
+    inspect.add_commands(sub)
     explore.add_commands(sub)
     return parser
 
 
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
-    note(str(message))
+    note(" ".join(str(message).split()))
 
 
 def main(argv=None) -> int:
@@ -45,13 +49,30 @@ def main(argv=None) -> int:
         args = parser.parse_args(argv)
         return args.func(args)
     except (CLIError, ValueError, TypeError, OSError, RuntimeError) as err:
-        print(f"epply: error: {err}", file=sys.stderr)
+        print(f"epply: error: {one_line(err)}", file=sys.stderr)
+        for line in getattr(err, "choices", ()):  # the steps to choose from
+            print(line, file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("epply: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:  # a bug: still one line (EPPLY_TRACEBACK=1 shows it)
+        if os.environ.get("EPPLY_TRACEBACK"):
+            raise
+        print(
+            f"epply: error: internal error ({type(err).__name__}: {one_line(err)}); "
+            "please report it with the command (EPPLY_TRACEBACK=1 shows where)",
+            file=sys.stderr,
+        )
+        return 2
     finally:
         warnings.showwarning = old
+
+
+def one_line(err: BaseException) -> str:
+    """The message of `err` on one line (some libraries, h5py among them, put
+    newlines in theirs)."""
+    return " ".join(str(err).split()) or type(err).__name__
 
 
 if __name__ == "__main__":  # pragma: no cover

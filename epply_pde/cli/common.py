@@ -11,12 +11,17 @@ import math
 import re
 import sys
 
-import numpy as np
-
-from .. import io
 from ..accuracy import LEVELS, resolve
-from ..model import EPPLY
-from ..wells import available_wells, well_parameters
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..model import EPPLY
+
+# numpy, file output, the model and the wells (numba) are imported by the
+# functions that use them: `epply --help` and `epply materials` start without them
 
 WELL_OPTIONS = ("nu", "eps", "tau", "width")
 
@@ -114,6 +119,9 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
 
 def model_from_args(args) -> EPPLY:
     """Build the model from parsed options, checking them against the well."""
+    from ..model import EPPLY
+    from ..wells import available_wells, well_parameters
+
     if args.well not in available_wells():
         known = ", ".join(available_wells())
         raise CLIError(f"unknown well {args.well!r}; known wells are: {known}")
@@ -209,6 +217,8 @@ def run_kwargs(args) -> dict:
 
 
 def positive_rates(values, name="--rates") -> np.ndarray:
+    import numpy as np
+
     rates = np.asarray(values, float)
     if not np.all(np.isfinite(rates)):
         raise CLIError(f"{name} must be finite numbers, got {list(values)}")
@@ -218,6 +228,8 @@ def positive_rates(values, name="--rates") -> np.ndarray:
 
 
 def increasing_times(values, name="--times") -> np.ndarray:
+    import numpy as np
+
     t = np.asarray(values, float)
     if not np.all(np.isfinite(t)) or np.any(t <= 0):
         raise CLIError(f"{name} must be positive finite numbers")
@@ -230,20 +242,49 @@ FIGURES = ("plot", "kymograph", "corner")
 """The output flags that name an image: their format is checked before a run."""
 
 
-def check_outputs(args, *names) -> None:
-    """Check every output a command will write before it computes anything."""
-    for name in names:
-        path = getattr(args, name, None)
-        if path:
-            io.check_writable(path, force=args.force)
-            if name in FIGURES:
-                try:
-                    io.figure_format(path, "--" + name)
-                except ValueError as e:
-                    raise CLIError(str(e)) from None
+def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> None:
+    """Check every output a command writes, before it computes anything.
+
+    The one check of every writing command (simulations, ``run``, ``sweep`` and
+    the fits): each file named by the flags `names` (and each of `paths`) may be
+    written (it exists only with ``--force``; its folder exists or can be made,
+    and a file can really be created there: read-only folders and file systems
+    are found now), a figure has an image format matplotlib writes, an output
+    `folder` can be written, and the file system has room for `nbytes` (what is
+    known of the outputs' size) and a margin.
+
+    Raises:
+        CLIError: one line naming the output, what is wrong and the fix
+    """
+    from pathlib import Path
+
+    from .. import io
+
+    force = getattr(args, "force", False)
+    targets = [(f"--{n}", getattr(args, n, None)) for n in names]
+    targets += [("output", p) for p in paths]
+    try:
+        for flag, path in targets:
+            if not path:
+                continue
+            io.check_writable(path, force=force, probe=True)
+            if flag.lstrip("-") in FIGURES:
+                io.figure_format(path, flag)
+        if folder is not None:
+            io.check_folder_writable(folder)
+        files = [Path(p).parent for _, p in targets if p]
+        where = Path(folder) if folder is not None else (files[0] if files else None)
+        if where is not None:
+            io.check_space(where, nbytes)
+    except (ValueError, OSError) as e:
+        raise CLIError(str(e)) from None
 
 
 def write_table(args, header, columns) -> None:
+    import numpy as np
+
+    from .. import io
+
     io.write_csv(
         args.csv,
         header,

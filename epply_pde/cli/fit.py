@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 
-from .. import io
-from ..fitting import FitOptions, PosteriorOptions, fit_flow_curve, fit_relaxation
+from . import datasource
 from .common import (
     CLIError,
     accuracy_from_args,
@@ -16,6 +14,11 @@ from .common import (
     check_outputs,
     note,
 )
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
+
+if TYPE_CHECKING:
+    from ..fitting import FitOptions
 
 
 def _parse_fix(items):
@@ -38,6 +41,8 @@ def _print(line: str) -> None:
 def _posterior_paths(args) -> dict:
     """The posterior's output files: samples CSV and corner PNG (beside the JSON
     unless given)."""
+    from pathlib import Path
+
     if not args.posterior:
         return {}
     stem = Path(args.json)
@@ -48,10 +53,7 @@ def _posterior_paths(args) -> dict:
 
 
 def _check_outputs(args) -> None:
-    check_outputs(args, "json", "plot")
-    for path in _posterior_paths(args).values():
-        io.check_writable(path, force=args.force)
-    check_outputs(args, "corner")
+    check_outputs(args, "json", "plot", "corner", paths=_posterior_paths(args).values())
     if not args.posterior and (args.samples or args.corner):
         raise CLIError("--samples and --corner need --posterior")
 
@@ -69,6 +71,7 @@ def command_record(args) -> dict:
 def _write_outputs(args, result, title):
     import dataclasses
 
+    from .. import io
     from ..plotting import _pyplot
 
     options = {**(result.options or {}), "command": command_record(args)}
@@ -107,6 +110,7 @@ def _source(data) -> dict:
             {"line": n, "reason": r}
             for n, r in zip(data.dropped_lines, data.drop_reasons, strict=True)
         ],
+        **datasource.source(data),
     }
 
 
@@ -114,6 +118,8 @@ def fit_options(args) -> FitOptions:
     """The one FitOptions of a fit command's flags (every ``epply fit`` command
     takes the same names with the same meanings; what a flag leaves out is the
     FitOptions default, which the help states)."""
+    from ..fitting import FitOptions
+
     more = {}
     if hasattr(args, "accuracy"):
         from ..accuracy import resolve
@@ -145,6 +151,8 @@ def _solvent(args):
 
 def _posterior(args):
     """False, or the PosteriorOptions of the posterior flags."""
+    from ..fitting import PosteriorOptions
+
     if not args.posterior:
         return False
     pool = None
@@ -172,17 +180,13 @@ def _close(post) -> None:
 
 def cmd_fit_flow_curve(args) -> int:
     """``epply fit flow-curve``: read, fit, write the JSON (and the plot)."""
-    from ..datafiles import read_flow_curve
+    from ..fitting import fit_flow_curve
 
     _check_outputs(args)
     options = fit_options(args)
-    data = read_flow_curve(
-        args.data,
-        rate_column=args.rate_column,
-        stress_column=args.stress_column,
-        sample=args.sample,
-        sample_column=args.sample_column,
-    )
+    data = datasource.read("flow_curve", args, rate_column=args.rate_column,
+                           stress_column=args.stress_column,
+                           sample_column=args.sample_column)  # fmt: skip
     label = f" [{data.sample}]" if data.sample else ""
     _print(
         f"{data.path}{label}: {len(data.rates)} points, "
@@ -209,7 +213,8 @@ def cmd_fit_flow_curve(args) -> int:
 
 def cmd_fit_relaxation(args) -> int:
     """``epply fit relaxation``: read, fit, write the JSON (and the plot)."""
-    from ..datafiles import read_flow_curve, read_relaxation
+    from ..datafiles import read_flow_curve
+    from ..fitting import fit_relaxation
 
     _check_outputs(args)
     for flag in ("step", "rate", "t_train", "nu"):
@@ -225,22 +230,17 @@ def cmd_fit_relaxation(args) -> int:
     if args.step == 0:
         raise CLIError("--step 0 gives no reading; give the step strain (0.01 = 1 %)")
     if args.kind == "stress" and args.step is None:
-        msg = "--kind stress needs --step (the step strain; 0.01 = 1 %)"
+        msg = "--kind stress needs --step-strain (the step strain; 0.01 = 1 %)"
         raise CLIError(msg)
     from ..protocols import ResidualStressProbe
 
     options = fit_options(args)
-    data = read_relaxation(
-        args.data,
-        time_column=args.time_column,
-        value_column=args.value_column,
-        kind=args.kind,
-        sample=args.sample,
-    )
+    data = datasource.read("relaxation", args, time_column=args.time_column,
+                           value_column=args.value_column, kind=args.kind)  # fmt: skip
     if data.kind == "stress" and args.step is None:
         msg = (
             f"{data.path}: column {data.columns[1]!r} is a stress; give the step "
-            "strain with --step (or --kind modulus if it is G(t))"
+            "strain with --step-strain (or --kind modulus if it is G(t))"
         )
         raise CLIError(msg)
     source = _source(data)
@@ -306,6 +306,7 @@ def add_commands(subparsers):
             p.add_argument(
                 "--sample", help="the curve to fit when the file holds several"
             )
+            datasource.add_step_option(p)
         p.add_argument("--json", required=True, help="output JSON of the fit")
         p.add_argument("--plot", help="optional PNG: data, fit and residuals")
         p.add_argument("--well", default="power_law", help="the well")
@@ -373,9 +374,7 @@ def add_commands(subparsers):
     p.add_argument("--time-column", help="name or number of the time column")
     p.add_argument("--value-column", help="name or number of the stress/G(t) column")
     p.add_argument("--kind", choices=("stress", "modulus"), help="what the values are")
-    p.add_argument(
-        "--step", type=float, help="step strain (0.01 = 1 %%); default unknown"
-    )
+    datasource.add_step_strain(p, "step strain (0.01 = 1 %%); default unknown")
     p.add_argument("--rate", type=float, help="conditioning rate [1/s]; default: none")
     p.add_argument("--t-train", dest="t_train", type=float, help="training time [s]")
     p.add_argument("--flow-curve", help="a flow curve of the same material: joint fit")

@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-import numpy as np
-
-from .common import CLIError, accuracy_from_args, add_accuracy_options, note
+from .common import (
+    CLIError,
+    accuracy_from_args,
+    add_accuracy_options,
+    check_outputs,
+    note,
+)
 
 
 def add_commands(sub) -> None:
     """Register ``run``, ``materials`` (and its old name ``presets``), ``sweep``."""
-    from ..sweeps import GRID_SYNTAX
+    from ..notation import GRID_SYNTAX
 
     p = sub.add_parser(
         "run", help="run a scene file (or one of the paper's materials) in units"
@@ -64,6 +67,10 @@ def add_commands(sub) -> None:
 
 def cmd_run(args) -> int:
     """``epply run``: run a scene, print a summary per step and the files written."""
+    from pathlib import Path
+
+    import numpy as np
+
     from ..scenes import UNFINISHED, load_scene, run_scene
 
     level, rtol = accuracy_from_args(args)
@@ -71,6 +78,7 @@ def cmd_run(args) -> int:
         raise CLIError("give --resume or --force, not both")
     scene = load_scene(args.scene)
     folder = Path(args.out or scene.output["folder"])
+    check_outputs(args, folder=folder)  # run_scene checks the rest before it runs
     print(f"{scene.name}: {scene.model.describe()}")
     print(
         f"  tau0 {scene.scaling.tau0:g} s, stress scale "
@@ -132,6 +140,8 @@ def cmd_materials(args) -> int:
 
 def cmd_sweep(args) -> int:
     """``epply sweep``: run the grid, print one line per point, write the tables."""
+    from pathlib import Path
+
     from ..scenes import load_scene
     from ..sweeps import dask_executor, sweep
 
@@ -140,6 +150,7 @@ def cmd_sweep(args) -> int:
         raise CLIError(f"--workers {args.workers} must be at least 1")
     scene = load_scene(args.scene)
     out = Path(args.out or f"{scene.name}_sweep")
+    check_outputs(args, folder=out)  # sweep checks the rest before it runs
     kw = {
         "out": out,
         "workers": args.workers,

@@ -7,28 +7,30 @@ import math
 
 import numpy as np
 
-from ..drives import (
-    KIND_OSCILLATION,
-    KIND_RATE,
-    KIND_STRESS,
-    control_law,
-    stress_target,
-)
+from ..drives import KIND_OSCILLATION, KIND_RATE, KIND_STRESS
+from ..drives import stress_target as _stress_target
 from ..model import EPPLY
-from .kernels import (
+from ..wells.table import Analytic, Tabulated, has_analytic_form
+from . import kernels as K
+from . import vectorised
+from .lattice import Lattice
+from .loops import PATH_REACH, moving_loop, relax_loop
+from .vectorised import (
     collocation_step,
-    corrected_path,
+    control_law,
     fitted_decay,
     negative,
-    next_crossing,
-    noise_factor,
-    noise_step,
-    path,
     simpson_decays,
-    step_factor,
 )
-from .lattice import Lattice
-from .loops import moving_loop, relax_loop
+
+# the numpy loop runs the numpy twins of the array kernels (.vectorised) and the
+# Python source of the scalar ones: a short run compiles nothing
+corrected_path = K.corrected_path.py_func
+next_crossing = K.next_crossing.py_func
+noise_factor = K.noise_factor.py_func
+path = K.path.py_func
+step_factor = K.step_factor.py_func
+stress_target = _stress_target.py_func
 
 ACTIVE = 1e-30  # cells below this fraction of the largest P (and P0) are inactive
 ORDER = {"relax": 4, "shear": 4, "hold": 3, "oscillation": 3, "noise": 2}
@@ -40,12 +42,22 @@ mechanical noise (alpha > 0) every drive takes the extrapolated Euler step
 (:func:`.kernels.noise_step`), second order (measured 1.9-2.0 on a smooth
 well and Gaussian rebirth; 1.6-1.9 for HL, whose rebirth at 0 is a kink)."""
 INTERPRETED_STEPS = 1000
-"""A moving step runs its first steps in the numpy loop, the rest compiled (see
+"""A step runs its first steps in the numpy loop, the rest compiled (see
 :mod:`.loops` for why both exist and what they share): at most this many, and
-at most INTERPRETED_WORK node-steps (a large lattice hands over sooner)."""
+at most INTERPRETED_WORK node-steps (a large lattice hands over sooner); none
+once the compiled loop has run in this process."""
 INTERPRETED_WORK = 1_000_000
-"""~0.3 s of the numpy loop (0.3 us per node and step), the same order as the
-compilation it saves a short run from; beyond it the compiled loop is faster."""
+"""~2.5 s of the numpy loop (~2.5 us per node and step, against ~1.5 compiled, on
+900 cells), the order of what the compiled loop costs a fresh process before
+its first step: ~1 s to load it from numba's cache, 3-5 s to compile it."""
+
+
+def _interpreted(loop, nodes: int) -> int:
+    """How many steps of a run on `nodes` nodes the numpy loop takes before the
+    compiled `loop` does: none once that loop has run in this process."""
+    if loop.signatures:
+        return 0
+    return min(INTERPRETED_STEPS, INTERPRETED_WORK // max(nodes, 1))
 
 
 def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
@@ -56,15 +68,41 @@ def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
     sub-cell shift of the lattice leaves the well symmetric to O(dl^2)); without
     noise each node is a material element and decays at the rate at its point.
     """
-    if model.alpha > 0:
-        return cell_rates(model, x, dl), model.post_hop_on(x, dl)
-    return model.rate(x), model.post_hop_on(x, dl)
+    r = cell_rates(model, x, dl) if model.alpha > 0 else model.rate(x)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        q = model.post_hop_on(x, dl)
+    if not np.all(np.isfinite(q)):  # nodes where P0 underflows: the step fails
+        q = np.zeros_like(q)
+    return r, q
 
 
 def cell_rates(model: EPPLY, x, dl: float) -> np.ndarray:
     """The rate averaged over the cells [x - dl/2, x + dl/2] (exact integrals)."""
     x = np.asarray(x, float)
     return model.rate_integral(x - 0.5 * dl, x + 0.5 * dl) / dl
+
+
+TABLE_MARGIN = 0.25
+"""A plugin well's table reaches this fraction of the lattice's width (and 8
+cells) beyond it on each side: past every node's path in a step."""
+
+
+def kernel_model(model: EPPLY, lat: Lattice) -> EPPLY:
+    """The model the engine's loops run on `lat`: `model` itself for a built-in
+    well; for a plugin well, its analytic form if it gives one
+    (:class:`~epply_pde.wells.table.Analytic`), else the well tabulated once over
+    the strains the lattice and its steps reach
+    (:class:`~epply_pde.wells.table.Tabulated`): either runs the compiled kernels
+    and loops of the built-in wells."""
+    if model.well.kernel_id is not None:
+        return model
+    if has_analytic_form(type(model.well)):
+        return dataclasses.replace(model, well=Analytic(model.well))
+    n, dl = len(lat.P), lat.dl
+    margin = TABLE_MARGIN * n * dl + 8 * dl
+    lo, hi = lat.anchor - dl - margin, lat.anchor + n * dl + margin
+    well = Tabulated(model.well, lo / model.l_y, hi / model.l_y)
+    return dataclasses.replace(model, well=well)
 
 
 def yield_rate(model: EPPLY, lat: Lattice) -> float:
@@ -142,9 +180,14 @@ class Engine:
         self._h_prev = 0.0
         # True: the compiled loop once `interpreted_steps` steps are done (None:
         # INTERPRETED_STEPS, or INTERPRETED_WORK node-steps if that comes sooner);
-        # False: the numpy reference loop throughout (plugin wells always run it)
+        # False: the numpy reference loop throughout
         self.compiled = True
         self.interpreted_steps = None
+        # (t, rate): from time t on the state is stationary and the strain grows
+        # at `rate` (see :meth:`advance`); None: time-step throughout
+        self.settled: tuple[float, float] | None = None
+        self._run = model  # what the loops run: a plugin well as its table
+        self._run_key = None
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a
@@ -160,19 +203,38 @@ class Engine:
 
     def observables(self, lat: Lattice) -> dict[str, float]:
         """time, strain, stress, shear rate, yield rate and mass of the state."""
-        return observables(self.model, self.drive, lat)
+        out = observables(self._run, self.drive, lat)
+        if self.settled is not None and lat.t >= self.settled[0]:
+            out["shear_rate"] = float(self.settled[1])  # the steady rate, exactly
+        return out
 
     def advance(self, lat: Lattice, t_end: float) -> None:
-        """Advance `lat` in place to `t_end`."""
+        """Advance `lat` in place to `t_end`.
+
+        Once the time reaches ``settled[0]`` (when set) the state is stationary:
+        P stays, and the strain grows at the steady rate ``settled[1]``, exactly
+        (the caller vouches for it, e.g. :func:`epply_pde.protocols.long.settle_time`).
+        """
         if t_end <= lat.t:
             return
+        if self.settled is not None:
+            t_s, rate = self.settled
+            if lat.t < t_s < t_end:
+                self.advance(lat, t_s)
+            if lat.t >= t_s:
+                lat.strain += rate * (t_end - lat.t)
+                lat.t = t_end
+                return
         d = self.drive
+        key = (lat.anchor, len(lat.P), lat.dl)
+        if key != self._run_key:  # the lattice a table was made for
+            self._run, self._run_key = kernel_model(self.model, lat), key
         if d.kind == KIND_RATE and d.rate == 0.0:
             self._relax(lat, t_end)
-        elif self.model.well.kernel_id is not None and self.compiled:
+        elif self.compiled:
             first = self.interpreted_steps
             if first is None:
-                first = min(INTERPRETED_STEPS, INTERPRETED_WORK // len(lat.P))
+                first = _interpreted(moving_loop, len(lat.P))
             if self.steps < first:
                 self._moving(lat, t_end, max_steps=first)
             if lat.t < t_end:
@@ -182,13 +244,14 @@ class Engine:
         lat.check_edges()
 
     def _moving_compiled(self, lat: Lattice, t_end: float) -> None:
-        m, d, ctl = self.model, self.drive, self.controls
+        m, d, ctl = self._run, self.drive, self.controls
         h_prev = self._h_prev
         rate_prev = self._rate_prev if self._rate_prev is not None else 0.0
         out = moving_loop(
             lat.P, lat.x0, lat.anchor, lat.dl, lat.strain, lat.t, t_end, self.h,
             ctl.rtol, ctl.h_max, d.kind, d.params, m.well.kernel_id, m.well.params,
             m.l_y, m.l0, m.modulus, rate_prev, h_prev, self._jumps(lat.dl), m.alpha,
+            *(m.well.kernels if isinstance(m.well, Analytic) else (0, 0)),
             ctl.fit_yield,
         )  # fmt: skip
         x0, strain, t, h, steps, rej, status, rate_prev, h_prev = out
@@ -203,7 +266,7 @@ class Engine:
             lat.check_edges()
 
     def _relax(self, lat: Lattice, t_end: float) -> None:
-        r, q = node_arrays(self.model, lat.x, lat.dl)
+        r, q = node_arrays(self._run, lat.x, lat.dl)
         dl = lat.dl
         P = lat.P.copy()
         # at zero rate nothing moves: cells holding neither P nor reborn mass stay
@@ -215,10 +278,19 @@ class Engine:
         window = P[lo:hi]
         Y = float((r[lo:hi] * window).sum() * dl)
         ctl = self.controls
-        _, h, _, steps, rej = relax_loop(
-            window, r[lo:hi], q[lo:hi], Y, lat.t, t_end, self.h, ctl.rtol, ctl.h_max,
-            dl, alpha,
-        )  # fmt: skip
+        t, h, steps, rej = lat.t, self.h, 0, 0
+        first = 0 if alpha else _interpreted(relax_loop, hi - lo) - self.steps
+        if first > 0:
+            t, h, Y, steps, rej = vectorised.relax(
+                window, r[lo:hi], q[lo:hi], Y, t, t_end, h, ctl.rtol, ctl.h_max, dl,
+                first,
+            )  # fmt: skip
+        if t < t_end:
+            _, h, _, more, rej_more = relax_loop(
+                window, r[lo:hi], q[lo:hi], Y, t, t_end, h, ctl.rtol, ctl.h_max, dl,
+                alpha,
+            )  # fmt: skip
+            steps, rej = steps + more, rej + rej_more
         lat.P = P
         lat.t = t_end
         self.h = h
@@ -230,7 +302,7 @@ class Engine:
 
         The same step as :func:`.loops.moving_loop`, vectorised; the rates come
         from the well's numpy methods (plugin wells have nothing else)."""
-        model, d, ctl = self.model, self.drive, self.controls
+        model, d, ctl = self._run, self.drive, self.controls
         dl = lat.dl
         n = len(lat.P)
         out = np.empty(n)
@@ -268,6 +340,9 @@ class Engine:
             slope = (rate0 - rate_prev) / h_prev if h_prev > 0 else 0.0
             dh, d1 = path(d.kind, d.params, lat.t, h, rate0, slope)
             for _ in range(2 if d.kind == KIND_STRESS else 1):
+                if not abs(d1) < PATH_REACH * n * dl:  # leaves the lattice, or nan
+                    err = math.inf
+                    break
                 xh, x1 = x + dh, x + d1
                 rh, qh = node_arrays(model, xh, dl)
                 r1, q1 = node_arrays(model, x1 - side, dl)
@@ -277,7 +352,7 @@ class Engine:
                 else:
                     simpson_decays(h, r0, rh, r1, lamh, lam1)
                 if alpha > 0:
-                    _, _, err = noise_step(
+                    _, _, err = K.noise_step(
                         lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, alpha, dl,
                         out,
                     )  # fmt: skip
@@ -286,7 +361,7 @@ class Engine:
                         lat.P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out,
                         kappa,
                     )  # fmt: skip
-                if d.kind != KIND_STRESS:
+                if d.kind != KIND_STRESS or err == math.inf:
                     break
                 # correct the path with the end rate the collocation solution implies
                 g1 = control_law(out, r1, q1, lat.x0 + d1, dl)[1]
@@ -295,7 +370,7 @@ class Engine:
                 err = max(err, abs(new_d1 - d1) / scale)
                 dh, d1 = new_dh, new_d1
             neg = negative(out)
-            if err > ctl.rtol or neg:
+            if not err <= ctl.rtol or neg:  # (a nan error is a rejection too)
                 self.rejected += 1
                 if neg:
                     self.h = h * 0.25

@@ -46,8 +46,16 @@ def base_guess(curves, hb=None) -> dict[str, float]:
     guess["t_wait"] = 10 * max(c.span()[1] for c in curves)
     if hb is not None:
         guess["nu"] = float(np.clip(1.0 / hb.n - 1.0, 0.15, 5.0))
-        guess["tau0"] = 1.0 / hb.rate_scale
-        guess["stress_scale"] = hb.sigma_y / 0.4
+        flow = next(c for c in curves if c.label == "flow_curve")
+        # without a yield stress (a Newtonian or power-law curve) HB is k rate^n:
+        # the scales are then the data's own, at their geometric middle
+        plateau = hb.sigma_y > 1e-3 * float(np.min(flow.stress))
+        rate = hb.rate_scale if plateau else 0.0
+        if not (math.isfinite(rate) and rate > 0):
+            rate = float(np.exp(np.mean(np.log(flow.rates))))
+        guess["tau0"] = 1.0 / rate
+        sigma = hb.sigma_y if plateau else float(np.min(flow.stress))
+        guess["stress_scale"] = sigma / 0.4
         guess["eps"] = 1e-5 if not others else guess["eps"]
     if others:
         first = others[0]
@@ -59,7 +67,9 @@ def base_guess(curves, hb=None) -> dict[str, float]:
 
 def candidates(curves, guess, fixed, count, rng, strain_free) -> list[dict]:
     """The base `guess` and `count - 1` seeded random candidates around it
-    (natural values; the `fixed` ones held)."""
+    (natural values; the `fixed` ones held; a waiting time drawn only where a
+    curve fits one, so that the other draws stay the same)."""
+    aged = any("t_wait" in c.takes for c in curves)
     others = [c for c in curves if c.label != "flow_curve"]
     flow = any(c.label == "flow_curve" for c in curves)
     out = [{**guess, **fixed}]
@@ -73,7 +83,8 @@ def candidates(curves, guess, fixed, count, rng, strain_free) -> list[dict]:
         c["eps"] = _log_uniform(rng, *eps)
         c["tau"] = _log_uniform(rng, 0.1, 10)
         c["width"] = _log_uniform(rng, 0.01, 0.3)
-        c["t_wait"] = guess["t_wait"] * _log_uniform(rng, 0.01, 100)
+        if "t_wait" not in fixed and aged:  # drawn only where it is fitted
+            c["t_wait"] = guess["t_wait"] * _log_uniform(rng, 0.01, 100)
         if strain_free:
             c["strain_scale"] = _log_uniform(rng, 0.01, 1.0)
         if flow:  # the flow curve sees tau0/s and S
@@ -129,7 +140,7 @@ def screen(problem: Problem, x, table=None) -> tuple[float, list]:
         elif _stress_is_a_factor(problem):
             x = _profile_offset(problem, x)
         r = problem.residuals(x)
-    except (ValueError, ArithmeticError, FloatingPointError) as err:
+    except (ValueError, ArithmeticError, RuntimeError) as err:
         return math.inf, [repr(err)]
     cost = float(0.5 * r @ r)
     return (cost if math.isfinite(cost) else math.inf), x.tolist()

@@ -16,6 +16,14 @@ import numpy as np
 
 from .base import Well, check_parameter
 from .registry import register_well
+from .table import (
+    Analytic,
+    Tabulated,
+    kernel_table_integral,
+    kernel_table_rate,
+    table_integral_array,
+    table_rate_array,
+)
 
 # the ranges the package computes correctly, and tests (tests/test_ranges.py)
 NU_MAX = 50.0
@@ -66,14 +74,26 @@ def _smoothed_kernel(x, p):  # pragma: no cover - compiled
     return eps + 0.5 * (1.0 + math.tanh(z)) / tau
 
 
+def _power(x, m):
+    """x**m, by multiplication for small integer m, as the kernels (_pow) do."""
+    k = int(m)
+    if k == m and 0 <= k <= 8:
+        out = np.ones_like(x)
+        for _ in range(k):
+            out = out * x
+        return out
+    return x**m
+
+
 def _same_side_power_integral(u, v, m):
-    """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v."""
-    naive = (v**m - u**m) / m
+    """Return (v**m - u**m)/m for 0 <= u, v without cancellation when u ~ v
+    (the formula of the kernel _power_piece)."""
+    out = np.array((_power(v, m) - _power(u, m)) / m, dtype=float)  # 0-d too
     close = (u > 0) & (np.abs(v - u) < 0.5 * u)
-    safe = np.where(close, u, 1.0)
-    rel = np.where(close, (v - safe) / safe, 0.0)
-    stable = safe**m * np.expm1(m * np.log1p(rel)) / m
-    return np.where(close, stable, naive)
+    if np.any(close):
+        uc, vc = u[close], v[close]
+        out[close] = _power(uc, m) * np.expm1(m * np.log1p((vc - uc) / uc)) / m
+    return out
 
 
 def _outer_length(a, b):
@@ -228,21 +248,28 @@ class Smoothed(Well):
         z = (np.abs(np.asarray(x, float)) - 1.0) / self.width
         return self.eps + 0.5 * (1.0 + np.tanh(z)) / self.tau
 
-    def _half_integral(self, y):
-        """Integral of the step part over [0, y] for y >= 0 (times 2 tau)."""
+    def _step_integral(self, lo, hi):
+        """The integral of (1 + tanh((x - 1)/w))/2 over [lo, hi], 0 <= lo <= hi:
+        (w/2) [softplus(u(hi)) - softplus(u(lo))], u = 2(x - 1)/w, with the linear
+        part of softplus on the far side taken exactly. Its error is relative to
+        its own size (a difference of ln cosh antiderivatives erred by ~1e-16
+        absolutely, 2.5e-8 e-folds once divided by tau gdot = 2e-9)."""
         w = self.width
-
-        def lncosh(z):
-            az = np.abs(z)
-            return az + np.log1p(np.exp(-2.0 * az)) - math.log(2.0)
-
-        return y + w * (lncosh((y - 1.0) / w) - lncosh(-1.0 / w))
+        ua, ub = 2.0 * (lo - 1.0) / w, 2.0 * (hi - 1.0) / w
+        # log1p(exp(-|u|)) is the part of softplus beyond max(u, 0)
+        ta, tb = np.log1p(np.exp(-np.abs(ua))), np.log1p(np.exp(-np.abs(ub)))
+        linear = np.maximum(ub, 0.0) - np.maximum(ua, 0.0)
+        both_out = ua >= 0
+        linear = np.where(both_out, 2.0 * (hi - lo) / w, linear)
+        return 0.5 * w * (linear + tb - ta)
 
     def integral(self, a, b):
         lo, hi, sign = _ordered(a, b)
-        step = np.sign(hi) * self._half_integral(np.abs(hi))
-        step = step - np.sign(lo) * self._half_integral(np.abs(lo))
-        exact = self.eps * (hi - lo) + step / (2.0 * self.tau)
+        # split at 0 into pieces of one sign, mirrored onto x >= 0
+        pos_lo, pos_hi = np.maximum(lo, 0.0), np.maximum(hi, 0.0)
+        neg_lo, neg_hi = np.maximum(-hi, 0.0), np.maximum(-lo, 0.0)
+        step = self._step_integral(pos_lo, pos_hi) + self._step_integral(neg_lo, neg_hi)
+        exact = self.eps * (hi - lo) + step / self.tau
         # for very short intervals the difference of antiderivatives cancels: use
         # Gauss-Legendre on the (smooth) rate instead
         short = (hi - lo) < 1e-2 * self.width
@@ -259,8 +286,11 @@ class Smoothed(Well):
 
 # ------------------------------------------------ compiled kernels for the engine
 # The engine's compiled loop calls these by kind; each mirrors the numpy method of
-# its well (tests compare them), with l_y folded in: x is the local strain l.
-KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED = 0, 1, 2
+# its well (tests compare them), with l_y folded in: x is the local strain l. A
+# plugin well runs as its table (.table.Tabulated, KERNEL_TABLE), or by its own
+# analytic form (.table.Analytic), which the engine's loops call back.
+KERNEL_POWER_LAW, KERNEL_TOP_HAT, KERNEL_SMOOTHED, KERNEL_TABLE = 0, 1, 2, 3
+KERNEL_ANALYTIC = 4  # a plugin's own compiled form: the engine's loops call it
 
 
 @nb.njit(cache=True)
@@ -270,6 +300,8 @@ def kernel_rate(kind, p, ly, l):  # pragma: no cover - compiled
         return _power_law_kernel(x, p)
     if kind == KERNEL_TOP_HAT:
         return _top_hat_kernel(x, p)
+    if kind == KERNEL_TABLE:
+        return kernel_table_rate(x, p)
     return _smoothed_kernel(x, p)
 
 
@@ -294,9 +326,15 @@ def _power_piece(u, v, m):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def _lncosh(z):  # pragma: no cover - compiled
-    az = abs(z)
-    return az + math.log1p(math.exp(-2.0 * az)) - math.log(2.0)
+def _step_integral(lo, hi, w):  # pragma: no cover - compiled
+    """Smoothed._step_integral (the same formula, see there), 0 <= lo <= hi."""
+    ua, ub = 2.0 * (lo - 1.0) / w, 2.0 * (hi - 1.0) / w
+    ta, tb = math.log1p(math.exp(-abs(ua))), math.log1p(math.exp(-abs(ub)))
+    if ua >= 0.0:
+        linear = 2.0 * (hi - lo) / w
+    else:
+        linear = max(ub, 0.0)
+    return 0.5 * w * (linear + tb - ta)
 
 
 @nb.njit(cache=True)
@@ -339,14 +377,9 @@ def _smoothed_integral(p, ly, la, lb):  # pragma: no cover - compiled
         s += 8.0 * _smoothed_kernel(c, p)
         tot = s * h / 9.0
     else:
-        base = _lncosh(-1.0 / w)
-        hb = abs(b) + w * (_lncosh((abs(b) - 1.0) / w) - base)
-        ha = abs(a) + w * (_lncosh((abs(a) - 1.0) / w) - base)
-        if b < 0:
-            hb = -hb
-        if a < 0:
-            ha = -ha
-        tot = eps * (b - a) + (hb - ha) / (2.0 * tau)
+        step = _step_integral(max(a, 0.0), max(b, 0.0), w)
+        step += _step_integral(max(-b, 0.0), max(-a, 0.0), w)
+        tot = eps * (b - a) + step / tau
     return sign * ly * tot
 
 
@@ -357,12 +390,16 @@ def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
         return _power_law_integral(p, ly, la, lb)
     if kind == KERNEL_TOP_HAT:
         return _top_hat_integral(p, ly, la, lb)
+    if kind == KERNEL_TABLE:
+        return kernel_table_integral(p, ly, la, lb)
     return _smoothed_integral(p, ly, la, lb)
 
 
 PowerLaw.kernel_id = KERNEL_POWER_LAW
 TopHat.kernel_id = KERNEL_TOP_HAT
 Smoothed.kernel_id = KERNEL_SMOOTHED
+Tabulated.kernel_id = KERNEL_TABLE
+Analytic.kernel_id = KERNEL_ANALYTIC
 
 
 # Over flat arrays, one function per well (a cold start compiles only its well's):
@@ -409,9 +446,11 @@ kernel_rate_array = {
     KERNEL_POWER_LAW: _power_law_rate_array,
     KERNEL_TOP_HAT: _top_hat_rate_array,
     KERNEL_SMOOTHED: _smoothed_rate_array,
+    KERNEL_TABLE: table_rate_array,
 }
 kernel_integral_array = {
     KERNEL_POWER_LAW: _power_law_integral_array,
     KERNEL_TOP_HAT: _top_hat_integral_array,
     KERNEL_SMOOTHED: _smoothed_integral_array,
+    KERNEL_TABLE: table_integral_array,
 }
