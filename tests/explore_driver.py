@@ -183,10 +183,11 @@ def press_and_time(pg, slider, key, names, presses, pause_ms=150):
     return out
 
 
-def drag_and_time(pg, slider, moves, dx=6, names=("reading",)):
+def drag_and_time(pg, slider, moves, dx=6, names=("reading",), before_release=None):
     """Drag the handle of `slider` by `moves` steps of `dx` px: the latency [ms]
-    of each move to the reading's repaint, and from the release to the last
-    repaint of every view once the page settles."""
+    of each move to the repaint of `names` (the first's), and from the release
+    to the last repaint of every view once the page settles. `before_release`,
+    if given, is called (with the page) after the last move's repaint."""
     handle = pg.locator(f".slider-{slider} .noUi-handle")
     box = handle.bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -197,6 +198,8 @@ def drag_and_time(pg, slider, moves, dx=6, names=("reading",)):
     for i in range(1, moves + 1):
         pg.mouse.move(x + i * dx, y)
         during.append(wait_got(pg, names)[names[0]])
+    if before_release is not None:
+        before_release(pg)
     before = job(pg)[0]
     watch(pg, VIEWS)
     pg.mouse.up()

@@ -7,10 +7,12 @@ library); :mod:`.app` is the page, built with Panel on Bokeh (the optional extra
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = ["serve"]
 
 
-def serve(port: int = 5006, *, open_browser: bool = True, **kwargs):
+def serve(port: int = 5006, *, open_browser: bool = True, **kwargs: Any) -> None:
     """Serve the explorer on 127.0.0.1:`port` until interrupted (see
     :func:`.app.serve`)."""
     from .app import serve as _serve

@@ -18,11 +18,18 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .errors import ExploreError
 from .format import num
+
+if TYPE_CHECKING:  # the package loads on first use (a fast start of the page)
+    from ..accuracy import Accuracy
+    from ..cache import ResultCache
+    from ..model import EPPLY
+    from ..scenes import Scene
 
 # --------------------------------------------------------------------- choices
 
@@ -46,7 +53,7 @@ FLOW_WINDOW = (1e-4, 1e3)
 FLOW_POINTS = 19
 
 
-def draft_accuracy():
+def draft_accuracy() -> Accuracy:
     """The accuracy a slider being dragged is computed at: the ``fast`` level with
     a 100x looser step tolerance and half its cells, about twice as fast; the
     reading of the default probe moves by 0.2 % of its peak (a line width). The
@@ -189,10 +196,12 @@ class Settings:
 
     @property
     def params(self) -> dict[str, float]:
+        """The material parameters by name (model units)."""
         return dict(self.material)
 
     @property
     def focus_step(self) -> float:
+        """The strain of the step shown in detail (the nearest valid index)."""
         return self.steps[min(max(self.focus, 0), len(self.steps) - 1)]
 
     def replace(self, **changes) -> Settings:
@@ -254,6 +263,7 @@ def _nearest(values, x) -> int:
 
 
 def default_settings() -> Settings:
+    """Where the page starts: the settings of :data:`DEFAULT_MATERIAL`'s scene."""
     return material_settings(DEFAULT_MATERIAL)
 
 
@@ -312,7 +322,7 @@ def scene_data(s: Settings, step: float | None = None) -> dict:
     }
 
 
-def model(s: Settings):
+def model(s: Settings) -> EPPLY:
     """The :class:`~epply_pde.EPPLY` material; bad values raise the package's
     message, attributed to the parameter it names."""
     from ..model import EPPLY
@@ -326,7 +336,7 @@ def model(s: Settings):
         raise ExploreError(str(err), _named_field(str(err), s)) from None
 
 
-def scene(s: Settings, step: float | None = None):
+def scene(s: Settings, step: float | None = None) -> Scene:
     """The validated :class:`~epply_pde.scenes.Scene` of the settings."""
     from ..scenes import Scene, SceneError
     from ..units import Scaling
@@ -368,8 +378,8 @@ def validate(s: Settings) -> None:
     the page checks before it shows a result it already has."""
     if not s.steps:
         raise ExploreError("add a step", "steps")
-    scene(s)
-    _run_kw(s)
+    _run_kw(s)  # the accuracy first: the scene's message would name no control
+    _model_steps(s, scene(s))
 
 
 _FIELD_WORDS = {
@@ -451,7 +461,21 @@ def _probe(sc):
     )
 
 
-def reading(s: Settings, *, draft: bool = False, cache=None) -> Reading:
+def _model_steps(s: Settings, sc: Scene) -> list[float]:
+    """Every step strain in model units, each checked (the scene holds one)."""
+    steps = [float(sc.scaling.strain_model(x)) for x in s.steps]
+    for i, x in enumerate(steps):
+        if not (math.isfinite(x) and x != 0):
+            msg = (
+                f"step {i + 1} strain {num(s.steps[i])}: give a finite, non-zero number"
+            )
+            raise ExploreError(msg, "steps")
+    return steps
+
+
+def reading(
+    s: Settings, *, draft: bool = False, cache: ResultCache | None = None
+) -> Reading:
     """The reading stress of every step, by the package's exact survivor sum
     (:meth:`ResidualStressProbe.reading_stress`: one conditioning and training for
     all steps, no time-stepping of the reading).
@@ -470,10 +494,7 @@ def reading(s: Settings, *, draft: bool = False, cache=None) -> Reading:
     kw = {**_run_kw(s, draft), "cache": cache}
     probe = _probe(sc)
     times = probe.reading.offsets(probe.t_read)[1:]
-    steps = [float(sc.scaling.strain_model(x)) for x in s.steps]
-    for x in steps:
-        if not (math.isfinite(x) and x != 0):
-            raise ExploreError(f"step {x!r} must be a non-zero number", "steps")
+    steps = _model_steps(s, sc)
     stress = _package_call(probe.reading_stress, sc.model, times, steps=steps, **kw)
     mirrored = mirror_notation = None
     if s.mirror and probe.rate != 0:
@@ -567,7 +588,7 @@ class FlowCurve:
     wall: float
 
 
-def flow(s: Settings, rates=None) -> FlowCurve:
+def flow(s: Settings, rates: np.ndarray | None = None) -> FlowCurve:
     """:func:`epply_pde.flow_curve` over `rates` (default :data:`FLOW_WINDOW`) and
     :func:`epply_pde.units.fit_herschel_bulkley` of it."""
     from ..steady import flow_curve
@@ -617,7 +638,9 @@ def flow_key(s: Settings) -> Settings:
     return Settings(well=s.well, material=s.material)
 
 
-def reading_job(s: Settings, draft: bool, cache) -> tuple[Reading, object]:
+def reading_job(
+    s: Settings, draft: bool, cache: ResultCache | None
+) -> tuple[Reading, ResultCache | None]:
     """:func:`reading` in a worker process, handing back the session's `cache`
     (a :class:`~epply_pde.cache.ResultCache`) with what it learnt: the session
     owns the cache, the worker keeps nothing between jobs."""

@@ -39,16 +39,35 @@ MESSAGES = (
 class Handlers(Protocol):
     """What the controls report (see :class:`~.callbacks.Callbacks`)."""
 
-    def number(self, name: str, value: float, final: bool) -> None: ...
-    def step(self, index: int, value: float, final: bool) -> None: ...
-    def add_step(self) -> None: ...
-    def remove_step(self) -> None: ...
-    def focus(self, index: int) -> None: ...
-    def material(self, name: str) -> None: ...
-    def well(self, name: str) -> None: ...
-    def choice(self, field: str, value: object) -> None: ...
-    def units(self, which: str) -> None: ...
-    def redraw(self, what: str) -> None: ...
+    def number(self, name: str, value: float, final: bool) -> None:
+        """A numeric control `name` moved (`final`: not while dragging)."""
+
+    def step(self, index: int, value: float, final: bool) -> None:
+        """The strain of step `index` moved."""
+
+    def add_step(self) -> None:
+        """ "+ step" was pressed."""
+
+    def remove_step(self) -> None:
+        """ "− step" was pressed."""
+
+    def focus(self, index: int) -> None:
+        """Another step is shown in detail."""
+
+    def material(self, name: str) -> None:
+        """Another material to start from."""
+
+    def well(self, name: str) -> None:
+        """Another well."""
+
+    def choice(self, field: str, value: object) -> None:
+        """The direction, accuracy or mirror changed."""
+
+    def units(self, which: str) -> None:
+        """Physical or model units."""
+
+    def redraw(self, what: str) -> None:
+        """A choice of display only ("yaxis" or "states")."""
 
 
 class Controls:

@@ -7,8 +7,9 @@ import csv
 import dataclasses
 import io
 import os
+import re
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -76,6 +77,15 @@ class Measured:
     note: str
 
 
+def _page_message(message: str, path: str, filename: str) -> str:
+    """A reader's message as the page says it: the file by its dropped name, and
+    the fix a page can take (it has no column flags: rename the column)."""
+    message = message.replace(path, os.path.basename(filename))
+    return re.sub(
+        r"name it with --[\w-]+ NAME", "rename that column in the file", message
+    )
+
+
 def read_measured(filename: str, content: bytes, kind: str) -> Measured:
     """Read a dropped file with :func:`epply_pde.datafiles.read_relaxation`
     (kind "reading") or :func:`~epply_pde.datafiles.read_flow_curve` ("flow").
@@ -103,8 +113,7 @@ def read_measured(filename: str, content: bytes, kind: str) -> Measured:
                 d = read_flow_curve(path, sample=sample)
                 x, y, q = d.rates, d.stress, "stress"
         except (DataFileError, ValueError) as err:
-            msg = str(err).replace(path, os.path.basename(filename))
-            raise ExploreError(msg, field) from None
+            raise ExploreError(_page_message(str(err), path, filename), field) from None
     label = os.path.basename(filename) + (f" [{d.sample}]" if d.sample else "")
     note = ""
     if len(found) > 1:
@@ -125,7 +134,7 @@ def read_measured(filename: str, content: bytes, kind: str) -> Measured:
     return Measured(kind, x, y, q, label, note)
 
 
-def csv_text(columns: Mapping[str, object], comments=()) -> str:
+def csv_text(columns: Mapping[str, object], comments: Iterable[str] = ()) -> str:
     """A CSV of equal-length columns, every digit of each number."""
     buf = io.StringIO()
     for c in comments:

@@ -42,6 +42,7 @@ SNAPSHOTS = {
 
 
 def colors(n: int) -> list[str]:
+    """`n` line colours, Category10 repeated."""
     return [Category10_10[i % 10] for i in range(n)]
 
 
@@ -99,6 +100,7 @@ def snapshot_options(s: C.Settings) -> dict[str, str]:
 
 
 def default_snapshots(s: C.Settings) -> list[str]:
+    """The P(l) times shown first: the step and up to four reading decades."""
     return ["step", *[f"t:{t!r}" for t in C.snapshot_times(s) if t >= 1][:4]]
 
 
@@ -174,7 +176,12 @@ class Views:
             {"xs": [], "ys": [], "color": [], "label": []}, name="P"
         )
         self.f_p = figure(
-            tools=TOOLS, title="P(l)", width=290, height=280, x_axis_label="l"
+            tools=TOOLS,
+            title="P(l)",
+            width=290,
+            height=280,
+            x_axis_label="l",
+            name="P_figure",
         )
         self.f_p.x_range = Range1d(-3, 3)
         r = self.f_p.multi_line(
@@ -279,10 +286,13 @@ class Views:
 
     # -------------------------------------------------------------- drawing
     def set_log_reading(self, log: bool) -> None:
+        """Show the reading on log (`log`) or linear stress axes."""
         self.f_log.visible = log
         self.f_lin.visible = not log
 
     def show_reading(self, r: C.Reading, s: C.Settings, u: C.Units) -> None:
+        """Draw the reading of every step (and the mirror, the difference) in
+        the units `u`, titled with the settings `s`."""
         t = r.times * u.time
         xs, ys, ylog, cols, labels, dashes = [], [], [], [], [], []
         palette = colors(len(r.steps))
@@ -337,6 +347,8 @@ class Views:
         self.f_diff.visible = True
 
     def show_flow(self, f: C.FlowCurve, s: C.Settings, u: C.Units) -> None:
+        """Draw the flow curve, its Herschel-Bulkley fit and the conditioning
+        rate of `s`, in the units `u`."""
         self.flow.data = {"x": f.rates * u.rate, "y": f.stress * u.stress}
         physical = u.time != 1.0 or u.stress != 1.0
         if f.hb is not None:
@@ -360,7 +372,11 @@ class Views:
         _retip(self.flow_hover, [(u.rate_label, f"@x{{{HOVER}}}"),
                                  (u.stress_label, f"@y{{{HOVER}}}")])  # fmt: skip
 
-    def show_states(self, st: C.States, u: C.Units, selection, field: str) -> None:
+    def show_states(
+        self, st: C.States, u: C.Units, selection: list[str] | None, field: str
+    ) -> None:
+        """Draw P(l) at the `selection` (snapshot kinds or ``t:<time>`` keys),
+        the well, and the kymograph of `field` ("P" or "∂P/∂ln t")."""
         xs, ys, labels = [], [], []
         snaps = {kind: (label, x, p) for kind, label, x, p in st.snapshots}
         for key in selection or []:
@@ -403,7 +419,9 @@ class Views:
         self.f_k.x_range.start, self.f_k.x_range.end = lt[0] - dlt / 2, lt[-1] + dlt / 2
         self.f_k.y_range.start, self.f_k.y_range.end = float(st.x[0]), float(st.x[-1])
 
-    def show_data(self, kind: str, d: C.Measured | None, s: C.Settings, u: C.Units):
+    def show_data(
+        self, kind: str, d: C.Measured | None, s: C.Settings, u: C.Units
+    ) -> None:
         """A measured curve (SI) over the model's, in the units shown."""
         src = self.reading_data if kind == "reading" else self.flow_data
         if d is None:
@@ -423,6 +441,7 @@ class Views:
 
 
 def reading_csv(r: C.Reading, s: C.Settings, u: C.Units) -> dict:
+    """The reading's columns: time, then the stress of each step (and mirror)."""
     cols = {"time": r.times * u.time}
     for step, row in zip(r.steps, r.stress):
         cols[f"stress{r.notation} step {step:g}"] = row * u.stress
@@ -433,6 +452,7 @@ def reading_csv(r: C.Reading, s: C.Settings, u: C.Units) -> dict:
 
 
 def states_csv(st: C.States, shown: dict) -> dict:
+    """P(l) as shown (`shown`: the P source's data) on the run's grid, and r(l)."""
     cols = {"l": st.x, "well_rate": st.rate}
     for label, x, y in zip(shown["label"], shown["xs"], shown["ys"]):
         cols[f"P ({label})"] = np.interp(st.x, x, y, left=0.0, right=0.0)
@@ -440,11 +460,13 @@ def states_csv(st: C.States, shown: dict) -> dict:
 
 
 def kymograph_csv(st: C.States, u: C.Units) -> dict:
+    """The kymograph in long form: time, l, P, dP/d ln t (one row per cell)."""
     tt, xx = np.meshgrid(st.times * u.time, st.x, indexing="ij")
     return {"time": tt, "l": xx, "P": st.P, "dP_dlnt": st.dlnt}
 
 
 def flow_csv(f: C.FlowCurve, u: C.Units) -> dict:
+    """The flow curve's columns: rate, stress and the Herschel-Bulkley fit."""
     cols = {"shear_rate": f.rates * u.rate, "stress": f.stress * u.stress}
     if f.hb is not None:
         cols["hb_fit"] = f.hb(f.rates) * u.stress

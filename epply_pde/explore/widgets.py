@@ -196,7 +196,9 @@ class Status:
             css_classes=["status"],
         )
 
-    def show(self, job: int, text: str, *, idle: bool = False, busy=False) -> None:
+    def show(
+        self, job: int, text: str, *, idle: bool = False, busy: bool = False
+    ) -> None:
         """Show `text` for the change `job` (`busy`: with the spinner)."""
         spin = "<span class='spin'></span>" if busy else ""
         html = f"<span data-job='{job}' data-idle='{int(idle)}'>{spin}{text}</span>"
