@@ -5,9 +5,9 @@ Question: does every slider change the plot in <= 300 ms (issue 22), and does a
 large upload leave the other sessions working (issue 21)?
 
 Both explorers are served in turn by ``epply explore`` (the baseline from a
-``git worktree`` of the pinned commit, named by its hash, run with this venv) and
-driven the same way, by ``tests/explore_driver.py``, in headless Chromium at
-1280 px (the default probe: young foam, 4 steps, accuracy ``fast``):
+``git worktree`` of the pinned commit named by its hash, ``pinned.py``, run with
+this venv) and driven the same way, by ``tests/explore_driver.py``, in headless
+Chromium at 1280 px (the default probe: young foam, 4 steps, accuracy ``fast``):
 
 - a step slider (step 1 of 4), key presses: to the reading's repaint;
 - the l0 slider, key presses: to the reading's repaint and to all four views;
@@ -18,7 +18,8 @@ driven the same way, by ``tests/explore_driver.py``, in headless Chromium at
 - how far the page scrolls sideways.
 
 Rounds alternate baseline and new, so that the machine's load falls on both.
-Medians of each; run with ``nice`` on a shared machine. Takes 3-6 minutes.
+Medians of each; run with ``nice`` on a shared machine. Takes 5-10 minutes a
+round on 2 quiet cores (each explorer starts and compiles its workers anew).
 
     .venv/bin/python benchmarks/explore_latency.py [--rounds 2] [--presses 7]
 """
@@ -28,7 +29,6 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -39,31 +39,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 import explore_driver as D  # noqa: E402
+import pinned  # noqa: E402
 
 #: the explorer before issue 22's work (the merge of the py-pde branch)
 BASELINE = "ed582d7e05ed122b0670b1741a3205337de0351c"
-
-
-def baseline_tree(commit: str) -> Path:
-    """A worktree of `commit` under the temp dir, named by its hash (removed at
-    the end of the run, see :func:`remove_tree`)."""
-    path = Path(tempfile.gettempdir()) / f"epply-explore-{commit[:12]}"
-    if not (path / "epply_pde").is_dir():
-        subprocess.run(
-            ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(path), commit],
-            check=True,
-            capture_output=True,
-        )
-    return path
-
-
-def remove_tree(path: Path) -> None:
-    """Remove the baseline's worktree (and git's record of it)."""
-    subprocess.run(
-        ["git", "-C", str(ROOT), "worktree", "remove", "--force", str(path)],
-        check=False,
-        capture_output=True,
-    )
 
 
 def big_reading(path: Path, rows: int) -> Path:
@@ -86,7 +65,7 @@ def while_uploading(browser, url, data: Path, presses: int) -> tuple[list, float
     ms = [r["reading"] for r in D.press_and_time(
         second, "step-0", "ArrowLeft", ["reading"], presses, pause_ms=50
     )]  # fmt: skip
-    first.locator(".fit-reading .rms").wait_for(timeout=600_000)
+    first.locator(".fit-reading .rms").wait_for(timeout=240_000)
     took = time.perf_counter() - start
     first.close()
     second.close()
@@ -118,9 +97,6 @@ def main(argv=None) -> int:
     ap.add_argument("--presses", type=int, default=7)
     ap.add_argument("--rows", type=int, default=30_000, help="rows of the upload")
     ap.add_argument("--baseline", default=BASELINE, help="the commit to compare")
-    ap.add_argument(
-        "--keep-baseline", action="store_true", help="keep its worktree for reruns"
-    )
     args = ap.parse_args(argv)
     from playwright import sync_api
 
@@ -128,12 +104,8 @@ def main(argv=None) -> int:
     if chromium is None:
         print("no Chromium: apt-get install chromium (or set EPPLY_CHROMIUM)")
         return 2
-    trees = {"baseline": baseline_tree(args.baseline), "new": ROOT}
-    try:
-        results, version = run(trees, args, chromium, sync_api)
-    finally:
-        if not args.keep_baseline:
-            remove_tree(trees["baseline"])
+    trees = {"baseline": pinned.worktree(args.baseline), "new": ROOT}
+    results, version = run(trees, args, chromium, sync_api)
     report(results, args, version)
     return 0
 
@@ -153,7 +125,10 @@ def run(trees: dict, args, chromium: str, sync_api) -> tuple[dict, str]:
                     D.stop_server(proc)
                 for k, v in got.items():
                     results[name].setdefault(k, []).extend(v)
-                print(f"round {r + 1}, {name}: done", flush=True)
+                medians = "; ".join(
+                    f"{k} {statistics.median(v):.0f}" for k, v in got.items()
+                )
+                print(f"round {r + 1}, {name} (medians): {medians}", flush=True)
         version = browser.version
         browser.close()
     return results, version

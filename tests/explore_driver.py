@@ -17,6 +17,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 import urllib.request
 
@@ -47,17 +48,19 @@ def free_port() -> int:
 
 
 def start_server(cwd=None, pythonpath=None, timeout=90.0):
-    """Start ``epply explore`` on a free port; return (process, url)."""
+    """Start ``epply explore`` on a free port; return (process, url). Its output
+    goes to a temporary file (a pipe nobody reads would fill and stop it)."""
     port = free_port()
     env = dict(os.environ)
     if pythonpath is not None:
         env["PYTHONPATH"] = str(pythonpath)
+    log = tempfile.TemporaryFile(mode="w+")
     proc = subprocess.Popen(
         [sys.executable, "-m", "epply_pde.cli", "explore", "--port", str(port),
          "--no-browser"],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=cwd,
-        env=env,
+        stdout=log, stderr=subprocess.STDOUT, text=True, cwd=cwd, env=env,
     )  # fmt: skip
+    proc.log = log
     url = f"http://127.0.0.1:{port}/"
     deadline = time.monotonic() + timeout
     while True:
@@ -69,7 +72,8 @@ def start_server(cwd=None, pythonpath=None, timeout=90.0):
             pass
         if proc.poll() is not None or time.monotonic() > deadline:
             proc.kill()
-            raise RuntimeError(f"epply explore did not start:\n{proc.stdout.read()}")
+            log.seek(0)
+            raise RuntimeError(f"epply explore did not start:\n{log.read()}")
         time.sleep(0.3)
 
 
@@ -79,6 +83,7 @@ def stop_server(proc) -> None:
         proc.wait(timeout=15)
     except subprocess.TimeoutExpired:
         proc.kill()
+    proc.log.close()
 
 
 JS_READY = """() => {

@@ -1,17 +1,20 @@
 """The explorer (`epply explore`): its compute module, and the page in a real
 browser, headless Chromium from the system's package manager (Debian's
 ``chromium``), driven by Playwright's Python package with ``executable_path``
-(Playwright's own browser download is not used).
+(Playwright's own browser download is not used), through ``explore_driver``
+(shared with ``benchmarks/explore_latency.py``).
 
-The browser tests start ``epply explore`` as a subprocess and share one page, in
-file order: the default probe loads, a step slider moved by the keyboard gives
-the reading ``epply rsp`` gives, an invalid l0 and a grid the cap refuses show the
-package's messages, an exported scene run by ``epply run`` repeats the page to
-1e-10, dropped data get their rms log residual, a view's CSV holds what it shows,
-and the latency from a key press on a slider to the repainted reading is
-measured. They skip, with the reason, without the ``explore`` extra, Playwright
-or Chromium. ``EPPLY_EXPLORE_DOCS=1`` also writes ``docs/explore.png`` and the
-explorer section of ``docs/performance.md`` from the run.
+The browser tests start ``epply explore`` as a subprocess and share one page,
+1280 px wide, in file order: the default probe loads, the page does not scroll
+sideways, the latency from a slider (key presses, a drag and its release) to the
+repainted views is measured and printed (a drag computes on a coarser grid, the
+release refines), a step slider moved by the keyboard gives the reading ``epply
+rsp`` gives, an invalid l0 and a grid the cap refuses show the package's
+messages, an exported scene run by ``epply run`` repeats the page to 1e-10,
+dropped data get their rms log residual, and a view's CSV holds what it shows.
+They skip, with the reason, without the ``explore`` extra, Playwright or
+Chromium. ``EPPLY_EXPLORE_DOCS=1`` also writes ``docs/explore.png``. The
+session's roles without a browser: ``tests/test_explore_session.py``.
 """
 
 from __future__ import annotations

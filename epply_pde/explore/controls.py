@@ -46,10 +46,10 @@ class Handlers(Protocol):
         """The strain of step `index` moved."""
 
     def add_step(self) -> None:
-        """ "+ step" was pressed."""
+        """The "+ step" button was pressed."""
 
     def remove_step(self) -> None:
-        """ "− step" was pressed."""
+        """The "− step" button was pressed."""
 
     def focus(self, index: int) -> None:
         """Another step is shown in detail."""
