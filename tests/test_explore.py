@@ -426,17 +426,21 @@ def test_latency_from_a_slider_to_the_repainted_views(page):
         "step key -> reading": reading,
         "l0 key -> all four views": every,
         "l0 drag move -> reading and P(l)": during,
-        "l0 release -> all four views": [release],
+        # none when the release came in the last move's message (one job)
+        "l0 release -> all four views": [x for x in [release] if x == x],
     }
     print()
     for what, ms in figures.items():
-        print(f"{what}: median {statistics.median(ms):.0f} ms {[round(x) for x in ms]}")
-    # the draft while dragging is a coarser grid, refined once the slider is let go
-    assert seen["cells"] < _cells(page)
-    assert all(x > 0 for ms in figures.values() for x in ms)
+        if ms:
+            median = statistics.median(ms)
+            print(f"{what}: median {median:.0f} ms {[round(x) for x in ms]}")
+    cells = seen["cells"], _cells(page)
     # back to the default probe for the tests that follow
     updated(page, lambda: type_into(page, "step-0", 0.001))
     updated(page, lambda: type_into(page, "l0", 0.8))
+    # the draft while dragging is a coarser grid, refined once the slider is let go
+    assert cells[0] < cells[1]
+    assert all(x > 0 for ms in figures.values() for x in ms)
 
 
 def test_step_slider_gives_the_reading_of_epply_rsp(page, tmp_path):
