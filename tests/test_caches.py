@@ -27,9 +27,8 @@ KEPT = {
     ("noise/bvp.py", "_CHEB"): "Chebyshev-Lobatto nodes and transforms by order",
     # registrations and resources, not results
     ("wells/registry.py", "_REGISTRY"): "the registered well classes",
-    ("explore/app.py", "_WORKERS"): "the explorer's process pools",
-    # the explorer's own (its branch replaces it with an owned ResultCache)
-    ("explore/compute.py", "_cached"): "the explorer's page results",
+    # worker processes, not results: one pool per process, shut down at exit
+    ("explore/workers.py", "_POOLS"): "the explorer's process pools",
 }
 
 CACHING = {"lru_cache", "cache", "memoize"}
