@@ -80,6 +80,23 @@ def consistent_or_absent(folder: Path) -> bool:
     return True
 
 
+def same_table(text: str, reference: str) -> bool:
+    """Two CSV texts with the same header and the same numbers to 1e-12, relative
+    to each column's scale: a run resumed, or made in another process, agrees
+    with an uninterrupted one to round-off. (The first steps of a step run in
+    the numpy loop or in the compiled one, whichever numba's cache offers the
+    process; the two agree to ~1e-15, not bit for bit. Accuracy's
+    interpreted_steps=0 makes every run compiled, bit for bit.)"""
+    head, *rows = text.splitlines()
+    ref_head, *ref_rows = reference.splitlines()
+    if head != ref_head or len(rows) != len(ref_rows):
+        return False
+    a = np.array([[float(v) for v in r.split(",")] for r in rows])
+    b = np.array([[float(v) for v in r.split(",")] for r in ref_rows])
+    scale = np.max(np.abs(b), axis=0, initial=0.0)
+    return bool(np.all(np.abs(a - b) <= 1e-12 * np.maximum(scale, 1e-300)))
+
+
 @pytest.fixture(scope="module")
 def clean(tmp_path_factory):
     """The uninterrupted run's reading, to compare resumed runs with."""
@@ -115,7 +132,7 @@ def test_killed_runs_leave_a_consistent_set_and_resume_exactly(tmp_path, clean):
         proc.communicate(timeout=120)
     assert proc.returncode == 0
     assert consistent_or_absent(out)
-    assert (out / "result.csv").read_text() == clean[0]
+    assert same_table((out / "result.csv").read_text(), clean[0])
     assert not (out / ".unfinished").exists()
 
 
@@ -148,7 +165,7 @@ def test_an_interrupted_commit_is_completed_by_the_next_run(
     with pytest.raises(atomic.OutputExistsError, match="exists; pass --force"):
         run_scene(scene, out)  # refuses to overwrite: after completing the commit
     assert consistent_or_absent(out)
-    assert (out / "result.csv").read_text() == clean[0]
+    assert same_table((out / "result.csv").read_text(), clean[0])
 
 
 def test_a_second_run_on_a_folder_being_written_fails(tmp_path, clean):
@@ -246,7 +263,8 @@ def test_sweep_workers_never_outlive_their_parent(tmp_path, sig):
     again = sweep(scene, grid, out=out, workers=1, accuracy="fast")
     assert again.reused >= kept
     serial = sweep(scene, grid, workers=1, accuracy="fast")
-    assert np.array_equal(again.table["stress_Pa"], serial.table["stress_Pa"])
+    a, b = (np.asarray(t.table["stress_Pa"], float) for t in (again, serial))
+    assert np.allclose(a, b, rtol=1e-12, atol=0.0)  # (round-off: see same_table)
 
 
 def test_file_names_near_the_limit(tmp_path):
