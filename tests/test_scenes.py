@@ -475,19 +475,7 @@ def run_python(tmp_path, code, env_path=None):
     )
 
 
-@pytest.mark.parametrize(
-    "page",
-    ["quickstart.md", "model_and_units.md", "protocols.md", "trackers.md", "sweeps.md"],
-)
-def test_guide_code_runs(page, tmp_path):
-    """The Python blocks of a page run in order as one script; its scenes load."""
-    blocks = [b for b in code_blocks(page, "python") if not b.startswith("# (not run")]
-    assert blocks, page
-    proc = run_python(tmp_path, "\n".join(blocks))
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    for toml in code_blocks(page, "toml"):
-        if "[material]" in toml and "[protocol]" in toml:
-            load_scene(toml)
+# the guide's Python blocks and commands run in tests/test_docs.py
 
 
 def test_guide_plugin_package_works(tmp_path):
