@@ -93,10 +93,20 @@ class _Renamed(argparse.Action):
 def add_model_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("material (model units)")
     g.add_argument("--well", default="power_law", help="registered well name")
-    g.add_argument("--nu", type=float, help="power-law incline (power_law)")
-    g.add_argument("--eps", type=float, help="background fluidity")
-    g.add_argument("--tau", type=float, help="yield time outside the well (top_hat)")
-    g.add_argument("--width", type=float, help="edge width (smoothed)")
+    g.add_argument(
+        "--nu", type=float, help="power-law incline (power_law; default: the well's, 2)"
+    )
+    g.add_argument(
+        "--eps", type=float, help="background fluidity (default: the well's, 0)"
+    )
+    g.add_argument(
+        "--tau",
+        type=float,
+        help="yield time outside the well (top_hat, smoothed; default: the well's, 1)",
+    )
+    g.add_argument(
+        "--width", type=float, help="edge width (smoothed; default: the well's, 0.05)"
+    )
     g.add_argument(
         "--param",
         action="append",
@@ -162,8 +172,10 @@ def add_accuracy_options(p: argparse.ArgumentParser, default="default") -> None:
     """``--accuracy LEVEL`` and ``--rtol`` (``--preset`` still works, with a note)."""
     g = p.add_argument_group("accuracy")
     levels = ", ".join(LEVELS)
+    # None: the scene's own level (epply run, epply sweep)
+    stated = "" if default else " (default: the scene's [run] accuracy)"
     g.add_argument(
-        "--accuracy", default=default, metavar="LEVEL", help=f"one of {levels}"
+        "--accuracy", default=default, metavar="LEVEL", help=f"one of {levels}{stated}"
     )
     g.add_argument(
         "--preset",
@@ -172,7 +184,11 @@ def add_accuracy_options(p: argparse.ArgumentParser, default="default") -> None:
         new="--accuracy",
         help=argparse.SUPPRESS,
     )
-    g.add_argument("--rtol", type=float, help="override the level's step tolerance")
+    g.add_argument(
+        "--rtol",
+        type=float,
+        help="override the level's step tolerance (default: the level's)",
+    )
 
 
 def accuracy_from_args(args) -> tuple[str | None, float | None]:

@@ -52,13 +52,20 @@ def add_commands(sub) -> None:
         help=GRID_SYNTAX.replace("%", "%%"),
     )
     p.add_argument("--out", help="output folder (default: <scene>_sweep)")
-    p.add_argument("--workers", type=int, help="local worker processes")
+    p.add_argument(
+        "--workers", type=int, help="local worker processes (default: the CPU count)"
+    )
     p.add_argument(
         "--dask",
         metavar="ADDRESS",
         help="run on a Dask scheduler at ADDRESS, or 'local' for a LocalCluster",
     )
-    p.add_argument("--times", type=float, nargs="+", help="times since the step [s]")
+    p.add_argument(
+        "--times",
+        type=float,
+        nargs="+",
+        help="times since the step [s] (default: the step's record)",
+    )
     p.add_argument("--parquet", action="store_true", help="also write sweep.parquet")
     p.add_argument("--force", action="store_true", help="overwrite sweep.csv")
     add_accuracy_options(p, default=None)

@@ -246,7 +246,7 @@ def add_commands(sub) -> None:
     """Register the simulating commands."""
     p = sub.add_parser("flow-curve", help="exact steady flow curve")
     add_model_options(p)
-    p.add_argument("--rates", type=float, nargs="+", required=True)
+    p.add_argument("--rates", type=float, nargs="+", required=True, help="shear rates")
     p.add_argument("--csv", required=True, help="output CSV: shear_rate,stress")
     p.add_argument("--plot", help="optional PNG of the flow curve")
     p.add_argument("--force", action="store_true", help="overwrite outputs")
@@ -259,11 +259,26 @@ def add_commands(sub) -> None:
     p.add_argument(
         "--rate", type=float, required=True, help="conditioning rate; 0: (0,+)"
     )
-    p.add_argument("--t-train", dest="t_train", type=float, required=True)
-    p.add_argument("--step", type=float, required=True, help="step strain")
-    p.add_argument("--t-read", dest="t_read", type=float, required=True)
     p.add_argument(
-        "--times", type=float, nargs="+", help="reading times since the step"
+        "--t-train",
+        dest="t_train",
+        type=float,
+        required=True,
+        help="training time at zero stress",
+    )
+    p.add_argument("--step", type=float, required=True, help="step strain")
+    p.add_argument(
+        "--t-read",
+        dest="t_read",
+        type=float,
+        required=True,
+        help="reading time after the step",
+    )
+    p.add_argument(
+        "--times",
+        type=float,
+        nargs="+",
+        help="reading times since the step (default: log-spaced over the reading)",
     )
     p.add_argument("--kymograph", help="optional PNG of the reading kymograph")
     add_run_options(p)
@@ -271,15 +286,15 @@ def add_commands(sub) -> None:
 
     p = sub.add_parser("startup", help="start-up of steady shear from rest")
     add_model_options(p)
-    p.add_argument("--rate", type=float, required=True)
+    p.add_argument("--rate", type=float, required=True, help="shear rate")
     p.add_argument("--strain", type=float, required=True, help="total strain")
     add_run_options(p)
     p.set_defaults(func=cmd_startup)
 
     p = sub.add_parser("creep", help="creep under a constant stress from rest")
     add_model_options(p)
-    p.add_argument("--stress", type=float, required=True)
-    p.add_argument("--duration", type=float, required=True)
+    p.add_argument("--stress", type=float, required=True, help="creep stress")
+    p.add_argument("--duration", type=float, required=True, help="creep time")
     add_run_options(p)
     p.set_defaults(func=cmd_creep)
 
@@ -287,14 +302,16 @@ def add_commands(sub) -> None:
         "saos", help="linear moduli G'(omega), G''(omega) of the rest state"
     )
     add_model_options(p)
-    p.add_argument("--omegas", type=float, nargs="+", required=True)
+    p.add_argument(
+        "--omegas", type=float, nargs="+", required=True, help="angular frequencies"
+    )
     add_run_options(p)
     p.set_defaults(func=cmd_saos)
 
     p = sub.add_parser("laos", help="large-amplitude oscillation from rest")
     add_model_options(p)
-    p.add_argument("--amplitude", type=float, required=True)
-    p.add_argument("--omega", type=float, required=True)
-    p.add_argument("--cycles", type=float, default=10.0)
+    p.add_argument("--amplitude", type=float, required=True, help="strain amplitude")
+    p.add_argument("--omega", type=float, required=True, help="angular frequency")
+    p.add_argument("--cycles", type=float, default=10.0, help="number of cycles")
     add_run_options(p)
     p.set_defaults(func=cmd_laos)
