@@ -87,7 +87,8 @@ def gallery(out, done, *, fast, total):
         "C. E. Owens, *Anomalous shear stress growth during relaxation of a soft "
         "glass*. Regenerate with",
         "",
-        "```",
+        "<!-- slow -->",  # tests/test_docs.py runs it only with -m slow
+        "```bash",
         f"python examples/make_all.py --out {out.as_posix()}" + (" --fast" * fast),
         "```",
         "",
