@@ -387,3 +387,31 @@ def test_every_scene_a_page_shows_loads():
     assert scenes
     for b in scenes:
         load_scene(b.text)
+
+
+def test_a_page_is_read_as_written(tmp_path):
+    """Annotations, console commands with their outputs, continuations and a
+    text block after a command are read as docs_blocks.py says."""
+    page = tmp_path / "p.md"
+    page.write_text(
+        "<!-- slow `epply fit` -->\n<!-- norun `epply explore`: a server -->\n"
+        "```bash\nepply materials  # list\n# a comment\nepply fit a \\\n    --b\n"
+        "epply explore\n```\n\n```text\nshown\n```\n\n"
+        "```console\n$ epply inspect f\nline 1\n...\n$ epply run x\n```\n"
+    )
+    bash, text, console = parse_blocks(page)
+    assert bash.output is text and console.output is None
+    cmds = commands(bash)
+    assert [c.text for c in cmds] == [
+        "epply materials  # list",
+        "epply fit a \\\n    --b",
+        "epply explore",
+    ]
+    assert [bash.marks(c.text) for c in cmds] == [
+        (False, None),
+        (True, None),
+        (False, "a server"),
+    ]
+    assert cmds[-1].shown == ["shown"] and cmds[0].shown is None
+    inspect, run = commands(console)
+    assert inspect.shown == ["line 1", "..."] and run.shown is None
