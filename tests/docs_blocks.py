@@ -129,7 +129,7 @@ def _comments_before(lines: list[str], start: int) -> list[Annotation]:
     while j >= 0 and (not lines[j].strip() or lines[j].strip().endswith("-->")):
         if lines[j].strip():
             k = j
-            while "<!--" not in lines[k]:
+            while k > 0 and "<!--" not in lines[k]:
                 k -= 1
             text.insert(0, " ".join(s.strip() for s in lines[k : j + 1]))
             j = k

@@ -40,6 +40,14 @@ INPUTS = ROOT / "tests" / "data" / "docs"
 BIN = Path(sys.executable).parent
 SKIP = {".git", ".venv", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
 TIMEOUT = 3600
+#: placeholder names the pages use, and the shipped file each stands for
+PLACEHOLDERS = {
+    "export.txt": "tests/data/trios_multi_technique.txt",  # an instrument export
+    "data.csv": "tests/data/docs/flow.csv",  # a flow curve
+    "foam.tsv": "examples/data/shaving_foam_relaxation.tsv",  # a relaxation
+    "g_t.csv": "tests/data/real/laponite_relaxation_tw1200.csv",  # G(t)
+    "probe.toml": "tests/data/docs/my_scene.toml",  # a scene whose protocol is a probe
+}
 #: pages whose every block is slow unless it says otherwise (each fit takes from
 #: tens of seconds to minutes on 2 cores)
 SLOW_PAGES = {"docs/fitting.md"}
@@ -99,6 +107,8 @@ def project_copy(tmp_path: Path, source: bool = False) -> Path:
     for f in INPUTS.iterdir():
         if f.suffix != ".py" and f.name != "README.md":
             shutil.copy(f, work / f.name)
+    for name, source in PLACEHOLDERS.items():
+        shutil.copy(ROOT / source, work / name)
     return work
 
 
