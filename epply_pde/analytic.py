@@ -33,8 +33,13 @@ import math
 import numpy as np
 from scipy.special import erf, gamma
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
-def yield_stress(l0):
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+
+def yield_stress(l0: ArrayLike):
     r"""The dynamic yield stress :math:`\lim_{\dot\gamma\to0}\sigma` at eps = 0
     [Owens 2025, end matter]:
 
@@ -56,14 +61,14 @@ def yield_stress(l0):
     )
 
 
-def beta(shear_rate, nu):
+def beta(shear_rate: ArrayLike, nu: float):
     r""":math:`\beta = ((\nu+1)\dot\gamma)^{1/(\nu+1)}\,\Gamma(1 + 1/(\nu+1))`, the
     mean strain an element spends beyond the well edge (derived)."""
     m = nu + 1.0
     return (m * np.asarray(shear_rate, float)) ** (1 / m) * gamma(1 + 1 / m)
 
 
-def flow_curve_l0_zero(shear_rate, nu, *, l0=0.0):
+def flow_curve_l0_zero(shear_rate: ArrayLike, nu: float, *, l0: float = 0.0):
     r"""The exact flow curve of the power-law well for :math:`\ell_0 \to 0`, eps = 0,
     any :math:`\nu \ge 0` (derived here):
 
@@ -88,7 +93,9 @@ def flow_curve_l0_zero(shear_rate, nu, *, l0=0.0):
     return (0.5 * (1 - l0**2) + b + kappa * b**2) / (1 + b)
 
 
-def top_hat_flow_curve(shear_rate, *, tau=1.0, l_y=1.0, s=0.0):
+def top_hat_flow_curve(
+    shear_rate: ArrayLike, *, tau: float = 1.0, l_y: float = 1.0, s: float = 0.0
+):
     r"""Steady stress of the top-hat well with rebirth of variance :math:`s^2` lying
     entirely inside the well (units :math:`G = 1`):
 
@@ -107,7 +114,7 @@ def top_hat_flow_curve(shear_rate, *, tau=1.0, l_y=1.0, s=0.0):
     return ((l_y**2 - s**2) / 2 + l_y * g + g**2) / (l_y + g)
 
 
-def high_rate_limit(shear_rate, nu):
+def high_rate_limit(shear_rate: ArrayLike, nu: float):
     r"""The high-rate asymptote of :func:`flow_curve_l0_zero`,
     :math:`\kappa\beta \propto \dot\gamma^{1/(1+\nu)}` (so :math:`n = 1/(1+\nu)`)."""
     m = nu + 1.0
@@ -115,7 +122,7 @@ def high_rate_limit(shear_rate, nu):
     return kappa * beta(shear_rate, nu)
 
 
-def paper_three_part(shear_rate, nu):
+def paper_three_part(shear_rate: ArrayLike, nu: float):
     r"""Eq. (3curve) exactly as printed: :math:`(\tfrac12 + \beta_p +
     \beta_p^2/(\nu+1)^2)/(1 + \beta_p)` with :math:`\beta_p =
     (\dot\gamma/(\nu+1)^\nu)^{1/(\nu+1)}`. Does not match the model."""
@@ -124,7 +131,7 @@ def paper_three_part(shear_rate, nu):
     return (0.5 + bp + bp**2 / (nu + 1) ** 2) / (1 + bp)
 
 
-def paper_nu1(shear_rate):
+def paper_nu1(shear_rate: ArrayLike):
     r"""Eq. (nu1) as printed: :math:`(\tfrac12 + \sqrt{\pi\dot\gamma/2} +
     \dot\gamma)/(1 + \sqrt{\pi\dot\gamma/2})`. Holds."""
     g = np.asarray(shear_rate, float)
@@ -132,19 +139,21 @@ def paper_nu1(shear_rate):
     return (0.5 + b + g) / (1 + b)
 
 
-def paper_high_rate_limit(shear_rate, nu):
+def paper_high_rate_limit(shear_rate: ArrayLike, nu: float):
     r"""The printed high-rate limit
     :math:`[(\nu+1)^{-(\nu-2)}]^{1/(1+\nu)}\dot\gamma^{1/(1+\nu)}`."""
     g = np.asarray(shear_rate, float)
     return ((nu + 1.0) ** (-(nu - 2.0))) ** (1 / (1 + nu)) * g ** (1 / (1 + nu))
 
 
-def herschel_bulkley(shear_rate, sigma_y, k, n):
+def herschel_bulkley(shear_rate: ArrayLike, sigma_y: float, k: float, n: float):
     r"""Herschel-Bulkley: :math:`\sigma_y + k\dot\gamma^n`."""
     return sigma_y + k * np.asarray(shear_rate, float) ** n
 
 
-def eps_flow_curve(shear_rate, sigma_y, k, n, eps):
+def eps_flow_curve(
+    shear_rate: ArrayLike, sigma_y: float, k: float, n: float, eps: float
+):
     r"""The SI form :math:`(\sigma_y + k\dot\gamma^n)/(1 + \varepsilon/2\dot\gamma)`,
     said to fit the model "with zero error"; it implies :math:`\eta_0 =
     2\sigma_y/\varepsilon`."""

@@ -17,11 +17,20 @@ module is the one home of that formula, of its Laplace transform (the moduli,
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from .model import EPPLY
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
+    from numpy.typing import ArrayLike
+    from pde import CartesianGrid, ScalarField
+
+    from .engine import Lattice
+    from .protocols.result import Result
 
 __all__ = [
     "Moduli",
@@ -66,7 +75,13 @@ def _chunked(t, fn, size=None):
     return out[: flat.size].reshape(np.shape(t))
 
 
-def survivor_stress(model: EPPLY, x, weights, times, shift: float = 0.0):
+def survivor_stress(
+    model: EPPLY,
+    x: np.ndarray,
+    weights: np.ndarray,
+    times: ArrayLike,
+    shift: float = 0.0,
+):
     """The stress at `times` after a step `shift` at zero rate, as the survivor sum
     :math:`G\\sum_i (x_i+\\gamma)w_i e^{-r(x_i+\\gamma)t}` over nodes `x` with
     `weights` (P dl on a lattice, P w for quadrature); see the module docstring.
@@ -78,7 +93,13 @@ def survivor_stress(model: EPPLY, x, weights, times, shift: float = 0.0):
         return model.modulus * _chunked(t, lambda tc: np.exp(-np.outer(tc, r)) @ wy)
 
 
-def survivor_moduli(model: EPPLY, x, weights, omegas, shift: float = 0.0):
+def survivor_moduli(
+    model: EPPLY,
+    x: np.ndarray,
+    weights: np.ndarray,
+    omegas: ArrayLike,
+    shift: float = 0.0,
+):
     """The transform :math:`i\\omega\\int_0^\\infty \\sigma(t)e^{-i\\omega t}dt` of
     :func:`survivor_stress`: each survivor :math:`e^{-rt}` becomes
     :math:`i\\omega/(r + i\\omega)`."""
@@ -92,7 +113,9 @@ _GL_U, _GL_W = np.polynomial.legendre.leggauss(12)
 _GL_U, _GL_W = 0.5 * (_GL_U + 1.0), 0.5 * _GL_W
 
 
-def graded_nodes(breaks, grade=1e-10, ratio=2.0):
+def graded_nodes(
+    breaks: Sequence[float] | np.ndarray, grade: float = 1e-10, ratio: float = 2.0
+):
     """Gauss-Legendre nodes and weights on the intervals between sorted `breaks`,
     with panels graded geometrically toward every breakpoint (kinks of r and P)."""
     xs, ws = [], []
@@ -147,7 +170,9 @@ def _rest_jumps(model):
     return out
 
 
-def rest_response(model: EPPLY, times, step=None) -> np.ndarray:
+def rest_response(
+    model: EPPLY, times: ArrayLike, step: float | None = None
+) -> np.ndarray:
     r"""The reading after a step from the rest state, by exact quadrature.
 
     After a step :math:`\gamma` at zero rate every element decays at its own rate and
@@ -184,7 +209,13 @@ def rest_response(model: EPPLY, times, step=None) -> np.ndarray:
                           _rest_jumps(model))  # fmt: skip
 
 
-def nodes_response(model: EPPLY, nodes, times, step, jumps) -> np.ndarray:
+def nodes_response(
+    model: EPPLY,
+    nodes: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    times: ArrayLike,
+    step: float | None,
+    jumps: Sequence[tuple[float, float, float, float]],
+) -> np.ndarray:
     """The reading after a step from a symmetric state given by quadrature:
     `nodes(step)` gives (nodes, weights, density) graded for that step, `jumps`
     the (b, P(b-), r(b-), r(b+)) of the top hat's edges; the formulas of
@@ -196,7 +227,9 @@ def nodes_response(model: EPPLY, nodes, times, step, jumps) -> np.ndarray:
     x, w, p = nodes(0.0)
     r, xdr = model.rate(x), x * model.rate_derivative(x)
 
-    def part(tc):
+    def part(tc: np.ndarray):
+        """The smooth part of G(t)/G at times `tc` (n,): the sum over the nodes of
+        P w e^{-r tc} (1 - x r' tc)."""
         return np.exp(-np.outer(tc, r)) * (1.0 - np.outer(tc, xdr)) @ (p * w)
 
     out = _chunked(t, part)
@@ -212,7 +245,12 @@ def _rest_saos(model, w):
     return nodes_moduli(model, _rest_nodes(model), w, _rest_jumps(model))
 
 
-def nodes_moduli(model: EPPLY, nodes, w, jumps) -> np.ndarray:
+def nodes_moduli(
+    model: EPPLY,
+    nodes: tuple[np.ndarray, np.ndarray, np.ndarray],
+    w: np.ndarray,
+    jumps: Sequence[tuple[float, float, float, float]],
+) -> np.ndarray:
     """G* of a symmetric state given by quadrature (nodes, weights, density):
     the transform of :func:`nodes_response`'s G(t), each e^{-rt} to
     i w/(r + i w) and t e^{-rt} to i w/(r + i w)^2."""
@@ -249,7 +287,12 @@ def _lattice_of(model: EPPLY, state, grid=None):
 
 
 def relaxation_modulus(
-    model: EPPLY, state="rest", times=None, *, strain=1e-6, grid=None
+    model: EPPLY,
+    state: str | Result | Lattice | ScalarField = "rest",
+    times: ArrayLike | None = None,
+    *,
+    strain: float = 1e-6,
+    grid: CartesianGrid | None = None,
 ):
     r"""The linear relaxation modulus :math:`G(t) = d\sigma(t)/d\gamma` of a state.
 
@@ -275,7 +318,14 @@ def relaxation_modulus(
     return Relaxation(times, (up - down) / (2 * strain))
 
 
-def saos(model: EPPLY, omegas, state="rest", *, strain=1e-6, grid=None):
+def saos(
+    model: EPPLY,
+    omegas: ArrayLike,
+    state: str | Result | Lattice | ScalarField = "rest",
+    *,
+    strain: float = 1e-6,
+    grid: CartesianGrid | None = None,
+):
     r"""Storage and loss moduli :math:`G'(\omega), G''(\omega)` of a state.
 
     From the exact relaxation modulus, :math:`G^*(\omega) = i\omega\int_0^\infty
@@ -299,7 +349,14 @@ def saos(model: EPPLY, omegas, state="rest", *, strain=1e-6, grid=None):
     return Moduli(w, gstar.real, gstar.imag)
 
 
-def state_moduli(model: EPPLY, x, weights, omegas, *, strain=1e-6) -> np.ndarray:
+def state_moduli(
+    model: EPPLY,
+    x: np.ndarray,
+    weights: np.ndarray,
+    omegas: ArrayLike,
+    *,
+    strain: float = 1e-6,
+) -> np.ndarray:
     r"""The complex modulus :math:`G^*(\omega)` of a state given as nodes `x` with
     `weights` (P dl): the central difference in the step of
     :func:`survivor_moduli`, the transform of the state's exact step response.
@@ -315,7 +372,9 @@ def state_moduli(model: EPPLY, x, weights, omegas, *, strain=1e-6) -> np.ndarray
     ) / (2 * strain)
 
 
-def moduli_from_waveform(t, strain, stress, omega):
+def moduli_from_waveform(
+    t: ArrayLike, strain: ArrayLike, stress: ArrayLike, omega: float
+):
     """G', G'' (and the offset) by least squares of sigma = gamma0 (G' sin + G''
     cos) + c over whole cycles of a strain waveform gamma0 sin(omega t)."""
     t = np.asarray(t, float)

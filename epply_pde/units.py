@@ -27,6 +27,11 @@ import numpy as np
 
 from .wells import check_parameter
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 # the scales the paper's parameter table gives [Owens 2025, SI table]
 TAU0_FOAM = 22.0  # s
 TAU0_CARBOPOL = 44.0  # s
@@ -51,7 +56,9 @@ class HBFit:
         return self.sigma_y + self.k * np.asarray(rates, float) ** self.n
 
 
-def fit_herschel_bulkley(rates, stress, *, n_bounds=(0.05, 1.5)) -> HBFit:
+def fit_herschel_bulkley(
+    rates: ArrayLike, stress: ArrayLike, *, n_bounds: tuple[float, float] = (0.05, 1.5)
+) -> HBFit:
     """Fit HB to a flow curve by least squares in log stress: the reference model
     ``herschel_bulkley`` of :func:`epply_pde.fitting.reference.fit_reference`.
 
@@ -99,7 +106,13 @@ class Scaling:
             object.__setattr__(self, name, v)
 
     @classmethod
-    def from_yield_stress(cls, model_sigma_y, sigma_y_pa, tau0, strain_scale=1.0):
+    def from_yield_stress(
+        cls,
+        model_sigma_y: float,
+        sigma_y_pa: float,
+        tau0: float,
+        strain_scale: float = 1.0,
+    ):
         """Scales from a physical yield stress [Pa] matched to the model's, and tau0."""
         return cls(
             tau0=tau0,
@@ -109,7 +122,13 @@ class Scaling:
 
     @classmethod
     def from_flow_curves(
-        cls, model_rates, model_stress, rates_per_s, stress_pa, *, strain_scale=1.0
+        cls,
+        model_rates: ArrayLike,
+        model_stress: ArrayLike,
+        rates_per_s: ArrayLike,
+        stress_pa: ArrayLike,
+        *,
+        strain_scale: float = 1.0,
     ):
         """Match the HB fits of a model flow curve and a measured one (see module)."""
         m = fit_herschel_bulkley(model_rates, model_stress)
@@ -140,50 +159,58 @@ class Scaling:
             msg = f"no model unit for dimension {dim!r}; use one of {list(factors)}"
             raise ValueError(msg) from None
 
-    def to_model(self, value, dim: str | None):
+    def to_model(self, value: ArrayLike, dim: str | None):
         """An SI value (s, 1/s, Pa, strain, rad/s, Pa s) in model units."""
         return np.asarray(value, float) / self.factor(dim)
 
-    def to_si(self, value, dim: str | None):
+    def to_si(self, value: ArrayLike, dim: str | None):
         """A model value in SI units."""
         return np.asarray(value, float) * self.factor(dim)
 
-    def time_s(self, t_model):
+    def time_s(self, t_model: ArrayLike):
+        """Model times in seconds (times tau0)."""
         return self.to_si(t_model, "time")
 
-    def time_model(self, t_s):
+    def time_model(self, t_s: ArrayLike):
+        """Times [s] in model units (over tau0)."""
         return self.to_model(t_s, "time")
 
-    def stress_pa(self, s_model):
+    def stress_pa(self, s_model: ArrayLike):
+        """Model stresses in Pa (times stress_scale)."""
         return self.to_si(s_model, "stress")
 
-    def stress_model(self, s_pa):
+    def stress_model(self, s_pa: ArrayLike):
+        """Stresses [Pa] in model units (over stress_scale)."""
         return self.to_model(s_pa, "stress")
 
-    def strain(self, g_model):
+    def strain(self, g_model: ArrayLike):
+        """Model strains as strains (times strain_scale)."""
         return self.to_si(g_model, "strain")
 
-    def strain_model(self, g):
+    def strain_model(self, g: ArrayLike):
+        """Strains in model units (over strain_scale)."""
         return self.to_model(g, "strain")
 
-    def rate_per_s(self, rate_model):
+    def rate_per_s(self, rate_model: ArrayLike):
+        """Model rates in 1/s (times strain_scale/tau0)."""
         return self.to_si(rate_model, "rate")
 
-    def rate_model(self, rate_per_s):
+    def rate_model(self, rate_per_s: ArrayLike):
+        """Rates [1/s] in model units (over strain_scale/tau0)."""
         return self.to_model(rate_per_s, "rate")
 
-    def viscosity_pa_s(self, eta_model):
+    def viscosity_pa_s(self, eta_model: ArrayLike):
         """Model viscosity (stress * time / strain) in Pa s."""
         return self.to_si(eta_model, "viscosity")
 
-    def model_units(self, obj):
+    def model_units(self, obj: object):
         """A copy of a step or protocol dataclass whose quantity fields (declared in
         its ``quantities``) are given in SI, with those fields in model units: e.g.
         ``scaling.model_units(ResidualStressProbe(0.44, 22, 0.01, 1e4))`` for a
         probe at 0.44 1/s, 22 s of training, a 1 % step and 1e4 s of reading."""
         return _convert(obj, self.to_model)
 
-    def si_units(self, obj):
+    def si_units(self, obj: object):
         """The inverse of :meth:`model_units`."""
         return _convert(obj, self.to_si)
 

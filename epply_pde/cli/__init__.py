@@ -17,10 +17,17 @@ import warnings
 
 from .common import CLIError, Parser, note
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
 __all__ = ["CLIError", "build_parser", "main"]
 
 
 def build_parser() -> Parser:
+    """The ``epply`` parser with every subcommand registered (imports no heavy
+    module)."""
     from . import explore, fit, fit_kinds, inspect, scenes, simulate
 
     parser = Parser(
@@ -41,7 +48,9 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     note(" ".join(str(message).split()))
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``epply`` on `argv` (default: ``sys.argv[1:]``) and return the exit status:
+    0 on success, 2 on a bad input (one line on stderr), 130 on Ctrl-C."""
     parser = build_parser()
     old = warnings.showwarning
     warnings.showwarning = _one_line_warning  # library notes as one line on stderr

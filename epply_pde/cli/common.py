@@ -16,7 +16,11 @@ from ..accuracy import LEVELS, resolve
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
 
 if TYPE_CHECKING:
+    import os
+    from collections.abc import Iterable, Sequence
+
     import numpy as np
+    from numpy.typing import ArrayLike
 
     from ..model import EPPLY
 
@@ -71,7 +75,8 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
-    def error(self, message):  # one line, no usage dump
+    def error(self, message: str):  # one line, no usage dump
+        """Raise :class:`CLIError` with argparse's message: one line, no usage dump."""
         raise CLIError(message)
 
 
@@ -91,6 +96,7 @@ class _Renamed(argparse.Action):
 
 
 def add_model_options(p: argparse.ArgumentParser) -> None:
+    """The material flags (``--well`` and its parameters, in model units)."""
     g = p.add_argument_group("material (model units)")
     g.add_argument("--well", default="power_law", help="registered well name")
     g.add_argument("--nu", type=float, help="power-law incline (power_law)")
@@ -117,7 +123,7 @@ def add_model_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def model_from_args(args) -> EPPLY:
+def model_from_args(args: argparse.Namespace) -> EPPLY:
     """Build the model from parsed options, checking them against the well."""
     from ..model import EPPLY
     from ..wells import available_wells, well_parameters
@@ -158,7 +164,7 @@ def model_from_args(args) -> EPPLY:
 # ------------------------------------------------------------------- accuracy
 
 
-def add_accuracy_options(p: argparse.ArgumentParser, default="default") -> None:
+def add_accuracy_options(p: argparse.ArgumentParser, default: str = "default") -> None:
     """``--accuracy LEVEL`` and ``--rtol`` (``--preset`` still works, with a note)."""
     g = p.add_argument_group("accuracy")
     levels = ", ".join(LEVELS)
@@ -175,7 +181,7 @@ def add_accuracy_options(p: argparse.ArgumentParser, default="default") -> None:
     g.add_argument("--rtol", type=float, help="override the level's step tolerance")
 
 
-def accuracy_from_args(args) -> tuple[str | None, float | None]:
+def accuracy_from_args(args: argparse.Namespace) -> tuple[str | None, float | None]:
     """Validated (accuracy level, rtol) of the accuracy flags (None: not given)."""
     level = args.accuracy
     if level is not None and level not in LEVELS:
@@ -194,6 +200,8 @@ def accuracy_from_args(args) -> tuple[str | None, float | None]:
 
 
 def add_run_options(p: argparse.ArgumentParser) -> None:
+    """The accuracy flags and the outputs of a simulating command (``--csv``,
+    ``--plot``, ``--force``, ``--progress``)."""
     add_accuracy_options(p)
     g = p.add_argument_group("output")
     g.add_argument("--csv", required=True, help="output CSV")
@@ -202,7 +210,7 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--progress", action="store_true", help="show a progress bar")
 
 
-def run_kwargs(args) -> dict:
+def run_kwargs(args: argparse.Namespace) -> dict:
     """The options of Protocol.run that the accuracy and progress flags give."""
     from ..accuracy import resolve
 
@@ -216,7 +224,9 @@ def run_kwargs(args) -> dict:
 # -------------------------------------------------------------------- helpers
 
 
-def positive_rates(values, name="--rates") -> np.ndarray:
+def positive_rates(values: Iterable[float], name: str = "--rates") -> np.ndarray:
+    """`values` as a float array, checked finite and nonzero (the flag `name` in
+    the error)."""
     import numpy as np
 
     rates = np.asarray(values, float)
@@ -227,7 +237,9 @@ def positive_rates(values, name="--rates") -> np.ndarray:
     return rates
 
 
-def increasing_times(values, name="--times") -> np.ndarray:
+def increasing_times(values: Iterable[float], name: str = "--times") -> np.ndarray:
+    """`values` as a float array, checked positive, finite and strictly
+    increasing (the flag `name` in the error)."""
     import numpy as np
 
     t = np.asarray(values, float)
@@ -242,7 +254,13 @@ FIGURES = ("plot", "kymograph", "corner")
 """The output flags that name an image: their format is checked before a run."""
 
 
-def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> None:
+def check_outputs(
+    args: argparse.Namespace,
+    *names,
+    paths: Iterable[str | os.PathLike[str]] = (),
+    folder: str | os.PathLike[str] | None = None,
+    nbytes: float = 0.0,
+) -> None:
     """Check every output a command writes, before it computes anything.
 
     The one check of every writing command (simulations, ``run``, ``sweep`` and
@@ -280,7 +298,11 @@ def check_outputs(args, *names, paths=(), folder=None, nbytes: float = 0.0) -> N
         raise CLIError(str(e)) from None
 
 
-def write_table(args, header, columns) -> None:
+def write_table(
+    args: argparse.Namespace, header: Sequence[str], columns: Sequence[ArrayLike]
+) -> None:
+    """Write `columns` (equal lengths) under `header` to ``args.csv``, atomically
+    (``args.force`` to overwrite)."""
     import numpy as np
 
     from .. import io

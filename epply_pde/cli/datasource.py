@@ -18,6 +18,13 @@ import math
 
 from .common import note
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
+    from ..datafiles.read import DataRecord
+
 STEP_HELP = (
     "the step of an export to fit: its number (1 = first) or its name, as `epply "
     "inspect FILE` lists them (default: the one step of this kind)"
@@ -82,7 +89,13 @@ def _reader(kind: str):
     }[kind]  # fmt: skip
 
 
-def read(data_kind: str, args, path=None, /, **options):
+def read(
+    data_kind: str,
+    args: argparse.Namespace,
+    path: str | os.PathLike[str] | None = None,
+    /,
+    **options,
+):
     """The record of `data_kind` from ``args.data`` (or `path`) at ``--step``.
 
     Args:
@@ -103,7 +116,7 @@ def read(data_kind: str, args, path=None, /, **options):
     return _reader(data_kind)(path or args.data, step=step, **options)
 
 
-def source(data) -> dict:
+def source(data: DataRecord) -> dict:
     """The step, rows and notes of a record, for the fit's JSON ``data``."""
     out = {
         "step": data.step,

@@ -4,10 +4,16 @@ from __future__ import annotations
 
 from .common import CLIError
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import argparse
+
 EXTRA_HINT = 'pip install "epply-pde[explore]"'
 
 
-def cmd_explore(args) -> int:
+def cmd_explore(args: argparse.Namespace) -> int:
+    """``epply explore``: serve the explorer on ``--port`` until Ctrl-C."""
     if not 0 <= args.port <= 65535:
         raise CLIError(f"--port {args.port} must be between 0 and 65535")
     try:
@@ -18,7 +24,8 @@ def cmd_explore(args) -> int:
             f"{EXTRA_HINT}"
         ) from None
 
-    def ready(url):
+    def ready(url: str):
+        """Say where the explorer is served."""
         print(f"epply explore: serving {url} (Ctrl-C stops it)", flush=True)
 
     try:
@@ -31,7 +38,7 @@ def cmd_explore(args) -> int:
     return 0
 
 
-def add_commands(sub) -> None:
+def add_commands(sub: argparse._SubParsersAction) -> None:
     """Register ``explore``."""
     p = sub.add_parser(
         "explore",

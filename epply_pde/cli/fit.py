@@ -58,7 +58,7 @@ def _check_outputs(args) -> None:
         raise CLIError("--samples and --corner need --posterior")
 
 
-def command_record(args) -> dict:
+def command_record(args: argparse.Namespace) -> dict:
     """The command's own options as parsed (defaults included), for the JSON."""
     out = {}
     for k, v in sorted(vars(args).items()):
@@ -114,7 +114,7 @@ def _source(data) -> dict:
     }
 
 
-def fit_options(args) -> FitOptions:
+def fit_options(args: argparse.Namespace) -> FitOptions:
     """The one FitOptions of a fit command's flags (every ``epply fit`` command
     takes the same names with the same meanings; what a flag leaves out is the
     FitOptions default, which the help states)."""
@@ -178,7 +178,7 @@ def _close(post) -> None:
         post.pool.join()
 
 
-def cmd_fit_flow_curve(args) -> int:
+def cmd_fit_flow_curve(args: argparse.Namespace) -> int:
     """``epply fit flow-curve``: read, fit, write the JSON (and the plot)."""
     from ..fitting import fit_flow_curve
 
@@ -211,7 +211,7 @@ def cmd_fit_flow_curve(args) -> int:
     return 0
 
 
-def cmd_fit_relaxation(args) -> int:
+def cmd_fit_relaxation(args: argparse.Namespace) -> int:
     """``epply fit relaxation``: read, fit, write the JSON (and the plot)."""
     from ..datafiles import read_flow_curve
     from ..fitting import fit_relaxation
@@ -287,7 +287,7 @@ def cmd_fit_relaxation(args) -> int:
     return 0
 
 
-def add_commands(subparsers):
+def add_commands(subparsers: argparse._SubParsersAction):
     """Register ``epply fit flow-curve`` and ``epply fit relaxation``.
 
     Returns:
@@ -298,7 +298,8 @@ def add_commands(subparsers):
     sub = fit.add_subparsers(dest="fit_command", parser_class=type(fit))
     sub.required = True
 
-    def common(p, data=True):
+    def common(p: argparse.ArgumentParser, data: bool = True):
+        """The flags every ``epply fit`` command shares (the data file if `data`)."""
         if data:
             p.add_argument(
                 "data", help="data file (CSV, TSV, TRIOS, RheoCompass text, .xlsx)"

@@ -19,6 +19,13 @@ from .fit import (
     fit_options,
 )
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import argparse
+    import os
+    from collections.abc import Callable
+
 
 def _finite(args, *flags):
     for flag in flags:
@@ -44,7 +51,9 @@ def _read(kind, path, args, sample=None):
 
     own = path == getattr(args, "data", None)
 
-    def load(k, **kw):  # the command's own file at its --step, or a joint's file
+    def load(k: str, **kw):  # the command's own file at its --step, or a joint's file
+        """The record of kind `k`: the command's own file at ``--step``, or a joint's
+        file."""
         return datasource.read(k, args, None if own else path, sample=sample, **kw)
 
     if kind == "flow_curve":
@@ -90,7 +99,7 @@ def _prior_flags(args):
                            wait=getattr(args, "saos_wait", None))  # fmt: skip
 
 
-def saos_prior(args) -> tuple:
+def saos_prior(args: argparse.Namespace) -> tuple:
     """The protocol before a frequency sweep, from ``--prior``, ``--rate`` with
     ``--t-train``, or ``--scene`` (steps in SI units); () for the rest state."""
     from ..protocols.grammar import parse_step
@@ -157,7 +166,7 @@ def _scene_steps(path) -> tuple:
     return tuple(scene.scaling.si_units(s) for s in scene.steps)
 
 
-def scene_probe(path) -> dict:
+def scene_probe(path: str | os.PathLike[str]) -> dict:
     """rate [1/s, magnitude], t_train [s] and step [strain] of a scene whose
     protocol is a residual stress probe (``Scene.probe_parameters``)."""
     scene = _scene(path)
@@ -199,7 +208,7 @@ def _fit(args, curves, source, title, fit=None, **kw):
     return 0
 
 
-def cmd_fit_kind(args) -> int:
+def cmd_fit_kind(args: argparse.Namespace) -> int:
     """``epply fit saos|startup|creep FILE``: read, fit, write the JSON."""
     _check_outputs(args)
     _finite(args, "nu", *(f for f in ("rate", "stress") if hasattr(args, f)))
@@ -208,7 +217,7 @@ def cmd_fit_kind(args) -> int:
     return _fit(args, [curve], _source(data), str(args.data))
 
 
-def cmd_fit_probe(args) -> int:
+def cmd_fit_probe(args: argparse.Namespace) -> int:
     """``epply fit probe FILE --rate R --t-train T``: every reading, one fit."""
     _check_outputs(args)
     _finite(args, "nu", "rate", "t_train")
@@ -250,7 +259,7 @@ def _probe_fit(readings, **kw):
     return fit_probe(readings, **kw)
 
 
-def cmd_fit_joint(args) -> int:
+def cmd_fit_joint(args: argparse.Namespace) -> int:
     """``epply fit joint --flow-curve F --saos S ...``: one fit of every curve."""
     _check_outputs(args)
     _finite(args, "nu", "rate", "stress")
@@ -279,10 +288,11 @@ def cmd_fit_joint(args) -> int:
     return _fit(args, curves, source, "joint fit", weights=weights or None)
 
 
-def add_commands(sub, common) -> None:
+def add_commands(sub: argparse._SubParsersAction, common: Callable[..., None]) -> None:
     """Register saos, startup, creep, probe and joint under ``epply fit``."""
 
-    def extra(p, accuracy="fast"):
+    def extra(p: argparse.ArgumentParser, accuracy: str = "fast"):
+        """The accuracy flags (default `accuracy`) of a time-stepped fit kind."""
         add_accuracy_options(p, default=accuracy)
 
     p = sub.add_parser(

@@ -7,6 +7,15 @@ import shlex
 import textwrap
 from pathlib import Path
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import argparse
+    from collections.abc import Sequence
+
+    from ..datafiles.steps import StepInfo
+    from ..datafiles.table import Table
+
 COMMANDS = {
     "flow_curve": "flow-curve",
     "saos": "saos",
@@ -33,7 +42,13 @@ def _held(info) -> str:
     return "; ".join(parts)
 
 
-def fit_command(path: str, info, relaxation_kind=None, decimal=None, sample=None):
+def fit_command(
+    path: str,
+    info: StepInfo,
+    relaxation_kind: str | None = None,
+    decimal: str | None = None,
+    sample: str | None = None,
+):
     """The ``epply fit`` command of one step, and what it still needs (empty if
     it runs as printed).
 
@@ -81,7 +96,9 @@ def _columns(info) -> str:
                          subsequent_indent="      ")  # fmt: skip
 
 
-def describe(path: str, table, infos, decimal=None) -> list[str]:
+def describe(
+    path: str, table: Table, infos: Sequence[StepInfo], decimal: str | None = None
+) -> list[str]:
     """The lines ``epply inspect`` prints."""
     from ..datafiles.steps import NOT_FITTED, WORDS
 
@@ -148,7 +165,7 @@ def _relaxation_kind(table, info) -> str:
     )
 
 
-def cmd_inspect(args) -> int:
+def cmd_inspect(args: argparse.Namespace) -> int:
     """``epply inspect FILE``: print the steps and their fit commands."""
     from ..datafiles.steps import describe as step_info
     from ..datafiles.steps import table_steps
@@ -161,7 +178,7 @@ def cmd_inspect(args) -> int:
     return 0
 
 
-def add_commands(subparsers) -> None:
+def add_commands(subparsers: argparse._SubParsersAction) -> None:
     """Register ``epply inspect``."""
     p = subparsers.add_parser(
         "inspect",

@@ -12,8 +12,13 @@ from .common import (
     note,
 )
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
-def add_commands(sub) -> None:
+if TYPE_CHECKING:
+    import argparse
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
     """Register ``run``, ``materials`` (and its old name ``presets``), ``sweep``."""
     from ..notation import GRID_SYNTAX
 
@@ -65,7 +70,7 @@ def add_commands(sub) -> None:
     p.set_defaults(func=cmd_sweep)
 
 
-def cmd_run(args) -> int:
+def cmd_run(args: argparse.Namespace) -> int:
     """``epply run``: run a scene, print a summary per step and the files written."""
     from pathlib import Path
 
@@ -121,7 +126,7 @@ def cmd_run(args) -> int:
     return 0
 
 
-def cmd_materials(args) -> int:
+def cmd_materials(args: argparse.Namespace) -> int:
     """``epply materials``: list the materials, or print one (``--show NAME``)."""
     from ..scenes import available_materials, material_text
 
@@ -138,7 +143,7 @@ def cmd_materials(args) -> int:
     return 0
 
 
-def cmd_sweep(args) -> int:
+def cmd_sweep(args: argparse.Namespace) -> int:
     """``epply sweep``: run the grid, print one line per point, write the tables."""
     from pathlib import Path
 

@@ -16,8 +16,15 @@ from .common import (
     write_table,
 )
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
-def cmd_flow_curve(args) -> int:
+if TYPE_CHECKING:
+    import argparse
+
+
+def cmd_flow_curve(args: argparse.Namespace) -> int:
+    """``epply flow-curve``: the exact steady flow curve at ``--rates`` (model
+    units)."""
     from .. import io
     from ..steady import flow_curve
 
@@ -41,7 +48,8 @@ def cmd_flow_curve(args) -> int:
     return 0
 
 
-def cmd_rsp(args) -> int:
+def cmd_rsp(args: argparse.Namespace) -> int:
+    """``epply rsp``: a residual stress probe (training, step, relaxation)."""
     import numpy as np
 
     from .. import io
@@ -103,7 +111,8 @@ def cmd_rsp(args) -> int:
     return 0
 
 
-def cmd_startup(args) -> int:
+def cmd_startup(args: argparse.Namespace) -> int:
+    """``epply startup``: the stress growth under a constant rate from rest."""
     import numpy as np
 
     from .. import io
@@ -140,7 +149,8 @@ def cmd_startup(args) -> int:
     return 0
 
 
-def cmd_creep(args) -> int:
+def cmd_creep(args: argparse.Namespace) -> int:
+    """``epply creep``: the strain under a held stress from rest."""
     import numpy as np
 
     from .. import io
@@ -176,7 +186,8 @@ def cmd_creep(args) -> int:
     return 0
 
 
-def cmd_saos(args) -> int:
+def cmd_saos(args: argparse.Namespace) -> int:
+    """``epply saos``: the linear moduli G', G'' at ``--omegas``."""
     import numpy as np
 
     from .. import io
@@ -201,7 +212,8 @@ def cmd_saos(args) -> int:
     return 0
 
 
-def cmd_laos(args) -> int:
+def cmd_laos(args: argparse.Namespace) -> int:
+    """``epply laos``: the stress under a large-amplitude oscillation."""
     import numpy as np
 
     from .. import io
@@ -242,7 +254,7 @@ def cmd_laos(args) -> int:
     return 0
 
 
-def add_commands(sub) -> None:
+def add_commands(sub: argparse._SubParsersAction) -> None:
     """Register the simulating commands."""
     p = sub.add_parser("flow-curve", help="exact steady flow curve")
     add_model_options(p)

@@ -113,6 +113,11 @@ from .steps import FIT_KINDS, StepInfo, steps, table_steps
 from .table import Column, DataFileError, Section, Table, guarded
 from .text import read_table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
 __all__ = [
     "FIT_KINDS",
     "Column",
@@ -153,7 +158,9 @@ def _kinds():
 
 
 @guarded
-def curves(path, kind: str = "flow_curve", **columns) -> list[str]:
+def curves(
+    path: str | os.PathLike[str], kind: str = "flow_curve", **columns
+) -> list[str]:
     """List the ids of the curves of one kind in a file (for ``sample=``): those
     of the steps of that kind (or of no kind their columns tell) when several
     steps hold the kind's columns.

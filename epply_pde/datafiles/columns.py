@@ -8,8 +8,20 @@ from ..quantities import UNITS, lookup_unit, si_unit
 from .names import QUANTITIES, SAMPLE_NAMES, normalise, unit_key
 from .table import Column, DataFileError, Section, Table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
-def find_column(table: Table, section: Section, quantity: str, given, flag: str):
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable, Sequence
+
+    from numpy.typing import ArrayLike
+
+    from .steps import Step
+    from .table import Column, Section, Table
+
+
+def find_column(
+    table: Table, section: Section, quantity: str, given: str | int | None, flag: str
+):
     """Return the column named `given` (a name or a 1-based number), or else the
     best-named column of `quantity` in `section`, or None if there is none.
 
@@ -102,7 +114,16 @@ def unit_factor(table: Table, column: Column, quantity: str) -> tuple[float, str
     return factor, unit, False
 
 
-def values(table, section, idx, column, quantity, raw=None, state=None, mask=None):
+def values(
+    table: Table,
+    section: Section,
+    idx: np.ndarray,
+    column: Column,
+    quantity: str,
+    raw: np.ndarray | None = None,
+    state: np.ndarray | None = None,
+    mask: ArrayLike | None = None,
+):
     """The numbers of `column` at rows `idx` in SI; every one must be finite.
 
     Args:
@@ -146,7 +167,12 @@ def sample_column(section: Section) -> Column | None:
     return None
 
 
-def curves_of(table: Table, steps, given_sample_column=None, key_columns=()):
+def curves_of(
+    table: Table,
+    steps: Iterable[Step],
+    given_sample_column: str | int | None = None,
+    key_columns: Callable[[Section], Sequence[Column | None]] | tuple[()] = (),
+):
     """The curves of the chosen steps of `table`.
 
     Args:
@@ -177,7 +203,13 @@ def curves_of(table: Table, steps, given_sample_column=None, key_columns=()):
     return out
 
 
-def choose(table: Table, found, sample, what: str = "curve", flag="--sample"):
+def choose(
+    table: Table,
+    found: Sequence[tuple],
+    sample: str | int | None,
+    what: str = "curve",
+    flag: str = "--sample",
+):
     """The one curve of `found` that `sample` names (or the only one)."""
     if sample is None:
         if len(found) == 1:

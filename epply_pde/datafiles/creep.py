@@ -17,6 +17,12 @@ from .read import (
 )
 from .table import DataFileError, guarded
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Mapping
+
 ROLES = (
     Role("time", ("time",)),
     Role("strain", ("strain",), required=False),
@@ -57,9 +63,15 @@ class CreepData(DataRecord):
 
 @guarded
 def read_creep(
-    path, *, stress=None, columns=None, sample=None, sample_column=None, decimal=None,
-    step=None,
-) -> CreepData:  # fmt: skip
+    path: str | os.PathLike[str],
+    *,
+    stress: float | str | None = None,
+    columns: Mapping[str, str | int] | None = None,
+    sample: str | int | None = None,
+    sample_column: str | int | None = None,
+    decimal: str | None = None,
+    step: int | str | None = None,
+) -> CreepData:
     """Read a creep curve: strain or compliance J(t) against time.
 
     Args:

@@ -19,6 +19,11 @@ import datetime as _dt
 
 from .table import DataFileError, Row, Table, build, column_letter
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
 
 def _cell(value):
     if value is None:
@@ -99,7 +104,7 @@ def _sheet_sections(path, sheet, formulas, decimal, title):
     return sections, table.metadata
 
 
-def read_workbook(path, decimal: str | None = None) -> Table:
+def read_workbook(path: str | os.PathLike[str], decimal: str | None = None) -> Table:
     """Parse an .xlsx workbook; the sheets' tables become the sections.
 
     Raises:

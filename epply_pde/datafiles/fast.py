@@ -25,6 +25,11 @@ from collections.abc import Callable
 
 import numpy as np
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
 #: runs shorter than this stay on the careful path (it is exact and fast enough)
 MIN_RUN = 400
 
@@ -82,7 +87,7 @@ class Block:
         return self.first + np.arange(self.n)
 
 
-def is_clean(fields) -> bool:
+def is_clean(fields: Sequence[str | float]) -> bool:
     """Whether a split row holds only clean numbers (trailing empty cells aside)."""
     k = len(fields)
     while k and fields[k - 1] == "":
@@ -127,6 +132,7 @@ def _evidence(chunk, first, mark, place, delimiter) -> tuple:
     tok = re.compile(rf"[+-]?[\d{marks}]+(?:[eE][+-]?\d+)?")
 
     def at(k: int) -> tuple:
+        """(line, token) of the character at `k` of the chunk, for a message."""
         line = first + _line_breaks(chunk[:k])
         start = max(chunk.rfind(c, 0, k) for c in seps) + 1
         token = tok.match(chunk, start)
@@ -188,7 +194,15 @@ def _line_start(chunk: str, k: int) -> int:
     return int(np.flatnonzero(lf | alone)[k - 1]) + 1
 
 
-def read_run(text, pos, first, delimiter, width, place, resplit):
+def read_run(
+    text: str,
+    pos: int,
+    first: int,
+    delimiter: str | None,
+    width: int,
+    place: str,
+    resplit: Callable[[str], list[str]],
+):
     """The block of clean rows of `width` fields that starts at `pos` (line
     `first`): the run ends before the first line of another shape (an empty
     cell, another number of fields). No block when the run is short, mixes

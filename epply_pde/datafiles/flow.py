@@ -10,6 +10,11 @@ from .read import DataRecord, Role, drop_nonpositive, select
 from .table import guarded
 from .text import read_table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
 ROLES = (Role("rate", ("rate",)), Role("stress", ("stress",)))
 
 
@@ -32,15 +37,15 @@ class FlowCurveData(DataRecord):
 
 @guarded
 def read_flow_curve(
-    path,
+    path: str | os.PathLike[str],
     *,
-    rate_column=None,
-    stress_column=None,
-    sample=None,
-    sample_column=None,
+    rate_column: str | int | None = None,
+    stress_column: str | int | None = None,
+    sample: str | int | None = None,
+    sample_column: str | int | None = None,
     positive: bool = True,
     decimal: str | None = None,
-    step=None,
+    step: int | str | None = None,
 ) -> FlowCurveData:
     """Read a (shear rate, stress) flow curve from a data file.
 

@@ -32,6 +32,7 @@ class Quantity:
     assume_si: bool = True
 
     def matches(self, key: str) -> bool:
+        """Whether the normalised column label `key` names this quantity."""
         return any(key in group for group in self.names)
 
 

@@ -9,6 +9,11 @@ from __future__ import annotations
 
 import re
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
 # the characters that group digits in threes: comma, point, space, no-break space,
 # thin space, narrow no-break space, apostrophe, right single quote
 GROUPING = ",. \u00a0\u2009\u202f'\u2019"
@@ -27,7 +32,7 @@ def _clean(text: str) -> str:
     return text.strip().replace(_MINUS, "-")
 
 
-def is_number_shaped(text) -> bool:
+def is_number_shaped(text: str | float) -> bool:
     """Whether a cell is a number in some convention (a float is)."""
     if isinstance(text, float):
         return True
@@ -63,7 +68,7 @@ def evidence(text: str) -> str | None:
     return "?"
 
 
-def parse(text, decimal: str) -> float | None:
+def parse(text: str | float, decimal: str) -> float | None:
     """Read one cell with the table's decimal mark; None if it is not a number.
 
     Every separator other than the decimal mark must group the integer part in
@@ -107,7 +112,7 @@ def parse(text, decimal: str) -> float | None:
         return None
 
 
-def decide(cells, delimiter: str | None):
+def decide(cells: Iterable[tuple[str, str]], delimiter: str | None):
     """Decide a table's decimal mark from its number-shaped text cells.
 
     Args:
@@ -122,7 +127,7 @@ def decide(cells, delimiter: str | None):
     return decide_marks(((p, t, evidence(t)) for p, t in cells), delimiter)
 
 
-def decide_marks(marks, delimiter: str | None):
+def decide_marks(marks: Iterable[tuple], delimiter: str | None):
     """:func:`decide` from ``(place, text, evidence)`` triples, the evidence
     computed already (a block of clean numbers gives one triple per mark it shows:
     :mod:`epply_pde.datafiles.fast`)."""

@@ -24,10 +24,18 @@ from .relaxation import drop_step_row
 from .table import guarded
 from .text import read_table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Mapping
+
+    from .table import Section
+
 ROLES = (Role("time", ("time",)), Role("stress", ("stress",)))
 
 
-def keys(section):
+def keys(section: Section):
     """The step and direction columns of a section (they split its readings)."""
     return [c for c in section.columns if c.key in STEP_NAMES + DIRECTION_NAMES]
 
@@ -86,7 +94,7 @@ _WORDS = {
 }
 
 
-def step_of(text, unit: str | None = None) -> float | None:
+def step_of(text: str | float, unit: str | None = None) -> float | None:
     """A step strain from a cell or a title: ``1 %``, ``0.01``, ``step 0.3 %``."""
     if isinstance(text, float):
         factor = lookup_unit(unit, "strain")[1] if unit else 1.0
@@ -101,7 +109,7 @@ def step_of(text, unit: str | None = None) -> float | None:
     return None
 
 
-def conditioning_of(text, unit: str | None = None) -> int | None:
+def conditioning_of(text: str | float, unit: str | None = None) -> int | None:
     """The conditioning sign from a cell or a title: ``(-,+)``, ``reverse``, ``-1``."""
     if isinstance(text, float):
         return int(np.sign(text))
@@ -135,7 +143,13 @@ def _stated(sel, label, parse, names):
 
 @guarded
 def read_probe(
-    path, *, columns=None, sample=None, sample_column=None, decimal=None, step=None
+    path: str | os.PathLike[str],
+    *,
+    columns: Mapping[str, str | int] | None = None,
+    sample: str | int | None = None,
+    sample_column: str | int | None = None,
+    decimal: str | None = None,
+    step: int | str | None = None,
 ) -> ProbeData:
     """Read every reading of a residual-stress-probe file.
 

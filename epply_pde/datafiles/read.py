@@ -20,6 +20,16 @@ from .names import QUANTITIES
 from .table import Column, DataFileError, Section, Table
 from .text import read_table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Callable, Mapping, Sequence
+
+    from numpy.typing import ArrayLike
+
+    from .table import Column, Section
+
 #: a kind drops (and lists) non-positive rows when they are at most this share
 #: of the rows (or one run at an end of the curve, at most half of it) and at
 #: least MIN_KEPT rows remain; more refuse the file
@@ -47,6 +57,7 @@ class Role:
 
     @property
     def flag(self) -> str:
+        """The command-line flag that names this column (``--rate-column``)."""
         return f"--{self.name.replace('_', '-')}-column"
 
 
@@ -172,6 +183,7 @@ class Selection:
         return int(self.section.lines[self.idx[n]])
 
     def where(self, n: int) -> str:
+        """The file and the place of kept row `n`, for a message."""
         return f"{self.table.path} {self.section.at(self.line(n))}"
 
     def cell(self, n: int, role: str):
@@ -180,7 +192,7 @@ class Selection:
         c = self.section.rows[int(self.idx[n])][self.columns[role].index]
         return f"{c:g}" if isinstance(c, float) else c
 
-    def drop(self, positions, reason: str) -> None:
+    def drop(self, positions: ArrayLike, reason: str) -> None:
         """Drop the kept rows at `positions`, recording `reason` for each."""
         gone = np.unique(np.asarray(positions, dtype=np.int64))
         if not gone.size:
@@ -192,7 +204,7 @@ class Selection:
         self.idx = self.idx[keep]
         self.values = {k: v[keep] for k, v in self.values.items()}
 
-    def record(self, roles) -> dict:
+    def record(self, roles: Sequence[str]) -> dict:
         """The fields every data object shares, for `roles` in order."""
         dropped = sorted(self.dropped)
         present = [r for r in roles if r in self.columns]
@@ -217,10 +229,16 @@ class Selection:
         }
 
 
-def usable(table: Table, roles, given, one_of=()):
+def usable(
+    table: Table,
+    roles: Sequence[Role],
+    given: Mapping[str, str | int | None],
+    one_of: Sequence[Sequence[str]] = (),
+):
     """A predicate: whether a section holds the reader's required columns."""
 
     def ok(section: Section) -> bool:
+        """Whether `section` holds the roles' columns."""
         try:
             _resolve(table, section, roles, given, one_of)
         except DataFileError:
@@ -230,7 +248,15 @@ def usable(table: Table, roles, given, one_of=()):
     return ok
 
 
-def open_curve(path, roles, columns=None, *, one_of=(), decimal=None, **options):
+def open_curve(
+    path: str | os.PathLike[str],
+    roles: Sequence[Role],
+    columns: Mapping[str, str | int] | None = None,
+    *,
+    one_of: Sequence[Sequence[str]] = (),
+    decimal: str | None = None,
+    **options,
+):
     """:func:`select` on the file at `path`, with the columns given as a dict.
 
     Args:
@@ -249,8 +275,19 @@ def open_curve(path, roles, columns=None, *, one_of=(), decimal=None, **options)
     return select(table, roles, dict(columns or {}), one_of=one_of, **options)
 
 
-def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=(),
-         step=None, kind=None, sample=None, many=False):  # fmt: skip
+def find(
+    table: Table,
+    roles: Sequence[Role],
+    given: Mapping[str, str | int | None],
+    *,
+    sample_column: str | int | None = None,
+    keys: Callable[[Section], Sequence[Column | None]] | None = None,
+    one_of: Sequence[Sequence[str]] = (),
+    step: int | str | None = None,
+    kind: str | None = None,
+    sample: str | int | None = None,
+    many: bool = False,
+):
     """The curves of `table` that hold the `roles` columns:
     [(id, section, rows, step)].
 
@@ -294,7 +331,9 @@ def find(table: Table, roles, given, *, sample_column=None, keys=None, one_of=()
     return found
 
 
-def prefer_kind(table: Table, chosen: list, kind: str | None, loose=False) -> list:
+def prefer_kind(
+    table: Table, chosen: list, kind: str | None, loose: bool = False
+) -> list:
     """Of several steps that hold a reader's columns, those of its kind (a TRIOS
     amplitude sweep has a shear-rate and a stress column too, but it is not a
     flow curve); if there are none, or with `loose`, those of no kind the columns
@@ -320,7 +359,15 @@ def _several(table: Table, chosen, kind) -> None:
     raise DataFileError(msg, _steps.choice_lines(table, chosen))
 
 
-def select(table: Table, roles, given, *, sample=None, one_of=(), **options):
+def select(
+    table: Table,
+    roles: Sequence[Role],
+    given: Mapping[str, str | int | None],
+    *,
+    sample: str | int | None = None,
+    one_of: Sequence[Sequence[str]] = (),
+    **options,
+):
     """Choose one curve of `table` (`step`, `sample`) and read its `roles`
     columns; the other options are those of :func:`find`."""
     found = find(table, roles, given, one_of=one_of, sample=sample, **options)
@@ -347,7 +394,14 @@ def _check_kind(table: Table, st, kind: str, sel: Selection) -> None:
     sel.notes.append(f"{what}; read as {_steps.a(kind)}, as asked")
 
 
-def take(table: Table, entry, roles, given, single=False, one_of=()) -> Selection:
+def take(
+    table: Table,
+    entry: tuple,
+    roles: Sequence[Role],
+    given: Mapping[str, str | int | None],
+    single: bool = False,
+    one_of: Sequence[Sequence[str]] = (),
+) -> Selection:
     """Read the `roles` columns of one curve ``(id, section, rows, step)`` in SI,
     dropping (and recording) the rows whose required cells are empty.
 
@@ -494,7 +548,7 @@ def check_positive(sel: Selection, role: str, why: str) -> None:
         raise DataFileError(msg)
 
 
-def check_increasing(sel: Selection, role: str = "time", strict=True) -> None:
+def check_increasing(sel: Selection, role: str = "time", strict: bool = True) -> None:
     """Refuse times that do not increase (strictly), naming the line."""
     t = sel.values[role]
     bad = np.nonzero(np.diff(t) <= 0 if strict else np.diff(t) < 0)[0]
@@ -516,7 +570,9 @@ def drop_start(sel: Selection, reason: str) -> None:
         sel.drop([0], reason)
 
 
-def stated(sel: Selection, value, role: str, dim: str, what: str, arg: str):
+def stated(
+    sel: Selection, value: float | str | None, role: str, dim: str, what: str, arg: str
+):
     """The protocol's constant (a start-up rate, a creep stress): `value` as given
     (a number in SI or a string with its unit), else the step's parameter line,
     else the `role` column if it is held (:func:`~.steps.held`).

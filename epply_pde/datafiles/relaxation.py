@@ -17,6 +17,13 @@ from .read import (
 from .table import DataFileError, guarded
 from .text import read_table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
+    from .read import Selection
+
 KINDS = ("modulus", "stress")
 STEP_ITSELF = "t = 0: the step itself, not a reading"
 
@@ -53,23 +60,23 @@ class RelaxationData(DataRecord):
     kind: str
 
 
-def drop_step_row(sel) -> None:
+def drop_step_row(sel: Selection) -> None:
     """The step itself (t = 0) opens many exports: it is not a reading time."""
     drop_start(sel, STEP_ITSELF)
 
 
 @guarded
 def read_relaxation(
-    path,
+    path: str | os.PathLike[str],
     *,
-    time_column=None,
-    value_column=None,
+    time_column: str | int | None = None,
+    value_column: str | int | None = None,
     kind: str | None = None,
-    sample=None,
-    sample_column=None,
+    sample: str | int | None = None,
+    sample_column: str | int | None = None,
     positive: bool = True,
     decimal: str | None = None,
-    step=None,
+    step: int | str | None = None,
 ) -> RelaxationData:
     """Read a relaxation curve: (time, stress) or (time, G(t)).
 

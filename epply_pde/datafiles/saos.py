@@ -9,6 +9,12 @@ import numpy as np
 from .read import DataRecord, Role, drop_nonpositive, open_curve
 from .table import guarded
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Mapping
+
 ROLES = (
     Role("frequency", ("omega", "freq")),
     Role("storage", ("storage",)),
@@ -43,9 +49,15 @@ class SAOSData(DataRecord):
 
 @guarded
 def read_saos(
-    path, *, columns=None, sample=None, sample_column=None, decimal=None, step=None,
+    path: str | os.PathLike[str],
+    *,
+    columns: Mapping[str, str | int] | None = None,
+    sample: str | int | None = None,
+    sample_column: str | int | None = None,
+    decimal: str | None = None,
+    step: int | str | None = None,
     positive: bool = True,
-) -> SAOSData:  # fmt: skip
+) -> SAOSData:
     """Read a frequency sweep: G', G'' (and the strain amplitude) against frequency.
 
     An angular-frequency column (``Angular frequency``, ``omega``) is preferred

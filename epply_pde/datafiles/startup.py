@@ -17,6 +17,12 @@ from .read import (
 )
 from .table import guarded
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Mapping
+
 ROLES = (
     Role("stress", ("stress",)),
     Role("strain", ("strain",), required=False),
@@ -54,9 +60,15 @@ class StartUpData(DataRecord):
 
 @guarded
 def read_startup(
-    path, *, rate=None, columns=None, sample=None, sample_column=None, decimal=None,
-    step=None,
-) -> StartUpData:  # fmt: skip
+    path: str | os.PathLike[str],
+    *,
+    rate: float | str | None = None,
+    columns: Mapping[str, str | int] | None = None,
+    sample: str | int | None = None,
+    sample_column: str | int | None = None,
+    decimal: str | None = None,
+    step: int | str | None = None,
+) -> StartUpData:
     """Read a start-up curve: stress against strain or time (or both).
 
     Args:

@@ -39,6 +39,11 @@ from .columns import find_column, unit_factor
 from .names import ACTION_NAMES, QUANTITIES, normalise
 from .table import DataFileError, Section, Table, guarded
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
 FIT_KINDS = ("flow_curve", "saos", "relaxation", "startup", "creep")
 """The kinds `epply fit` fits (its commands: flow-curve, saos, relaxation, ...)."""
 
@@ -170,7 +175,7 @@ def table_steps(table: Table) -> list[Step]:
     return out
 
 
-def choose_step(table: Table, steps: list[Step], step) -> Step:
+def choose_step(table: Table, steps: list[Step], step: int | str) -> Step:
     """The step that `step` names: its 1-based number or its name.
 
     Raises:
@@ -378,7 +383,7 @@ def describe(table: Table, step: Step) -> StepInfo:
 
 
 @guarded
-def steps(path, decimal: str | None = None) -> list[StepInfo]:
+def steps(path: str | os.PathLike[str], decimal: str | None = None) -> list[StepInfo]:
     """The steps of a data file, each with its detected kind, columns, units, row
     counts, parameters and held quantities.
 

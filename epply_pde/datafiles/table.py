@@ -24,6 +24,18 @@ from . import numbers, vendors
 from .fast import Block
 from .names import known_name, normalise, split_unit, unit_key
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Callable
+    from typing import ParamSpec, TypeVar
+
+    from numpy.typing import ArrayLike
+
+    _P = ParamSpec("_P")
+    _T = TypeVar("_T")
+
 
 class DataFileError(ValueError):
     """A data file that cannot be used; the message is one line naming the fix.
@@ -38,13 +50,14 @@ class DataFileError(ValueError):
         self.choices = tuple(choices)
 
 
-def guarded(func):
+def guarded(func: Callable[_P, _T]):
     """A reader whose unexpected failures are one-line :class:`DataFileError` s
     naming the file (a fault of the reader: the message says to report it)."""
     signature = inspect.signature(func)
 
     @functools.wraps(func)
     def read(*args, **kwargs):
+        """The reader, its unexpected failures one-line DataFileErrors."""
         signature.bind(*args, **kwargs)  # a wrong call stays a TypeError
         try:
             return func(*args, **kwargs)
@@ -133,7 +146,9 @@ class Rows(Sequence):
             return row + ("",) * (self.width - len(row))
         return part[j]
 
-    def numbers(self, j: int, positions, parse):
+    def numbers(
+        self, j: int, positions: ArrayLike, parse: Callable[[str], float | None]
+    ):
         """Column `j` at rows `positions` as floats.
 
         Returns:
@@ -200,7 +215,7 @@ class Section:
     notes: tuple[str, ...] = ()
     header_line: int = 0
 
-    def number(self, cell) -> float | None:
+    def number(self, cell: str | float) -> float | None:
         """One cell as a float (None if it is not a number)."""
         return numbers.parse(cell, self.decimal)
 
@@ -236,7 +251,7 @@ class Table:
     vendor: str | None = None
     metadata: tuple[tuple[str, str, str], ...] = ()
 
-    def number(self, cell) -> float | None:
+    def number(self, cell: str | float) -> float | None:
         """One cell as a float (None if it is not a number in this file)."""
         return numbers.parse(cell, self.decimal)
 
@@ -336,6 +351,8 @@ def _header_at(items, i):
         return None
 
     def skip_fillers(k):
+        """The index of the first item from `k` on that is a block or a row with
+        cells."""
         while (
             k < len(items) and not isinstance(items[k], Block) and not items[k].fields
         ):
@@ -525,9 +542,16 @@ def _step(st: _State, items, i) -> None:
 
 
 def build(
-    path, items, delimiter, decimal=None, place="line", title=None, *,
-    text_file=False, spreadsheet=False,
-) -> Table:  # fmt: skip
+    path: str | os.PathLike[str],
+    items: Sequence[Row | Block],
+    delimiter: str | None,
+    decimal: str | None = None,
+    place: str = "line",
+    title: str | None = None,
+    *,
+    text_file: bool = False,
+    spreadsheet: bool = False,
+) -> Table:
     """Split `items` (:class:`Row` s and numeric :class:`~.fast.Block` s) into
     sections and decide the decimal mark; see the package docstring for the rules.
 
@@ -613,6 +637,8 @@ def _decimal(path, opened, delimiter, given, place):
         return given
 
     def marks():
+        """(place, text, evidence) of every number-shaped cell of the opened sections
+        (a block's own evidence as it is)."""
         for o in opened:
             for x in o.data:
                 if isinstance(x, Block):

@@ -15,8 +15,14 @@ from pathlib import Path
 from . import fast
 from .table import DataFileError, Row, Table, build, guarded
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
 
 def check_path(path: Path) -> None:
+    """Raise a one-line DataFileError if `path` does not exist or is a folder."""
     if not path.exists():
         msg = f"{path}: no such file; give the path of a data table"
         raise DataFileError(msg)
@@ -105,7 +111,9 @@ def scan(text: str, delimiter: str | None, fast_path: bool = True) -> list:
     runs (:class:`~epply_pde.datafiles.fast.Block`), blank and comment lines left
     out (a blank line sets the next row's ``gap``)."""
 
-    def rows_of(start, stop, first):
+    def rows_of(start: int, stop: int, first: int):
+        """The rows (:class:`Row`) of the text between positions `start` and `stop`
+        (lines numbered from `first`), blank and comment lines left out."""
         out = []
         for no, ln, _ in _lines(text, start, stop, first - 1):
             if ln.strip() and not _comment(ln):
@@ -138,7 +146,9 @@ def scan(text: str, delimiter: str | None, fast_path: bool = True) -> list:
 
 
 @guarded
-def read_table(path, decimal: str | None = None, fast_path: bool = True) -> Table:
+def read_table(
+    path: str | os.PathLike[str], decimal: str | None = None, fast_path: bool = True
+) -> Table:
     """Parse a data file into sections of (header, units, rows).
 
     Args:

@@ -20,6 +20,14 @@ import re
 
 from .names import normalise
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+
+    from .fast import Block
+    from .table import Row, Section
+
 TRIOS = "TA TRIOS"
 RHEOCOMPASS = "Anton Paar RheoCompass"
 RSPACE = "Malvern/Netzsch rSpace"
@@ -45,7 +53,7 @@ _KEYS = {name: key for key, names in _CONTEXT.items() for name in names}
 _TITLE_KEYS = ("step name", "step", "result", "test", "interval", "name")
 
 
-def bracket(fields) -> str | None:
+def bracket(fields: Sequence[str | float]) -> str | None:
     """The name of a ``[Name]`` line (a TRIOS block), or None."""
     text = [f for f in fields if f != ""]
     if len(text) != 1 or not isinstance(text[0], str):
@@ -59,7 +67,7 @@ def is_step(name: str) -> bool:
     return name.strip().lower() in _STEP_BLOCKS
 
 
-def trios_layout(items) -> bool:
+def trios_layout(items: Sequence[Row | Block]) -> bool:
     """Whether the file is laid out in TRIOS blocks (a ``[step]`` block, or a
     ``[... Parameters]`` / ``[... Options]`` one): then ``[Name]`` lines open
     blocks, and the lines before the first block are metadata."""
@@ -72,7 +80,7 @@ def trios_layout(items) -> bool:
     return False
 
 
-def context_key(fields) -> str | None:
+def context_key(fields: Sequence[str | float]) -> str | None:
     """ "project", "test", "result" or "interval" for a RheoCompass title line
     (its first cell ends with a colon), else None."""
     text = [f for f in fields if f != ""]
@@ -89,7 +97,7 @@ class Context:
     result: str | None = None
     interval: str | None = None
 
-    def update(self, key: str, fields) -> None:
+    def update(self, key: str, fields: Sequence[str | float]) -> None:
         """Take a title line: a new test resets its result and interval."""
         text = [str(f) for f in fields if f != ""]
         value = " ".join(text[1:2]).strip() or None
@@ -108,7 +116,7 @@ class Context:
         return " / ".join(p for p in parts if p) or None
 
 
-def parameters(fields) -> list[tuple[str, str]]:
+def parameters(fields: Sequence[str | float]) -> list[tuple[str, str]]:
     """``[(name, value as written)]`` of a parameter line (``Stress<TAB>12 Pa``)."""
     from .numbers import is_number_shaped
 
@@ -121,13 +129,13 @@ def parameters(fields) -> list[tuple[str, str]]:
     return [(name, " ".join(text[1:]))]
 
 
-def invalid_reason(fields) -> str:
+def invalid_reason(fields: Sequence[str | float]) -> str:
     """The drop reason of a point marked invalid, quoting its cells."""
     text = ", ".join(str(f) for f in fields if f != "")[:60]
     return f"marked invalid by the instrument software ({text!r})"
 
 
-def vendor_of(sections) -> str | None:
+def vendor_of(sections: Sequence[Section]) -> str | None:
     """rSpace, by its action column; None if nothing shows the software."""
     from .names import ACTION_NAMES
 
@@ -137,7 +145,7 @@ def vendor_of(sections) -> str | None:
     return None
 
 
-def metadata_entries(lines):
+def metadata_entries(lines: Iterable[tuple[str | None, Sequence[str | float]]]):
     """``(block, name, value)`` of metadata lines ``(block, fields)``."""
     for block, fields in lines:
         text = [str(f) for f in fields if f != ""]

@@ -66,7 +66,9 @@ def _fitted_moments(a, b):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def fitted_decay(P, r, q, dl):  # pragma: no cover - compiled
+def fitted_decay(
+    P: np.ndarray, r: np.ndarray, q: np.ndarray, dl: float
+):  # pragma: no cover - compiled
     """The decay rate kappa = -Y'/Y of the yield rate Y = sum r P dl at fixed
     rates: kappa = sum r^2 P / sum r P - sum r q dl, clipped at 0 (0 if Y = 0).
 
@@ -137,7 +139,22 @@ def _fitted_weights(lamh, lam1, b):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kappa=None):
+def collocation_step(
+    P: np.ndarray,
+    r0: np.ndarray,
+    rh: np.ndarray,
+    r1: np.ndarray,
+    q0: np.ndarray,
+    qh: np.ndarray,
+    q1: np.ndarray,
+    lamh: np.ndarray,
+    lam1: np.ndarray,
+    Y0: float,
+    h: float,
+    dl: float,
+    out: np.ndarray,
+    kappa: float | None = None,
+):
     """One exponential-collocation step; the node paths are fixed by the caller.
 
     Args:
@@ -240,7 +257,7 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
 
 
 @nb.njit(cache=True)
-def step_factor(err, tol):  # pragma: no cover - compiled
+def step_factor(err: float, tol: float):  # pragma: no cover - compiled
     """The factor for the next step after an error `err` at tolerance `tol`
     (third-order controller, clipped to [0.2, 4])."""
     if err <= 0.0:
@@ -249,7 +266,7 @@ def step_factor(err, tol):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def negative(P):  # pragma: no cover - compiled
+def negative(P: np.ndarray):  # pragma: no cover - compiled
     """Whether P holds a value below -NEGATIVE max|P|: more than round-off."""
     top = 0.0
     low = 0.0
@@ -262,7 +279,9 @@ def negative(P):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def path(kind, dp, t, h, rate0, slope):  # pragma: no cover - compiled
+def path(
+    kind: int, dp: np.ndarray, t: float, h: float, rate0: float, slope: float
+):  # pragma: no cover - compiled
     """The strain increments (theta = 1/2, theta = 1) of a step of length h.
 
     A rate drive moves linearly; an oscillation gamma_0 sin(omega t + phi) by the
@@ -282,7 +301,7 @@ def path(kind, dp, t, h, rate0, slope):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def corrected_path(h, rate0, rate1):  # pragma: no cover - compiled
+def corrected_path(h: float, rate0: float, rate1: float):  # pragma: no cover - compiled
     """A stress hold's path from its rates at the step ends (quadratic in time,
     the mid rate their mean): the strain at theta = 1/2 and 1."""
     mid = 0.5 * (rate0 + rate1)
@@ -292,7 +311,14 @@ def corrected_path(h, rate0, rate1):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def simpson_decays(h, r0, rh, r1, lamh, lam1):  # pragma: no cover - compiled
+def simpson_decays(
+    h: float,
+    r0: np.ndarray,
+    rh: np.ndarray,
+    r1: np.ndarray,
+    lamh: np.ndarray,
+    lam1: np.ndarray,
+):  # pragma: no cover - compiled
     """The decays int r dt to theta = 1/2 and 1 along a path known only at its
     nodes (quadratic interpolation of r in time)."""
     for i in range(r0.shape[0]):
@@ -301,7 +327,9 @@ def simpson_decays(h, r0, rh, r1, lamh, lam1):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def next_crossing(x0, dl, jumps, direction):  # pragma: no cover - compiled
+def next_crossing(
+    x0: float, dl: float, jumps: np.ndarray, direction: float
+):  # pragma: no cover - compiled
     """The strain (> 0, in `direction`) until a lattice node x0 + i dl next lands on a
     jump of r. Every node crosses a jump at the same phase, one cell apart, so ending
     the steps there keeps each step free of discontinuities."""
@@ -315,7 +343,7 @@ def next_crossing(x0, dl, jumps, direction):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def edge_masses(P, width, dl):  # pragma: no cover - compiled
+def edge_masses(P: np.ndarray, width: int, dl: float):  # pragma: no cover - compiled
     """The mass in the `width` outer cells on each side."""
     n = P.shape[0]
     left = 0.0
@@ -327,7 +355,9 @@ def edge_masses(P, width, dl):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def relabel(P, x0, anchor, dl):  # pragma: no cover - compiled
+def relabel(
+    P: np.ndarray, x0: float, anchor: float, dl: float
+):  # pragma: no cover - compiled
     """Relabel the nodes so that x0 stays within dl/2 of anchor (in place).
 
     An exact permutation: node i takes the value of node i - k. Mass that would
@@ -357,7 +387,7 @@ def relabel(P, x0, anchor, dl):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def subcell(P, f, out):  # pragma: no cover - compiled
+def subcell(P: np.ndarray, f: float, out: np.ndarray):  # pragma: no cover - compiled
     """P moved by a fraction f (|f| <= 1) of a cell onto the same cells, linearly.
 
     Linear interpolation keeps P >= 0 and preserves the mass and the first moment
@@ -415,7 +445,17 @@ def _solve(k, cp, den, b, out):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def noise_euler(P, r1, q1, lam, h, alpha, dl, Y, out):  # pragma: no cover
+def noise_euler(
+    P: np.ndarray,
+    r1: np.ndarray,
+    q1: np.ndarray,
+    lam: np.ndarray,
+    h: float,
+    alpha: float,
+    dl: float,
+    Y: float,
+    out: np.ndarray,
+):  # pragma: no cover
     r"""One linearly implicit exponential Euler step with noise.
 
     With the exact decay e^{-lam} along each node's path and the exponential weight
@@ -467,7 +507,20 @@ def noise_euler(P, r1, q1, lam, h, alpha, dl, Y, out):  # pragma: no cover
 
 @nb.njit(cache=True)
 def noise_step(
-    P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, alpha, dl, out
+    P: np.ndarray,
+    r0: np.ndarray,
+    rh: np.ndarray,
+    r1: np.ndarray,
+    q0: np.ndarray,
+    qh: np.ndarray,
+    q1: np.ndarray,
+    lamh: np.ndarray,
+    lam1: np.ndarray,
+    Y0: float,
+    h: float,
+    alpha: float,
+    dl: float,
+    out: np.ndarray,
 ):  # pragma: no cover - compiled
     """One step with mechanical noise: the linearly implicit exponential Euler step
     of :func:`noise_euler`, extrapolated (Richardson): 2 E(h/2)E(h/2) - E(h).
@@ -504,7 +557,7 @@ def noise_step(
 
 
 @nb.njit(cache=True)
-def noise_factor(err, tol):  # pragma: no cover - compiled
+def noise_factor(err: float, tol: float):  # pragma: no cover - compiled
     """The next step's factor with noise: err estimates the local error of the
     Euler steps (~h^2), hence the exponent 1/2 (clipped to [0.2, 4])."""
     if err <= 0.0:
@@ -513,7 +566,9 @@ def noise_factor(err, tol):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def delta_split(x0, dl, n, out):  # pragma: no cover - compiled
+def delta_split(
+    x0: float, dl: float, n: int, out: np.ndarray
+):  # pragma: no cover - compiled
     """Rebirth exactly at l = 0 on the nodes x0 + i dl: the unit mass split between
     the two nodes around 0 by linear weights, exact in mass and first moment (and
     in the discrete Laplacian of a kink at 0). Returns False if 0 is off the

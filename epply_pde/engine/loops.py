@@ -63,7 +63,19 @@ vanishes on every node)."""
 
 
 @nb.njit(cache=True)
-def relax_loop(P, r, q, Y, t, t_end, h, tol, h_max, dl, alpha):  # pragma: no cover
+def relax_loop(
+    P: np.ndarray,
+    r: np.ndarray,
+    q: np.ndarray,
+    Y: float,
+    t: float,
+    t_end: float,
+    h: float,
+    tol: float,
+    h_max: float,
+    dl: float,
+    alpha: float,
+):  # pragma: no cover
     """Advance frozen nodes (no shear) from t to t_end with adaptive steps
     (collocation; with noise, alpha > 0, the extrapolated Euler step).
 
@@ -193,30 +205,30 @@ def _post_hop_recurrence(l0, x0, dl, q):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def moving_loop(
-    P,
-    x0,
-    anchor,
-    dl,
-    strain,
-    t,
-    t_end,
-    h,
-    tol,
-    h_max,
-    dkind,
-    dp,
-    wkind,
-    wp,
-    ly,
-    l0,
-    G,
-    rate_prev,
-    h_prev,
-    jumps,
-    alpha,
-    fr,
-    fi,
-    fit=True,
+    P: np.ndarray,
+    x0: float,
+    anchor: float,
+    dl: float,
+    strain: float,
+    t: float,
+    t_end: float,
+    h: float,
+    tol: float,
+    h_max: float,
+    dkind: int,
+    dp: np.ndarray,
+    wkind: int,
+    wp: np.ndarray,
+    ly: float,
+    l0: float,
+    G: float,
+    rate_prev: float,
+    h_prev: float,
+    jumps: np.ndarray,
+    alpha: float,
+    fr: int,
+    fi: int,
+    fit: bool = True,
 ):  # pragma: no cover - compiled
     """Advance a moving lattice (shear, oscillation or stress hold) to t_end
     (with noise, alpha > 0, by the extrapolated Euler step). `fit`: under shear

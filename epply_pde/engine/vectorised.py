@@ -32,7 +32,9 @@ _SERIES = np.array(
 )
 
 
-def control_law(P, r, q, x0: float, dl: float) -> tuple[float, float]:
+def control_law(
+    P: np.ndarray, r: np.ndarray, q: np.ndarray, x0: float, dl: float
+) -> tuple[float, float]:
     """Twin of :func:`epply_pde.drives.control_law`: (Y, the stress-holding rate)."""
     rp = r * P
     Y = float(rp.sum()) * dl
@@ -40,20 +42,27 @@ def control_law(P, r, q, x0: float, dl: float) -> tuple[float, float]:
     return Y, float((x * (rp - Y * q)).sum()) / float(P.sum())
 
 
-def simpson_decays(h, r0, rh, r1, lamh, lam1) -> None:
+def simpson_decays(
+    h: float,
+    r0: np.ndarray,
+    rh: np.ndarray,
+    r1: np.ndarray,
+    lamh: np.ndarray,
+    lam1: np.ndarray,
+) -> None:
     """Twin of :func:`.kernels.simpson_decays` (writes `lamh`, `lam1`)."""
     np.maximum(h * (5.0 * r0 + 8.0 * rh - r1) / 24.0, 0.0, out=lamh)
     lam1[:] = h * (r0 + 4.0 * rh + r1) / 6.0
 
 
-def negative(P) -> bool:
+def negative(P: np.ndarray) -> bool:
     """Twin of :func:`.kernels.negative`."""
     top = max(float(P.max()), 0.0)
     low = min(float(P.min()), 0.0)
     return low < -NEGATIVE * max(top, -low)
 
 
-def fitted_decay(P, r, q, dl: float) -> float:
+def fitted_decay(P: np.ndarray, r: np.ndarray, q: np.ndarray, dl: float) -> float:
     """Twin of :func:`.kernels.fitted_decay`."""
     rp = float((r * P).sum())
     if rp <= 0.0:
@@ -61,7 +70,7 @@ def fitted_decay(P, r, q, dl: float) -> float:
     return max(float((r * r * P).sum()) / rp - float((r * q).sum()) * dl, 0.0)
 
 
-def relabel(P, x0: float, anchor: float, dl: float) -> float:
+def relabel(P: np.ndarray, x0: float, anchor: float, dl: float) -> float:
     """Twin of :func:`.kernels.relabel` (in place; returns the new x0)."""
     k = int(math.floor((x0 - anchor) / dl + 0.5))
     if k == 0:
@@ -83,7 +92,7 @@ def relabel(P, x0: float, anchor: float, dl: float) -> float:
     return x0 - k * dl
 
 
-def subcell(P, f: float, out) -> None:
+def subcell(P: np.ndarray, f: float, out: np.ndarray) -> None:
     """Twin of :func:`.kernels.subcell` (P moved by a fraction f of a cell)."""
     if f >= 0.0:
         out[0] = (1.0 - f) * P[0]
@@ -96,7 +105,7 @@ def subcell(P, f: float, out) -> None:
         out[0] += g * P[0]
 
 
-def moments(a):
+def moments(a: np.ndarray | float):
     """Twin of :func:`.kernels._moments` over an array of decays `a`:
     (mu_0, mu_1, mu_2, exp(-a)), mu_m = int_0^1 exp(-a (1 - u)) u^m du."""
     a = np.asarray(a, float)
@@ -142,7 +151,7 @@ def _clipped_exp(z):
     return np.exp(np.clip(z, -30.0, 30.0))
 
 
-def weights(lamh, lam1, b: float = 0.0):
+def weights(lamh: np.ndarray, lam1: np.ndarray, b: float = 0.0):
     """Twin of :func:`.kernels._weights` and :func:`.kernels._fitted_weights`:
     the collocation weights of every node, (wh0, whh, wh1, ch1, eh, w10, w1h,
     w11, c1h, e1, t0, t1)."""
@@ -168,7 +177,22 @@ def weights(lamh, lam1, b: float = 0.0):
     return wh0, whh, wh1, ch1, eh, w10, w1h, w11, c1h, e1, t0, m1s[1]
 
 
-def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kappa=None):
+def collocation_step(
+    P: np.ndarray,
+    r0: np.ndarray,
+    rh: np.ndarray,
+    r1: np.ndarray,
+    q0: np.ndarray,
+    qh: np.ndarray,
+    q1: np.ndarray,
+    lamh: np.ndarray,
+    lam1: np.ndarray,
+    Y0: float,
+    h: float,
+    dl: float,
+    out: np.ndarray,
+    kappa: float | None = None,
+):
     """Twin of :func:`.kernels.collocation_step`: the same arguments, writes
     `out`, returns (Y_half, Y_end, error)."""
     b = 0.0 if kappa is None else min(kappa * h, FIT_MAX)
@@ -204,7 +228,19 @@ def collocation_step(P, r0, rh, r1, q0, qh, q1, lamh, lam1, Y0, h, dl, out, kapp
     return yh, y1, err * dl
 
 
-def relax(P, r, q, Y, t, t_end, h, tol, h_max, dl, max_steps):
+def relax(
+    P: np.ndarray,
+    r: np.ndarray,
+    q: np.ndarray,
+    Y: float,
+    t: float,
+    t_end: float,
+    h: float,
+    tol: float,
+    h_max: float,
+    dl: float,
+    max_steps: int,
+):
     """Twin of :func:`.loops.relax_loop` without noise, for at most `max_steps`
     accepted steps: frozen nodes from t towards t_end (P in place).
 

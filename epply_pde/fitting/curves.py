@@ -61,6 +61,21 @@ from .readings import (
     startup_reading,
 )
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from numpy.typing import ArrayLike
+
+    from ..accuracy import Accuracy
+    from ..cache import ResultCache
+    from ..datafiles.read import DataRecord
+    from ..model import EPPLY
+    from ..protocols.steps import Step
+    from ..units import Scaling
+    from .problem import Evaluation
+
 __all__ = [
     "CreepCurve",
     "Curve",
@@ -88,7 +103,7 @@ SIGNED_FLOOR = 0.01
 # ------------------------------------------------------------------ validation
 
 
-def check_curve(x, y, xname, yname, minimum):
+def check_curve(x: ArrayLike, y: ArrayLike, xname: str, yname: str, minimum: int):
     """Two positive finite 1-D arrays of equal length, at least `minimum` long."""
     x = np.asarray(x, float)
     y = np.asarray(y, float)
@@ -195,6 +210,7 @@ class Curve:
 
     @property
     def raw(self) -> Curve:
+        """The unbinned curve (itself unless binned)."""
         return self.__dict__.get("_raw", self)
 
     @property
@@ -204,6 +220,7 @@ class Curve:
 
     @property
     def data(self) -> np.ndarray:  # pragma: no cover - every curve overrides
+        """The measured values the residuals compare with, flat (SI units)."""
         raise NotImplementedError
 
     @property
@@ -213,22 +230,46 @@ class Curve:
 
     @property
     def fd_step(self) -> float:
+        """The step of the difference quotients in the fit's transformed coordinates."""
         return STEPPED_FD if self.time_stepped else EXACT_FD
 
-    def predict(self, model, scaling, eta_s: float, accuracy, cache=None):
+    def predict(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """The model's prediction of :attr:`data` (SI units) for `model` through
+        `scaling`, with the solvent viscosity `eta_s` [Pa s] where it adds."""
         raise NotImplementedError  # pragma: no cover
 
-    def exact_columns(self, model, scaling, eta_s, accuracy, cache=None) -> dict:
+    def exact_columns(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ) -> dict:
         """{name: d residuals/d x_name} for the names in :attr:`exact`, in the
         fit's transformed coordinates, without a further run."""
         return {}
 
-    def residuals(self, model, scaling, eta_s, accuracy, cache=None) -> np.ndarray:
+    def residuals(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ) -> np.ndarray:
         """ln(model) - ln(data) at every point (asinh for a reading through 0)."""
         pred = self.predict(model, scaling, eta_s, accuracy, cache)
         return self.residuals_of(pred)
 
-    def residuals_of(self, pred) -> np.ndarray:
+    def residuals_of(self, pred: np.ndarray) -> np.ndarray:
         """The residuals of a prediction `pred` of :attr:`data`."""
         if self.sign == 0:  # through zero: asinh, the log residual far from 0
             c = self.floor
@@ -237,7 +278,14 @@ class Curve:
         floor = 1e-12 * float(np.max(d))
         return np.log(np.maximum(self.sign * pred, floor)) - np.log(d)
 
-    def predict_rows(self, model, scaling, eta_s, accuracy, cache=None):
+    def predict_rows(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
         """The prediction at every row of :attr:`raw`: directly up to
         :data:`DIRECT_ROWS` rows; beyond, on the rows binned at
         :data:`DENSE_PER_DECADE` per decade and interpolated by a cubic spline in
@@ -262,7 +310,7 @@ class Curve:
                 out.append(s * np.exp(spline(np.log(raw.x))))
         return np.concatenate(out)
 
-    def prediction_of(self, r) -> np.ndarray:
+    def prediction_of(self, r: ArrayLike) -> np.ndarray:
         """The prediction whose residuals are `r` (the inverse of
         :meth:`residuals_of`)."""
         if self.sign == 0:
@@ -270,7 +318,7 @@ class Curve:
             return c * np.sinh(np.asarray(r) + np.arcsinh(self.data / c))
         return self.data * np.exp(r)
 
-    def evaluate(self, vals: dict, ctx) -> tuple[np.ndarray, dict]:
+    def evaluate(self, vals: dict, ctx: Evaluation) -> tuple[np.ndarray, dict]:
         """(residuals, exact Jacobian columns) at natural values `vals`, under
         the evaluation settings `ctx` (:class:`~.problem.Evaluation`)."""
         c = self.bound_to(vals)
@@ -356,7 +404,7 @@ class Curve:
         """Whether S is a pure factor of the prediction (with eta_s = 0)."""
         return "stress_scale" in self.exact
 
-    def random_scales(self, c: dict, modulus: float, rng) -> None:
+    def random_scales(self, c: dict, modulus: float, rng: np.random.Generator) -> None:
         """Set random scales of a candidate `c` consistent with the curve: the
         modulus it shows, tau0 log-uniform over its span (scaled by a decade)."""
         c["stress_scale"] = modulus * c["strain_scale"]
@@ -373,6 +421,7 @@ class Curve:
         return "determines G = S/s"
 
     def describe(self) -> dict:
+        """The curve for the fit's JSON: its kind, points, weight (and bins)."""
         out = {"curve": self.label, "points": int(self.data.size),
                "weight": self.weight}  # fmt: skip
         if self.counts is not None:
@@ -380,7 +429,7 @@ class Curve:
         return out
 
 
-def log_bins(x, points_per_decade) -> list[np.ndarray] | None:
+def log_bins(x: ArrayLike, points_per_decade: float | None) -> list[np.ndarray] | None:
     """Index groups of log-spaced bins of `x` (> 0) at `points_per_decade`, the
     empty ones left out; None if `x` is no denser than that."""
     if points_per_decade is None:
@@ -429,13 +478,24 @@ class FlowCurve(Curve):
 
     @property
     def data(self):
+        """The measured stress [Pa] at :attr:`rates`."""
         return self.stress
 
-    def predict(self, model, scaling, eta_s, accuracy, cache=None):
+    def predict(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """The stress [Pa] at :attr:`rates`: S sigma_ss(rate tau0/s) + eta_s rate."""
         sigma = model_flow_curve(model, scaling.rate_model(self.rates))
         return scaling.stress_pa(sigma) + eta_s * self.rates
 
-    def evaluate(self, vals, ctx):
+    def evaluate(self, vals: dict[str, float], ctx: Evaluation):
+        """(residuals, exact columns) of the scales and eta_s at `vals` (the
+        model flow curve on Chebyshev nodes unless ``ctx.exact``)."""
         lf, slope = flow_log_model(ctx.model(vals), vals, self.rates, ctx)
         sf = vals["stress_scale"] * np.exp(lf)
         m = sf + vals["eta_s"] * self.rates
@@ -444,16 +504,21 @@ class FlowCurve(Curve):
         return np.log(m) - np.log(self.stress), cols
 
     def span(self):
+        """(1/largest rate, 1/smallest rate) [s]."""
         return 1.0 / float(self.rates.max()), 1.0 / float(self.rates.min())
 
     def reference_data(self):
+        """("flow_curve", rates [1/s] and stress [Pa])."""
         return "flow_curve", {"rates": self.rates, "stress": self.stress}
 
     def what(self):
+        """What a flow curve determines."""
         return "determines S, tau0/s and the well's shape"
 
 
-def flow_log_model(model, vals, rates, ctx):
+def flow_log_model(
+    model: EPPLY, vals: dict[str, float], rates: np.ndarray, ctx: Evaluation
+):
     """(ln sigma, d ln sigma/d ln x) of the model flow curve at `rates` [1/s]
     (x the model rate): at every rate at full accuracy with ``ctx.exact``, else
     on Chebyshev nodes at ``ctx.rtol`` (``ctx.nodes_per_decade`` per decade)."""
@@ -535,20 +600,34 @@ class SAOSCurve(Curve):
 
     @property
     def time_stepped(self):
+        """Whether the state is prepared by a time-stepped prior."""
         return bool(self.prior)
 
     @property
     def takes(self):
+        """("t_wait",) for a fitted age, else ()."""
         return ("t_wait",) if self.aged == "fit" else ()
 
-    def bound_to(self, vals):
+    def bound_to(self, vals: dict[str, float]):
+        """The curve at the fitted age ``vals['t_wait']`` [s] (itself unless
+        aged="fit")."""
         return self.with_fields(aged=vals["t_wait"]) if self.aged == "fit" else self
 
     @property
     def data(self):
+        """G' then G'' [Pa] at :attr:`omega` (2n values)."""
         return np.concatenate([self.storage, self.loss])
 
-    def predict(self, model, scaling, eta_s, accuracy, cache=None):
+    def predict(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """G' and G'' + eta_s omega [Pa] at :attr:`omega`, of the rest state, the
+        aged state or the state after the prior."""
         t = None if self.times is None else scaling.time_model(self.times)
         w = self.omega * scaling.tau0
         if self.aged is not None:
@@ -562,9 +641,12 @@ class SAOSCurve(Curve):
     @property
     def exact(self):
         # from rest the moduli are (S/s) g(omega tau0): S and s are factors
+        """The scales whose columns are exact: S, s and eta_s from rest; none after a
+        prior."""
         return () if self.prior else ("stress_scale", "strain_scale", "eta_s")
 
-    def evaluate(self, vals, ctx):
+    def evaluate(self, vals: dict[str, float], ctx: Evaluation):
+        """(residuals, exact columns) at `vals`: the rest moduli in closed form."""
         if self.prior or self.aged is not None:
             return super().evaluate(vals, ctx)
         model, scaling, eta = ctx.material(vals)
@@ -585,13 +667,17 @@ class SAOSCurve(Curve):
         return 1.0 / float(w.max()), max([1.0 / float(w.min()), *lasting])
 
     def modulus_guess(self):
+        """The largest G' [Pa]."""
         return float(np.max(self.storage))
 
     @property
     def stress_factor(self):
+        """Whether S is a factor: from rest only."""
         return not self.prior  # a held stress in the prior is S-dependent
 
     def span(self):
+        """(1/largest omega, longest time) [s] the curve covers, its prior and age
+        included."""
         lo, hi = self._span()
         if isinstance(self.aged, float):
             hi = max(hi, self.aged)
@@ -600,19 +686,23 @@ class SAOSCurve(Curve):
     @property
     def separates_strain(self):
         # a prior at a rate or a stress sees tau0/s and S apart from S/s
+        """Whether a prior strains the sample (then S and s apart)."""
         return any(_strains(s) for s in self.prior)
 
     def reference_data(self):
+        """("saos", omega [rad/s], storage and loss [Pa])."""
         return "saos", {"omega": self.omega, "storage": self.storage,
                         "loss": self.loss}  # fmt: skip
 
     def what(self):
+        """What the moduli determine (after the prior, if any)."""
         if self.prior:
             return f"after {'; '.join(describe_prior(self.prior))}; determines " \
                 "G = S/s, tau0/eps, l0"  # fmt: skip
         return "determines G = S/s, tau0/eps and l0; not S and s apart"
 
     def describe(self):
+        """The curve for the JSON, with its age and prior."""
         out = super().describe()
         if self.aged is not None:
             out["aged_s"] = self.aged
@@ -648,7 +738,7 @@ def _measurement_times(times, omega, prior) -> np.ndarray:
     return t
 
 
-def check_aged(aged, prior: bool):
+def check_aged(aged: float | str | None, prior: bool):
     """None, "fit" or a waiting time [s] > 0, not together with a prior."""
     if aged is None:
         return None
@@ -680,7 +770,7 @@ def _aged_words(aged) -> str:
     return "for a fitted time t_wait" if aged == "fit" else f"for {aged:g} s"
 
 
-def prior_steps(prior) -> tuple:
+def prior_steps(prior: object) -> tuple:
     """The steps of a stated prior protocol (SI units) as a tuple, checked.
 
     Raises:
@@ -715,7 +805,7 @@ def prior_steps(prior) -> tuple:
     return steps
 
 
-def describe_prior(steps) -> list[str]:
+def describe_prior(steps: Iterable[Step]) -> list[str]:
     """The prior's steps in words, SI units."""
     from ..protocols.grammar import describe
     from ..units import Scaling
@@ -771,9 +861,20 @@ class StartUpCurve(Curve):
 
     @property
     def data(self):
+        """The measured stress [Pa] at :attr:`times`."""
         return self.stress
 
-    def predict(self, model, scaling, eta_s, accuracy, cache=None):
+    def predict(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """The stress [Pa] at :attr:`times` after the start at :attr:`rate`: S
+        sigma(t/tau0)
+        + eta_s rate."""
         sigma = startup_reading(
             model, scaling.rate_model(self.rate), scaling.time_model(self.times),
             accuracy,
@@ -782,7 +883,8 @@ class StartUpCurve(Curve):
 
     exact = ("stress_scale", "eta_s")
 
-    def evaluate(self, vals, ctx):
+    def evaluate(self, vals: dict[str, float], ctx: Evaluation):
+        """(residuals, exact columns of S and eta_s) at `vals`."""
         model, scaling, eta = ctx.material(vals)
         sigma = startup_reading(
             model, scaling.rate_model(self.rate), scaling.time_model(self.times),
@@ -794,13 +896,17 @@ class StartUpCurve(Curve):
         return self.residuals_of(m), cols
 
     def modulus_guess(self):
+        """The elastic slope stress/(rate t) [Pa] at the first time."""
         return abs(self.stress[0] / (self.rate * self.times[0]))
 
     @property
     def separates_strain(self):
+        """True: the elastic slope and the peak see S and s apart."""
         return True
 
-    def random_scales(self, c, modulus, rng):
+    def random_scales(
+        self, c: dict[str, float], modulus: float, rng: np.random.Generator
+    ):
         """The strain at the peak is about l_y; a model rate within 1e-2..1e2,
         where a start-up has its features."""
         peak = int(np.argmax(np.abs(self.stress)))
@@ -811,14 +917,17 @@ class StartUpCurve(Curve):
         c["tau0"] = math.exp(lr) * c["strain_scale"] / abs(self.rate)
 
     def reference_data(self):
+        """("startup", times [s], stress [Pa], rate [1/s])."""
         return "startup", {"times": self.times, "stress": self.stress,
                            "rate": self.rate}  # fmt: skip
 
     def what(self):
+        """What a start-up determines."""
         return f"at {self.rate:g} 1/s; determines G = S/s and l0; S, s and tau0 " \
             "along one valley"  # fmt: skip
 
     def describe(self):
+        """The curve for the JSON, with its rate [1/s]."""
         return {**super().describe(), "rate_per_s": self.rate}
 
 
@@ -849,16 +958,34 @@ class CreepCurve(Curve):
 
     @property
     def data(self):
+        """The measured strain at :attr:`times`."""
         return self.strain
 
-    def predict(self, model, scaling, eta_s, accuracy, cache=None):
+    def predict(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """The strain s gamma(t/tau0) at :attr:`times` under :attr:`stress` (no
+        solvent)."""
         gamma = creep_reading(
             model, scaling.stress_model(self.stress), scaling.time_model(self.times),
             accuracy, cache,
         )  # fmt: skip
         return scaling.strain(gamma)
 
-    def exact_columns(self, model, scaling, eta_s, accuracy, cache=None):
+    def exact_columns(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """The exact columns of tau0 (the log slope) and s (1)."""
         slope = creep_log_slope(
             model, scaling.stress_model(self.stress), scaling.time_model(self.times),
             accuracy, cache,
@@ -866,13 +993,17 @@ class CreepCurve(Curve):
         return {"tau0": -slope, "strain_scale": np.ones_like(slope)}
 
     def modulus_guess(self):
+        """The elastic jump stress/strain [Pa] at the first time."""
         return abs(self.stress / self.strain[0])
 
     @property
     def separates_strain(self):
+        """True: the jump and the flow see S and s apart."""
         return True
 
-    def random_scales(self, c, modulus, rng):
+    def random_scales(
+        self, c: dict[str, float], modulus: float, rng: np.random.Generator
+    ):
         """The creep stress is about 0.4 S, near the model's yield stress."""
         c["stress_scale"] = abs(self.stress) / 0.4 * math.exp(rng.uniform(-0.7, 0.7))
         c["strain_scale"] = c["stress_scale"] / modulus
@@ -880,14 +1011,17 @@ class CreepCurve(Curve):
         c["tau0"] = math.exp(rng.uniform(math.log(t_lo / 30), math.log(t_hi * 3)))
 
     def reference_data(self):
+        """("creep", times [s], strain, stress [Pa])."""
         return "creep", {"times": self.times, "strain": self.strain,
                          "stress": self.stress}  # fmt: skip
 
     def what(self):
+        """What a creep curve determines."""
         return f"at {self.stress:g} Pa; determines G = S/s and, above yield, S, s, " \
             "tau0, l0, eps"  # fmt: skip
 
     def describe(self):
+        """The curve for the JSON, with its stress [Pa]."""
         return {**super().describe(), "stress_pa": self.stress}
 
 
@@ -954,28 +1088,50 @@ class RelaxationCurve(Curve):
 
     @property
     def time_stepped(self):
+        """Whether the probe trains at a nonzero rate (then time-stepped)."""
         return self.probe.rate != 0
 
     @property
     def takes(self):
+        """("t_wait",) for a fitted age, else ()."""
         return ("t_wait",) if self.aged == "fit" else ()
 
-    def bound_to(self, vals):
+    def bound_to(self, vals: dict[str, float]):
+        """The curve at the fitted age ``vals['t_wait']`` [s] (itself unless
+        aged="fit")."""
         return self.with_fields(aged=vals["t_wait"]) if self.aged == "fit" else self
 
     @property
     def exact(self):
         # S is a factor of the reading (not of its asinh through zero)
+        """("stress_scale",) for a reading of one sign (S a factor), else ()."""
         return ("stress_scale",) if self.sign != 0 else ()
 
-    def exact_columns(self, model, scaling, eta_s, accuracy, cache=None):
+    def exact_columns(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """The exact column of S: ones."""
         return {"stress_scale": np.ones(self.times.size)}
 
     @property
     def data(self):
+        """The reading [Pa] (stress or G(t)) at :attr:`times`."""
         return self.values
 
-    def predict(self, model, scaling, eta_s, accuracy, cache=None):
+    def predict(
+        self,
+        model: EPPLY,
+        scaling: Scaling,
+        eta_s: float,
+        accuracy: Accuracy | str,
+        cache: ResultCache | None = None,
+    ):
+        """The reading [Pa] at :attr:`times` after the probe (or the age)."""
         aged = None if self.aged is None else _bound(self.aged)
         return relaxation_prediction(
             model, self.probe, self.times, kind=self.kind, scaling=scaling,
@@ -983,6 +1139,7 @@ class RelaxationCurve(Curve):
         )  # fmt: skip
 
     def modulus_guess(self):
+        """The first reading, per unit step if a stress [Pa]."""
         first = abs(self.values[0])
         if self.kind == "modulus" or self.probe.step is None:
             return first
@@ -990,13 +1147,16 @@ class RelaxationCurve(Curve):
 
     @property
     def separates_strain(self):
+        """Whether a known step (a stress reading, or a training) sees S and s apart."""
         step = self.probe.step is not None
         return step and (self.kind == "stress" or self.probe.rate != 0)
 
     def reference_data(self):
+        """("relaxation", times [s], values [Pa])."""
         return "relaxation", {"times": self.times, "values": self.values}
 
     def what(self):
+        """What the reading determines after its probe (or age)."""
         from .readings import describe_probe
 
         if self.aged is not None:
@@ -1008,6 +1168,7 @@ class RelaxationCurve(Curve):
         return f"after {describe_probe(self.probe)}; determines G = S/s, tau0/eps, l0"
 
     def describe(self):
+        """The curve for the JSON, with its kind, probe, age and floor."""
         from .readings import describe_probe
 
         out = {**super().describe(), "kind": self.kind,
@@ -1040,7 +1201,7 @@ def _floor(floor, sign, values) -> float | None:
 # ------------------------------------------------------- from the data files
 
 
-def curve_from(record, *, weight: float = 1.0, **stated):
+def curve_from(record: DataRecord | Curve, *, weight: float = 1.0, **stated):
     """The fit curve of a :mod:`epply_pde.datafiles` record (FlowCurveData,
     SAOSData, StartUpData, CreepData, RelaxationData with ``probe=``), and the
     rows the fit cannot use, dropped with their reason (``curve.dropped``: tuples

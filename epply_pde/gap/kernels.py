@@ -51,7 +51,7 @@ from .geometry import local_rates
 
 
 @nb.njit(cache=True)
-def wall_rate(dkind, dp, t):  # pragma: no cover - compiled
+def wall_rate(dkind: int, dp: np.ndarray, t: float):  # pragma: no cover - compiled
     """The wall's rate at time t (0 under an imposed stress)."""
     if dkind == KIND_RATE:
         return dp[0]
@@ -158,35 +158,35 @@ def _shift(Pj, x0, strain, j, delta, anchor, dl):  # pragma: no cover - compiled
 
 @nb.njit(cache=True)
 def gap_loop(
-    P,
-    x0,
-    strain,
-    anchor,
-    dl,
-    t,
-    t_end,
-    h,
-    tol,
-    h_max,
-    dkind,
-    dp,
-    wkind,
-    wp,
-    ly,
-    l0,
-    G,
-    rate_prev,
-    lam_prev,
-    h_prev,
-    a,
-    c,
-    b,
-    w,
-    coop,
-    lower,
-    diag,
-    upper,
-    walls,
+    P: np.ndarray,
+    x0: np.ndarray,
+    strain: np.ndarray,
+    anchor: float,
+    dl: float,
+    t: float,
+    t_end: float,
+    h: float,
+    tol: float,
+    h_max: float,
+    dkind: int,
+    dp: np.ndarray,
+    wkind: int,
+    wp: np.ndarray,
+    ly: float,
+    l0: float,
+    G: float,
+    rate_prev: np.ndarray,
+    lam_prev: np.ndarray,
+    h_prev: float,
+    a: np.ndarray,
+    c: np.ndarray,
+    b: np.ndarray,
+    w: np.ndarray,
+    coop: bool,
+    lower: np.ndarray,
+    diag: np.ndarray,
+    upper: np.ndarray,
+    walls: np.ndarray,
 ):  # pragma: no cover - compiled
     """Advance every layer of a gap from t to t_end (see the module docstring).
 
@@ -340,7 +340,24 @@ def gap_loop(
 
 @nb.njit(cache=True)
 def layer_state(
-    P, x0, dl, wkind, wp, ly, l0, dkind, dp, t, a, c, b, coop, lower, diag, upper, walls
+    P: np.ndarray,
+    x0: np.ndarray,
+    dl: float,
+    wkind: int,
+    wp: np.ndarray,
+    ly: float,
+    l0: float,
+    dkind: int,
+    dp: np.ndarray,
+    t: float,
+    a: np.ndarray,
+    c: np.ndarray,
+    b: np.ndarray,
+    coop: bool,
+    lower: np.ndarray,
+    diag: np.ndarray,
+    upper: np.ndarray,
+    walls: np.ndarray,
 ):  # pragma: no cover - compiled
     """The layers' local rates and yield rates (N,) of a state under a drive:
     the closed form of :func:`~epply_pde.gap.geometry.local_rates` on the rates

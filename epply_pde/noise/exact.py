@@ -36,6 +36,11 @@ import math
 import numba as nb
 import numpy as np
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 
 @nb.njit(cache=True)
 def _phi1(z):  # pragma: no cover - compiled
@@ -90,7 +95,7 @@ def _x_1mexp(x):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def integrals(p, q):  # pragma: no cover - compiled
+def integrals(p: float, q: float):  # pragma: no cover - compiled
     """(I, K) of the basis function psi_b with exponents p >= 0 >= q (see above)."""
     m = p - q
     if m > 0.5:
@@ -112,7 +117,10 @@ def integrals(p, q):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def exponents(g, D, r):  # pragma: no cover - compiled
+def exponents(g: float, D: float, r: float):  # pragma: no cover - compiled
+    """The roots (lambda_+ >= 0 >= lambda_-) of D lambda^2 - g lambda - r = 0:
+    exp(lambda l) solves D Q'' - g Q' - r Q = 0 on an interval of rate r (g the
+    shear rate, D the diffusivity); lambda_- written without cancellation."""
     s = math.sqrt(g * g + 4.0 * D * r)
     lp = (g + s) / (2.0 * D)
     lm = -2.0 * r / (g + s) if r > 0 else 0.0
@@ -133,7 +141,9 @@ def _region(g, D, r, h):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def nodes(ly, r_in, r_out, g, D, s):  # pragma: no cover - compiled
+def nodes(
+    ly: float, r_in: float, r_out: float, g: float, D: float, s: float
+):  # pragma: no cover - compiled
     """The nodes (x1, x2, x3) and values (v1, v2, v3) of the Green's function of a
     unit source at s, and the rates of the two inner intervals."""
     if s < -ly:
@@ -171,7 +181,9 @@ def nodes(ly, r_in, r_out, g, D, s):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def lifetimes(ly, r_in, r_out, g, D, s, out):  # pragma: no cover - compiled
+def lifetimes(
+    ly: float, r_in: float, r_out: float, g: float, D: float, s: float, out: np.ndarray
+):  # pragma: no cover - compiled
     """out[i] = (A, B, C)(s_i): the integrals of G(l, s_i), l G and r G over l."""
     lpo, lmo = exponents(g, D, r_out)
     for i in range(s.shape[0]):
@@ -202,7 +214,7 @@ _V = (_EDGES[:-1, None] + np.diff(_EDGES)[:, None] * 0.5 * (_GL_U + 1.0)).ravel(
 _WV = (np.diff(_EDGES)[:, None] * 0.5 * _GL_W).ravel()
 
 
-def delta_first_moment(ly, r_in, r_out, g, D):
+def delta_first_moment(ly: float, r_in: float, r_out: float, g: float, D: float):
     r"""The first moment :math:`\int \ell Q` for rebirth at 0, without cancellation.
 
     Near :math:`\dot\gamma = 0` the integral of :math:`\ell Q` is a small
@@ -246,7 +258,7 @@ class TopHat:
 
     SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond
 
-    def __init__(self, ly, r_in, r_out, g, l0, rtol):
+    def __init__(self, ly: float, r_in: float, r_out: float, g: float, l0, rtol):
         self.ly, self.r_in, self.r_out, self.g, self.l0 = ly, r_in, r_out, g, l0
         self.n_gauss = 16 if rtol < 1e-9 else 10
         self._out = np.empty((1, 3))
@@ -283,7 +295,7 @@ class TopHat:
         wt = (0.5 * (b - a)[:, None] * w).ravel()
         return s, wt * np.exp(-0.5 * (s / l0) ** 2) / (l0 * math.sqrt(2.0 * math.pi))
 
-    def moments(self, D):
+    def moments(self, D: float):
         """(int Q, int l Q, int r Q) at the diffusivity D."""
         if self.l0 == 0:
             lifetimes(*self._args(D), self._zero, self._out)
@@ -294,12 +306,12 @@ class TopHat:
         m = w @ out
         return float(m[0]), float(m[1]), float(m[2])
 
-    def first_moment(self, D):
+    def first_moment(self, D: float):
         """int l Q at D, for rebirth at 0 without the cancellation of the
         Newtonian branch (see :func:`delta_first_moment`)."""
         return delta_first_moment(*self._args(D))
 
-    def q(self, D, xs):
+    def q(self, D: float, xs: ArrayLike):
         """Q at the points xs, for delta rebirth."""
         x1, x2, x3, v1, v2, v3, ra, rb = nodes(*self._args(D), 0.0)
         xs = np.asarray(xs, float)

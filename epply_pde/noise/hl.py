@@ -62,6 +62,11 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 CRITICAL = 0.5  # a_c = alpha_c / l_y^2
 
 
@@ -88,7 +93,7 @@ def _delta(a: float) -> float:
     return brentq(lambda d: _f(d) - a, 0.5 * a, hi, xtol=1e-300, rtol=1e-15)
 
 
-def yield_stress(alpha, *, l_y=1.0, modulus=1.0) -> float:
+def yield_stress(alpha: float, *, l_y: float = 1.0, modulus: float = 1.0) -> float:
     """The dynamic yield stress of HL, 0 for alpha >= l_y^2/2."""
     a = _reduced(alpha, l_y)
     if a >= CRITICAL:
@@ -97,7 +102,9 @@ def yield_stress(alpha, *, l_y=1.0, modulus=1.0) -> float:
     return modulus * l_y * (0.5 - a) * d / a
 
 
-def root_coefficient(alpha, *, tau=1.0, l_y=1.0, modulus=1.0) -> float:
+def root_coefficient(
+    alpha: float, *, tau: float = 1.0, l_y: float = 1.0, modulus: float = 1.0
+) -> float:
     """k in sigma - sigma_y ~ k gdot^(1/2) as gdot -> 0, alpha < l_y^2/2."""
     a = _reduced(alpha, l_y)
     d = _delta(a)
@@ -107,19 +114,21 @@ def root_coefficient(alpha, *, tau=1.0, l_y=1.0, modulus=1.0) -> float:
     return modulus * l_y * k * math.sqrt(tau / l_y)
 
 
-def critical_stress(shear_rate, *, tau=1.0, l_y=1.0, modulus=1.0):
+def critical_stress(
+    shear_rate: ArrayLike, *, tau: float = 1.0, l_y: float = 1.0, modulus: float = 1.0
+):
     """The leading stress at alpha = l_y^2/2: (24^(2/5)/12) gdot^(1/5)."""
     g = np.asarray(shear_rate, float) * tau / l_y
     return modulus * l_y * 24.0**0.4 / 12.0 * np.abs(g) ** 0.2 * np.sign(g)
 
 
-def critical_diffusivity(shear_rate, *, tau=1.0, l_y=1.0):
+def critical_diffusivity(shear_rate: ArrayLike, *, tau: float = 1.0, l_y: float = 1.0):
     """The leading noise D = alpha Y at alpha = l_y^2/2: (gdot^2/24)^(2/5)."""
     g = np.asarray(shear_rate, float) * tau / l_y
     return l_y**2 / tau * (g**2 / 24.0) ** 0.4
 
 
-def rest_diffusivity(alpha, *, tau=1.0, l_y=1.0) -> float:
+def rest_diffusivity(alpha: float, *, tau: float = 1.0, l_y: float = 1.0) -> float:
     """D_0 of the liquid at rest, alpha > l_y^2/2 (0 below)."""
     a = _reduced(alpha, l_y)
     if a <= CRITICAL:
@@ -128,7 +137,9 @@ def rest_diffusivity(alpha, *, tau=1.0, l_y=1.0) -> float:
     return l_y**2 / tau * b * b
 
 
-def viscosity(alpha, *, tau=1.0, l_y=1.0, modulus=1.0) -> float:
+def viscosity(
+    alpha: float, *, tau: float = 1.0, l_y: float = 1.0, modulus: float = 1.0
+) -> float:
     """The Newtonian viscosity of HL for alpha > l_y^2/2."""
     a = _reduced(alpha, l_y)
     if a <= CRITICAL:
@@ -139,7 +150,14 @@ def viscosity(alpha, *, tau=1.0, l_y=1.0, modulus=1.0) -> float:
     return modulus * tau * num / (b**2 * (2 * b**2 + 2 * b + 1))
 
 
-def complex_modulus(alpha, omega, *, tau=1.0, l_y=1.0, modulus=1.0):
+def complex_modulus(
+    alpha: float,
+    omega: ArrayLike,
+    *,
+    tau: float = 1.0,
+    l_y: float = 1.0,
+    modulus: float = 1.0,
+):
     """G*(omega) = G' + i G'' of the HL liquid at rest (alpha > l_y^2/2).
 
     Accurate for omega tau >~ 1e-6 (below, G*/(i omega) is the viscosity).
@@ -167,7 +185,9 @@ def complex_modulus(alpha, omega, *, tau=1.0, l_y=1.0, modulus=1.0):
     return modulus * s * g_hat
 
 
-def small_noise_slope(shear_rate, *, tau=1.0, l_y=1.0, modulus=1.0):
+def small_noise_slope(
+    shear_rate: ArrayLike, *, tau: float = 1.0, l_y: float = 1.0, modulus: float = 1.0
+):
     """d sigma / d alpha at alpha = 0 and a fixed rate: -1/(2 (1 + gdot tau/l_y)^3)
     in reduced units (valid for alpha/l_y^2 << gdot tau/l_y)."""
     g = np.asarray(shear_rate, float) * tau / l_y

@@ -11,9 +11,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from abc import ABC, abstractmethod
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 # 8-point Gauss-Legendre rule on [0, 1], used by the quadrature fall-backs
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
@@ -39,7 +42,7 @@ def check_parameter(
     value: Any,
     *,
     minimum: float = 0.0,
-    strict=False,
+    strict: bool = False,
     maximum: float = math.inf,
     why: str = "",
 ):
@@ -111,7 +114,7 @@ class Well(ABC):
 
     # -- to implement ---------------------------------------------------------------
     @abstractmethod
-    def rate(self, x):
+    def rate(self, x: ArrayLike):
         """Return r(x), vectorised over numpy arrays of reduced strain `x`."""
 
     @property
@@ -127,7 +130,7 @@ class Well(ABC):
         """float: the background rate inside the well (the fluidity epsilon)."""
         return float(getattr(self, "eps", 0.0))
 
-    def integral(self, a, b):
+    def integral(self, a: ArrayLike, b: ArrayLike):
         """Return the integral of r from `a` to `b` (reduced strain), vectorised.
 
         The fall-back splits [a, b] at :attr:`breakpoints` and uses an 8-point
@@ -148,7 +151,7 @@ class Well(ABC):
             total += width * (self.rate(pts) @ _GL_W)
         return np.where(b >= a, total, -total)
 
-    def mean_rate(self, a, b):
+    def mean_rate(self, a: ArrayLike, b: ArrayLike):
         """Return the mean rate over [a, b], r(a) where a == b (vectorised)."""
         a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
         width = b - a
@@ -156,7 +159,7 @@ class Well(ABC):
         safe = np.where(tiny, 1.0, width)
         return np.where(tiny, self.rate(a), self.integral(a, b) / safe)
 
-    def derivative(self, x):
+    def derivative(self, x: ArrayLike):
         """Return dr/dx (vectorised); the fall-back uses central differences."""
         x = np.asarray(x, float)
         h = 1e-6 * np.maximum(1.0, np.abs(x))

@@ -25,6 +25,11 @@ from .table import (
     table_rate_array,
 )
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 # the ranges the package computes correctly, and tests (tests/test_ranges.py)
 NU_MAX = 50.0
 RATE_SCALE = (1e-6, 1e6)  # tau of the top hat and smoothed well, model time
@@ -133,7 +138,8 @@ class PowerLaw(Well):
         object.__setattr__(self, "nu", nu)
         object.__setattr__(self, "eps", _eps(self.eps))
 
-    def rate(self, x):
+    def rate(self, x: ArrayLike):
+        """r(x) at reduced strains `x` (vectorised)."""
         ax = np.abs(np.asarray(x, float))
         outer = np.maximum(ax - 1.0, 0.0)
         if self.nu == 0:
@@ -142,7 +148,9 @@ class PowerLaw(Well):
             shape = outer**self.nu
         return self.eps + shape
 
-    def integral(self, a, b):
+    def integral(self, a: ArrayLike, b: ArrayLike):
+        """The integral of r from `a` to `b` (reduced strain; vectorised, signed). In
+        closed form."""
         lo, hi, sign = _ordered(a, b)
         m = self.nu + 1.0
         total = self.eps * (hi - lo)
@@ -156,9 +164,11 @@ class PowerLaw(Well):
 
     @property
     def jumps(self):
+        """(-1, 1) for nu = 0 (r jumps at the edges), else ()."""
         return (-1.0, 1.0) if self.nu == 0 else ()
 
-    def derivative(self, x):
+    def derivative(self, x: ArrayLike):
+        """dr/dx at reduced strains `x` (vectorised). In closed form."""
         x = np.asarray(x, float)
         ax = np.abs(x)
         if self.nu == 0:
@@ -190,19 +200,24 @@ class TopHat(Well):
         object.__setattr__(self, "tau", _tau(self.tau))
         object.__setattr__(self, "eps", _eps(self.eps))
 
-    def rate(self, x):
+    def rate(self, x: ArrayLike):
+        """r(x) at reduced strains `x` (vectorised)."""
         ax = np.abs(np.asarray(x, float))
         return self.eps + (ax > 1.0) / self.tau
 
     @property
     def jumps(self):
+        """(-1, 1): r jumps at the edges."""
         return (-1.0, 1.0)
 
-    def integral(self, a, b):
+    def integral(self, a: ArrayLike, b: ArrayLike):
+        """The integral of r from `a` to `b` (reduced strain; vectorised, signed). In
+        closed form."""
         lo, hi, sign = _ordered(a, b)
         return sign * (self.eps * (hi - lo) + _outer_length(lo, hi) / self.tau)
 
-    def derivative(self, x):
+    def derivative(self, x: ArrayLike):
+        """0 (r is flat between its jumps)."""
         return np.zeros_like(np.asarray(x, float))
 
 
@@ -242,9 +257,11 @@ class Smoothed(Well):
 
     @property
     def length_scale(self):
+        """The edge width (reduced strain)."""
         return self.width
 
-    def rate(self, x):
+    def rate(self, x: ArrayLike):
+        """r(x) at reduced strains `x` (vectorised)."""
         z = (np.abs(np.asarray(x, float)) - 1.0) / self.width
         return self.eps + 0.5 * (1.0 + np.tanh(z)) / self.tau
 
@@ -263,7 +280,9 @@ class Smoothed(Well):
         linear = np.where(both_out, 2.0 * (hi - lo) / w, linear)
         return 0.5 * w * (linear + tb - ta)
 
-    def integral(self, a, b):
+    def integral(self, a: ArrayLike, b: ArrayLike):
+        """The integral of r from `a` to `b` (reduced strain; vectorised, signed). In
+        closed form."""
         lo, hi, sign = _ordered(a, b)
         # split at 0 into pieces of one sign, mirrored onto x >= 0
         pos_lo, pos_hi = np.maximum(lo, 0.0), np.maximum(hi, 0.0)
@@ -277,7 +296,8 @@ class Smoothed(Well):
             exact = np.where(short, Well.integral(self, lo, hi), exact)
         return sign * exact
 
-    def derivative(self, x):
+    def derivative(self, x: ArrayLike):
+        """dr/dx at reduced strains `x` (vectorised). In closed form."""
         x = np.asarray(x, float)
         e = np.exp(-2.0 * np.abs((np.abs(x) - 1.0) / self.width))
         sech2 = 4.0 * e / (1.0 + e) ** 2  # 1/cosh^2 without overflow
@@ -294,7 +314,10 @@ KERNEL_ANALYTIC = 4  # a plugin's own compiled form: the engine's loops call it
 
 
 @nb.njit(cache=True)
-def kernel_rate(kind, p, ly, l):  # pragma: no cover - compiled
+def kernel_rate(
+    kind: int, p: np.ndarray, ly: float, l: float
+):  # pragma: no cover - compiled
+    """r(l / ly) of the built-in well `kind` with packed parameters `p` (scalar)."""
     x = l / ly
     if kind == KERNEL_POWER_LAW:
         return _power_law_kernel(x, p)
@@ -384,7 +407,9 @@ def _smoothed_integral(p, ly, la, lb):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def kernel_integral(kind, p, ly, la, lb):  # pragma: no cover - compiled
+def kernel_integral(
+    kind: int, p: np.ndarray, ly: float, la: float, lb: float
+):  # pragma: no cover - compiled
     """The integral of r(l) dl from la to lb."""
     if kind == KERNEL_POWER_LAW:
         return _power_law_integral(p, ly, la, lb)

@@ -30,6 +30,8 @@ def register_well(name: str):
         raise ValueError(msg)
 
     def decorator(cls):
+        """Register `cls` under `name` (refusing a name taken) and return it
+        unchanged."""
         if not (isinstance(cls, type) and issubclass(cls, Well)):
             msg = f"{cls!r} must subclass epply_pde.wells.Well to be registered"
             raise TypeError(msg)

@@ -29,6 +29,13 @@ from numpy.polynomial import chebyshev as C
 
 from .base import Well
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+
 DEGREE = 12
 """the degree of each piece's Chebyshev interpolant"""
 TABLE_RTOL = 1e-12
@@ -178,7 +185,7 @@ def _locate(edges, x):
     return k, (2.0 * xc - a - b) / (b - a), 0.5 * (b - a)
 
 
-def table_rate(p, x):
+def table_rate(p: np.ndarray, x: ArrayLike):
     """r at reduced strains `x` from the packed table `p`: the numpy twin of the
     compiled kernels (:func:`kernel_table_rate`), the reference tests hold them to."""
     edges, coef, _, _ = _unpack(p)
@@ -193,7 +200,7 @@ def _from_left(edges, icoef, x):
     return k, half * _clenshaw(icoef[k], t)
 
 
-def table_integral(p, a, b):
+def table_integral(p: np.ndarray, a: ArrayLike, b: ArrayLike):
     """int_a^b r dx from the packed table `p` (beyond the table the end rates
     continue): the numpy twin of :func:`kernel_table_integral`."""
     edges, _, icoef, totals = _unpack(p)
@@ -237,7 +244,7 @@ def _kernel_clenshaw(p, start, n, t):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def kernel_table_rate(x, p):  # pragma: no cover - compiled
+def kernel_table_rate(x: float, p: np.ndarray):  # pragma: no cover - compiled
     """r(x) from the packed table (scalar, reduced strain)."""
     m, d = int(p[0]), int(p[1])
     k, t, _, _ = _kernel_locate(p, x)
@@ -253,7 +260,9 @@ def _kernel_from_left(p, x):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def kernel_table_integral(p, ly, la, lb):  # pragma: no cover - compiled
+def kernel_table_integral(
+    p: np.ndarray, ly: float, la: float, lb: float
+):  # pragma: no cover - compiled
     """int_la^lb r(l / ly) dl from the packed table (scalar)."""
     a, b, sign = la / ly, lb / ly, 1.0
     if b < a:
@@ -276,14 +285,18 @@ def kernel_table_integral(p, ly, la, lb):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def table_rate_array(p, ly, l, out):  # pragma: no cover - compiled
+def table_rate_array(
+    p: np.ndarray, ly: float, l: np.ndarray, out: np.ndarray
+):  # pragma: no cover - compiled
     """r(l / ly) at every l, into `out` (flat arrays)."""
     for i in range(l.shape[0]):
         out[i] = kernel_table_rate(l[i] / ly, p)
 
 
 @nb.njit(cache=True)
-def table_integral_array(p, ly, a, b, out):  # pragma: no cover - compiled
+def table_integral_array(
+    p: np.ndarray, ly: float, a: np.ndarray, b: np.ndarray, out: np.ndarray
+):  # pragma: no cover - compiled
     """int_a^b r(l / ly) dl for every pair, into `out` (flat arrays)."""
     for i in range(a.shape[0]):
         out[i] = kernel_table_integral(p, ly, a[i], b[i])
@@ -305,29 +318,36 @@ class StandIn(Well):
 
     @property
     def name(self) -> str:
+        """The source well's name."""
         return self.source.name
 
     @property
     def breakpoints(self):
+        """The source well's breakpoints (reduced strain)."""
         return self.source.breakpoints
 
     @property
     def symmetric(self) -> bool:
+        """Whether the source well is symmetric."""
         return self.source.symmetric
 
     @property
     def jumps(self):
+        """The source well's jumps (reduced strain)."""
         return self.source.jumps
 
     @property
     def length_scale(self):
+        """The source well's length scale (reduced strain)."""
         return self.source.length_scale
 
     @property
     def floor(self) -> float:
+        """The source well's floor rate."""
         return self.source.floor
 
-    def derivative(self, x):
+    def derivative(self, x: ArrayLike):
+        """The source well's dr/dx at `x`."""
         return self.source.derivative(x)
 
     def _call(self, kernel, *arrays, extra=()):
@@ -353,17 +373,21 @@ class Tabulated(StandIn):
 
     @functools.cached_property
     def params(self) -> np.ndarray:  # the packed table
+        """The packed table of the source well over [lo, hi]."""
         return packed_table(self.source, float(self.lo), float(self.hi))
 
     # the compiled kernels serve the numpy loop too: Clenshaw's recurrence in numpy
     # costs ~0.25 ms a call on 900 nodes, ten times a built-in well's numpy rate
-    def rate(self, x):
+    def rate(self, x: ArrayLike):
+        """r(x) from the table (vectorised)."""
         return self._call(table_rate_array, x)
 
-    def integral(self, a, b):
+    def integral(self, a: ArrayLike, b: ArrayLike):
+        """int_a^b r dx from the table (vectorised)."""
         return self._call(table_integral_array, a, b)
 
     def describe(self) -> str:
+        """The source well, tabulated on [lo, hi]."""
         return f"{self.source.describe()} tabulated on [{self.lo:g}, {self.hi:g}]"
 
 
@@ -406,11 +430,14 @@ def has_analytic_form(cls: type) -> bool:
 
 
 @intrinsic
-def call_rate(typingctx, address, x, data):  # pragma: no cover - compiled
+def call_rate(
+    typingctx: Any, address: Any, x: Any, data: Any
+):  # pragma: no cover - compiled
     """r(x) by the rate callback at `address`, its parameters at `data`."""
     sig = nb.types.float64(nb.types.int64, nb.types.float64, nb.types.intp)
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any):
+        """Call the C function at the address with (x, data)."""
         fn, xv, d = args
         real = ir.DoubleType()
         kind = ir.FunctionType(real, [real, real.as_pointer()])
@@ -421,13 +448,16 @@ def call_rate(typingctx, address, x, data):  # pragma: no cover - compiled
 
 
 @intrinsic
-def call_integral(typingctx, address, a, b, data):  # pragma: no cover - compiled
+def call_integral(
+    typingctx: Any, address: Any, a: Any, b: Any, data: Any
+):  # pragma: no cover - compiled
     """int_a^b r dx by the integral callback at `address` (see :func:`call_rate`)."""
     sig = nb.types.float64(
         nb.types.int64, nb.types.float64, nb.types.float64, nb.types.intp
     )
 
-    def codegen(context, builder, signature, args):
+    def codegen(context: Any, builder: Any, signature: Any, args: Any):
+        """Call the C function at the address with (a, b, data)."""
         fn, av, bv, d = args
         real = ir.DoubleType()
         kind = ir.FunctionType(real, [real, real, real.as_pointer()])
@@ -438,7 +468,9 @@ def call_integral(typingctx, address, a, b, data):  # pragma: no cover - compile
 
 
 @nb.njit(cache=True)
-def analytic_rate_array(fr, fi, p, ly, l, out):  # pragma: no cover - compiled
+def analytic_rate_array(
+    fr: int, fi: int, p: np.ndarray, ly: float, l: np.ndarray, out: np.ndarray
+):  # pragma: no cover - compiled
     """r(l / ly) at every l by the rate callback at address `fr`, into `out`."""
     data = p.ctypes.data
     for i in range(l.shape[0]):
@@ -446,7 +478,15 @@ def analytic_rate_array(fr, fi, p, ly, l, out):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def analytic_integral_array(fr, fi, p, ly, a, b, out):  # pragma: no cover
+def analytic_integral_array(
+    fr: int,
+    fi: int,
+    p: np.ndarray,
+    ly: float,
+    a: np.ndarray,
+    b: np.ndarray,
+    out: np.ndarray,
+):  # pragma: no cover
     """int_a^b r(l / ly) dl for every pair by the callback at address `fi`."""
     data = p.ctypes.data
     for i in range(a.shape[0]):
@@ -459,6 +499,7 @@ class Analytic(StandIn):
 
     @functools.cached_property
     def params(self) -> np.ndarray:
+        """The source well's parameters as a contiguous float array."""
         return np.ascontiguousarray(self.source.params, dtype=float)
 
     @functools.cached_property
@@ -467,11 +508,14 @@ class Analytic(StandIn):
         rate, integral = analytic_kernels(type(self.source))
         return rate.address, integral.address
 
-    def rate(self, x):
+    def rate(self, x: ArrayLike):
+        """r(x) by the well's compiled analytic form (vectorised)."""
         return self._call(analytic_rate_array, x, extra=self.kernels)
 
-    def integral(self, a, b):
+    def integral(self, a: ArrayLike, b: ArrayLike):
+        """int_a^b r dx by the well's compiled analytic form (vectorised)."""
         return self._call(analytic_integral_array, a, b, extra=self.kernels)
 
     def describe(self) -> str:
+        """The source well, by its analytic form."""
         return f"{self.source.describe()} (its analytic form)"
