@@ -17,6 +17,11 @@ import numpy as np
 
 from .wells import check_parameter, finite
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 # drive kinds understood by the compiled kernels
 KIND_RATE, KIND_OSCILLATION, KIND_STRESS = 0, 1, 2
 
@@ -35,9 +40,11 @@ class ShearRate:
 
     @property
     def params(self) -> np.ndarray:
+        """The compiled loops' drive parameters [rate, 0, 0]."""
         return np.array([self.rate, 0.0, 0.0])
 
     def shear_rate(self, t: float) -> float:
+        """The constant rate."""
         return self.rate
 
     def strain(self, t0: float, t1: float) -> float:
@@ -81,12 +88,15 @@ class Oscillation:
 
     @property
     def params(self) -> np.ndarray:
+        """The compiled loops' drive parameters [amplitude, omega, phase - omega t0]."""
         return np.array([self.amplitude, self.omega, self.phase - self.omega * self.t0])
 
-    def strain_at(self, t):
+    def strain_at(self, t: ArrayLike):
+        """The strain gamma_0 sin(omega (t - t0) + phase) at `t`."""
         return self.amplitude * np.sin(self.omega * (t - self.t0) + self.phase)
 
     def shear_rate(self, t: float) -> float:
+        """The shear rate gamma_0 omega cos(omega (t - t0) + phase) at `t`."""
         return (
             self.amplitude
             * self.omega
@@ -126,6 +136,7 @@ class HoldStress(_StressDrive):
 
     @property
     def params(self) -> np.ndarray:
+        """The compiled loops' stress parameters [stress, 0, 0, 0, 0]."""
         return np.array([self.stress, 0.0, 0.0, 0.0, 0.0])
 
 
@@ -150,6 +161,7 @@ class StressRamp(_StressDrive):
 
     @property
     def params(self) -> np.ndarray:
+        """The compiled loops' stress parameters [c0, rate, 0, 0, 0]."""
         c0 = self.stress0 - self.rate * self.t0
         return np.array([c0, self.rate, 0.0, 0.0, 0.0])
 
@@ -183,6 +195,7 @@ class StressOscillation(_StressDrive):
 
     @property
     def params(self) -> np.ndarray:
+        """The compiled loops' stress parameters [mean, 0, amplitude, omega, phase]."""
         ph = self.phase - self.omega * self.t0
         return np.array([self.mean, 0.0, self.amplitude, self.omega, ph])
 
@@ -191,7 +204,7 @@ STRESS_DRIVES = (HoldStress, StressRamp, StressOscillation)
 
 
 @nb.njit(cache=True)
-def stress_target(dp, t):  # pragma: no cover - compiled
+def stress_target(dp: np.ndarray, t: float):  # pragma: no cover - compiled
     """The target stress of a stress drive's `dp` (``[c0, c1, a, omega, phi]``) at
     time `t`, and its rate: :math:`c_0 + c_1 t + a\\sin(\\omega t + \\phi)`. The one
     implementation: the py-pde right-hand side, the engine and the drives call it."""
@@ -204,7 +217,7 @@ def stress_target(dp, t):  # pragma: no cover - compiled
     )
 
 
-def as_drive(drive):
+def as_drive(drive: float | ShearRate | Oscillation | _StressDrive):
     """Return `drive` as a drive object; a number is a constant shear rate."""
     if isinstance(drive, ShearRate | Oscillation | _StressDrive):
         return drive
@@ -219,7 +232,9 @@ def as_drive(drive):
 
 
 @nb.njit(cache=True)
-def control_law(P, r, q, x0, dl):  # pragma: no cover - compiled
+def control_law(
+    P: np.ndarray, r: np.ndarray, q: np.ndarray, x0: float, dl: float
+):  # pragma: no cover - compiled
     """The yield rate Y and the stress-holding shear rate of P on nodes x0 + i dl.
 
     Multiplying eq. 1 [Owens 2025] by :math:`\\ell` and integrating gives
@@ -250,7 +265,9 @@ def control_law(P, r, q, x0, dl):  # pragma: no cover - compiled
     return Y, num / mass
 
 
-def hold_rate(x, P, r, p0, dl: float) -> float:
+def hold_rate(
+    x: np.ndarray, P: ArrayLike, r: ArrayLike, p0: ArrayLike, dl: float
+) -> float:
     """The shear rate that holds the stress of P on the uniform nodes `x`
     (see :func:`control_law`)."""
     P, r, p0 = (np.ascontiguousarray(a, dtype=float) for a in (P, r, p0))

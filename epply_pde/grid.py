@@ -25,6 +25,15 @@ from .accuracy import Accuracy
 from .accuracy import resolve as _accuracy
 from .model import EPPLY
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from numpy.typing import ArrayLike
+
+    from .engine import Lattice
+
 TAIL_EFOLDS = 40.0  # P < e^-40 beyond the domain
 P0_SIGMAS = 9.0  # P0 < 3e-18 P0(0) beyond this many l0
 MARGIN_CELLS = 32  # empty cells beyond the reach (room for the engine's edge watch)
@@ -42,7 +51,8 @@ def _decay_length(model: EPPLY, gdot: float, efolds: float) -> float:
         width *= 2.0
     from scipy.optimize import brentq
 
-    def gap(w):
+    def gap(w: float):
+        """int r dl / |gdot| over [ly, ly + w], less `efolds`."""
         return model.rate_integral(start, start + w) / abs(gdot) - efolds
 
     # the crossing in [width/2, width] to round-off: Brent takes ~10 integrals
@@ -65,7 +75,9 @@ limit. Where P0 and the state have no weight at the accuracy asked, r may be as
 large as it likes: the exact decay takes it."""
 
 
-def check_stiffness(model: EPPLY, accuracy=None, lattice=None) -> None:
+def check_stiffness(
+    model: EPPLY, accuracy: str | Accuracy | None = None, lattice: Lattice | None = None
+) -> None:
     """Refuse to time-step a well too stiff where P0 or the state has weight.
 
     Where a density has weight, at the accuracy asked: where it is at least the
@@ -141,7 +153,8 @@ def _efolds_length(model: EPPLY, kappa, efolds: float) -> float:
     """Distance beyond l_y over which int kappa(r(l)) dl reaches `efolds`."""
     ly = model.l_y
 
-    def integral(w):
+    def integral(w: float):
+        """int kappa(r(l)) dl over [ly, ly + w] (trapezoids)."""
         u = ly + w * np.linspace(0.0, 1.0, 201)
         k = kappa(model.rate(u))
         return float(np.sum(0.5 * (k[1:] + k[:-1])) * w / 200)
@@ -168,10 +181,14 @@ def _noise_lengths(model: EPPLY, gdot: float, efolds: float) -> tuple[float, flo
     if not D > 0:
         return 0.0, 0.0
 
-    def up(r):
+    def up(r: ArrayLike):
+        """(g + sqrt(g^2 + 4 D r)) / 2D: the upstream decay rate per unit strain at
+        rate r."""
         return (g + np.sqrt(g * g + 4.0 * D * r)) / (2.0 * D)
 
-    def down(r):
+    def down(r: ArrayLike):
+        """2 r / (g + sqrt(g^2 + 4 D r)): the downstream decay rate per unit strain at
+        rate r."""
         return 2.0 * r / (g + np.sqrt(g * g + 4.0 * D * r))
 
     return _efolds_length(model, up, efolds), _efolds_length(model, down, efolds)
@@ -213,7 +230,9 @@ class Reach:
     rates: tuple[float, ...] = ()
 
     @classmethod
-    def start(cls, model: EPPLY, state=None) -> Reach:
+    def start(
+        cls, model: EPPLY, state: tuple[np.ndarray, np.ndarray, float] | None = None
+    ) -> Reach:
         """The reach of a starting state: the rest state, P0, or the support of a
         given P (x, P arrays)."""
         c = core_extent(model)
@@ -238,7 +257,11 @@ class Reach:
         )
 
     def sheared(
-        self, rate: float, strain: float | None = None, resolve=True, stress=None
+        self,
+        rate: float,
+        strain: float | None = None,
+        resolve: bool = True,
+        stress: float | None = None,
     ) -> Reach:
         """After shear at `rate` by `strain` (None: until steady). Elements move
         with the shear until they yield; the steady tail bounds how far they get.
@@ -358,7 +381,8 @@ def steady_rate(
 
     seen = {}  # brentq evaluates the ends again: they cost the most
 
-    def gap(lg):
+    def gap(lg: float):
+        """The steady stress at rate e^lg less the target (memoised)."""
         if lg not in seen:
             seen[lg] = steady_state(model, math.exp(lg), rtol=1e-7).stress - s
         return seen[lg]
@@ -378,7 +402,8 @@ def _march_rate(model, s, lo, hi, rtol, stress) -> float:
 
     seen = {}
 
-    def gap(lg):  # ln sigma(rate) - ln s: smooth and nearly straight
+    def gap(lg: float):  # ln sigma(rate) - ln s: smooth and nearly straight
+        """ln sigma(e^lg) - ln s by the marching flow curve (memoised)."""
         if lg not in seen:
             f = flow_curve(model, [math.exp(lg)], rtol=1e-7, method="march")
             seen[lg] = math.log(max(float(f[0]), 1e-300) / s)
@@ -405,8 +430,8 @@ def scene_grid(
     model: EPPLY,
     *,
     reach: Reach | None = None,
-    rates=(),
-    strain_range=(0.0, 0.0),
+    rates: Iterable[float] = (),
+    strain_range: tuple[float, float] = (0.0, 0.0),
     accuracy: str | Accuracy | None = "default",
     cells_per_l0: float | None = None,
     cells_per_ly: float | None = None,

@@ -36,6 +36,15 @@ from .engine.stepper import node_arrays
 from .model import EPPLY
 from .solvers import EPPLYSolver as _EPPLYSolver  # noqa: F401 (registers "epply")
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from pde.backends.base import BackendBase
+    from pde.solvers.base import SolverBase
+    from pde.trackers.base import TrackerCollectionDataType
+
+    from .accuracy import Accuracy
+
 FEEDBACK = 10.0
 """The default gain (per model time) with which a stress drive's state returns to
 its target: the error of the time integrator decays as exp(-FEEDBACK t). The exact
@@ -256,7 +265,7 @@ class EPPLYPDE(PDEBase):
     def __repr__(self):
         return f"EPPLYPDE({self.model.describe()}, drive={self.drive})"
 
-    def arrays(self, state):
+    def arrays(self, state: State):
         """Return (x, r, p0, dl) on the cells of `state`'s grid (computed once per
         grid: py-pde's numpy backend asks at every evaluation)."""
         cached = getattr(self, "_arrays", None)
@@ -305,7 +314,7 @@ class EPPLYPDE(PDEBase):
             return float(_stress_rate(data, x, r, p0, dl, params, t, alpha, G, k)[0])
         return d.shear_rate(t)
 
-    def make_evolution_rate(self, state, backend):
+    def make_evolution_rate(self, state: State, backend: BackendBase | str):
         """The compiled right-hand side (numba backend; py-pde >= 0.50 hook)."""
         if getattr(backend, "name", backend) != "numba":
             msg = f"EPPLYPDE compiles only for the numba backend, not {backend}"
@@ -324,7 +333,8 @@ class EPPLYPDE(PDEBase):
 
             return pde_rhs
 
-        def pde_rhs(state_data, t=0.0):
+        def pde_rhs(state_data: np.ndarray, t: float = 0.0):
+            """dP/dt of the state data at time `t` (compiled)."""
             out = np.empty_like(state_data)
             _rhs(state_data, x, r, p0, dl, kind, params, t, out, alpha, G, k)
             return out
@@ -334,13 +344,13 @@ class EPPLYPDE(PDEBase):
     # ------------------------------------------------------------------ solving
     def solve(
         self,
-        state,
-        t_range,
-        dt=None,
-        tracker="auto",
+        state: State,
+        t_range: float | tuple[float, float],
+        dt: float | None = None,
+        tracker: TrackerCollectionDataType = "auto",
         *,
-        solver="epply",
-        accuracy="default",
+        solver: str | SolverBase = "epply",
+        accuracy: str | Accuracy = "default",
         **kwargs,
     ):
         """Solve with any py-pde solver (see :meth:`pde.pdes.base.PDEBase.solve`).
@@ -454,7 +464,7 @@ class EPPLYPDE(PDEBase):
             strain += delta
         return FieldCollection([P, ScalarField(P.grid, strain, label="strain")])
 
-    def stable_dt(self, state: State, t_range) -> float:
+    def stable_dt(self, state: State, t_range: float | tuple[float, float]) -> float:
         """The fixed step py-pde's fixed-step solvers take by default:
         :data:`DT_SAFETY` / (the largest loss rate of a cell), with the loss rate
         r + 2|gdot|/dl + 2 alpha Y/dl^2 (decay, Koren-limited advection, noise) at
@@ -486,7 +496,10 @@ class EPPLYPDE(PDEBase):
         return max(flow, now) + speed / self.model.modulus
 
     def grid_needed(
-        self, state: State, t_range, side: str | None = None
+        self,
+        state: State,
+        t_range: float | tuple[float, float],
+        side: str | None = None,
     ) -> tuple[tuple[float, float], int]:
         """The grid this run needs, at the resolution of `state`'s grid:
         ((lo, hi), cells). It holds where P goes (:class:`~epply_pde.grid.Reach`,

@@ -8,6 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
+
+    from .model import EPPLY
+
 
 def _pyplot():
     import matplotlib
@@ -22,7 +30,14 @@ def _pyplot():
     return plt
 
 
-def plot_flow_curve(rates, stress, model=None, *, ax=None, label=None):
+def plot_flow_curve(
+    rates: ArrayLike,
+    stress: ArrayLike,
+    model: EPPLY | None = None,
+    *,
+    ax: Axes | None = None,
+    label: str | None = None,
+):
     """Log-log flow curve sigma(gdot)."""
     plt = _pyplot()
     if ax is None:
@@ -58,7 +73,15 @@ def _lin_edges(x):
 
 
 def plot_kymograph(
-    times, x, values, *, label="P", track_max=False, diverging=False, ax=None, xlim=None
+    times: ArrayLike,
+    x: ArrayLike,
+    values: ArrayLike,
+    *,
+    label: str = "P",
+    track_max: bool = False,
+    diverging: bool = False,
+    ax: Axes | None = None,
+    xlim: tuple[float, float] | None = None,
 ):
     """A time-strain plot with time on a log axis (geometric cell edges).
 
@@ -98,7 +121,14 @@ def plot_kymograph(
     return fig
 
 
-def plot_reading(t, stress, *, title=None, ax=None, label=None):
+def plot_reading(
+    t: ArrayLike,
+    stress: ArrayLike,
+    *,
+    title: str | None = None,
+    ax: Axes | None = None,
+    label: str | None = None,
+):
     """The reading stress against the time since the step, on log-log axes where the
     stress is positive (symlog otherwise)."""
     plt = _pyplot()

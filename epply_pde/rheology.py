@@ -60,6 +60,11 @@ from .model import EPPLY
 from .steady import flow_curve, steady_state
 from .units import Scaling
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 METHODS = ("linear_response", "flow_curve")
 
 
@@ -117,16 +122,20 @@ def _eta0_linear_response(model: EPPLY) -> float:
     hi = max(abs(b) for b in (*model.well.breakpoints, 1.0)) * model.l_y + 16.0 * l0
     pts = _split_points(model, hi)
 
-    def p0(y):
+    def p0(y: float):
+        """The post-hop density P0(y), unnormalised."""
         return math.exp(-0.5 * (y / l0) ** 2)  # the normalisation cancels
 
-    def rate(y):
+    def rate(y: float):
+        """r(y)."""
         return float(model.rate(y))
 
-    def den(y):
+    def den(y: float):
+        """P0/r: the denominator's integrand."""
         return p0(y) / rate(y)
 
-    def num(y):
+    def num(y: float):
+        """P0 (1 + y^2/l0^2) / (2 r^2): the numerator's integrand."""
         return p0(y) * (1.0 + (y / l0) ** 2) / (2.0 * rate(y) ** 2)
 
     top = bottom = 0.0
@@ -210,7 +219,9 @@ def eta0_small_eps(model: EPPLY, *, scaling: Scaling | None = None) -> float:
     return _to_pa_s(model.modulus * (1.0 - p01 / w) / model.eps, scaling)
 
 
-def eta0_eps_form(sigma_y, eps, *, scaling: Scaling | None = None) -> float:
+def eta0_eps_form(
+    sigma_y: float, eps: float, *, scaling: Scaling | None = None
+) -> float:
     r""":math:`\eta_0 = 2\sigma_y/\varepsilon`, the paper's route through the SI form
     :math:`\sigma = (\sigma_y + k\dot\gamma^n)/(1 + \varepsilon/2\dot\gamma)`
     [Owens 2025, SI eq. flowcurve and end matter "Zero-shear viscosity"].
@@ -278,8 +289,8 @@ TAILS = ("exponential", "power_law", "none")
 
 
 def eta0_from_relaxation(
-    times,
-    stress,
+    times: ArrayLike,
+    stress: ArrayLike,
     step: float,
     *,
     tail: str = "exponential",
@@ -418,7 +429,9 @@ class EpsFormFit:
         return eta0_eps_form(self.sigma_y, self.eps)
 
 
-def fit_eps_form(rates, stress, *, eps: float | None = None) -> EpsFormFit:
+def fit_eps_form(
+    rates: ArrayLike, stress: ArrayLike, *, eps: float | None = None
+) -> EpsFormFit:
     r"""Fit the SI eps form to a flow curve by least squares in :math:`\ln\sigma`.
 
     Args:
@@ -444,11 +457,14 @@ def fit_eps_form(rates, stress, *, eps: float | None = None) -> EpsFormFit:
         raise ValueError(msg)
     ls = np.log(s)
 
-    def unpack(p):
+    def unpack(p: np.ndarray):
+        """(sigma_y, k, n, eps) of the parameter vector `p` (logs of sigma_y, k,
+        eps)."""
         e = float(eps) if eps is not None else math.exp(p[3])
         return math.exp(p[0]), math.exp(p[1]), p[2], e
 
-    def resid(p):
+    def resid(p: np.ndarray):
+        """ln(eps form) - ln(stress) at the parameters `p`."""
         sy, k, n, e = unpack(p)
         return np.log(sy + k * g**n) - np.log1p(e / (2.0 * g)) - ls
 
@@ -495,7 +511,7 @@ def default_rates(model: EPPLY, high: float = 1e2, per_decade: int = 8):
 
 
 def fit_eps_flow_curve(
-    model: EPPLY, rates=None, *, free_eps: bool = False
+    model: EPPLY, rates: ArrayLike | None = None, *, free_eps: bool = False
 ) -> EpsFormFit:
     r"""Fit the SI eps form to the model's exact flow curve [Owens 2025, SI: "found
     by fitting EP-PLY model outputs with zero error"].
@@ -557,7 +573,8 @@ def plateau_onset(
         raise ValueError(msg)
     base = model.replace(eps=0.0)
 
-    def gap(lg):
+    def gap(lg: float):
+        """The steady stress at rate e^lg over that at eps = 0, less `fraction`."""
         g = math.exp(lg)
         return steady_state(model, g).stress / steady_state(base, g).stress - f
 

@@ -22,6 +22,16 @@ from pde.trackers.interrupts import FixedInterrupts, RealtimeInterrupts
 
 from . import observables as obs
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+    from pde.fields.base import FieldBase
+
 COLUMNS = ("time", "strain", "stress", "shear_rate", "yield_rate", "mass")
 UNITS = {
     "time": "model time",
@@ -34,7 +44,9 @@ UNITS = {
 }
 
 
-def log_interrupts(t_min: float, t_max: float, per_decade: int = 20, *, start=0.0):
+def log_interrupts(
+    t_min: float, t_max: float, per_decade: int = 20, *, start: float = 0.0
+):
     """Interrupts at `start` and at geometrically spaced times `start + t` with
     `t` from `t_min` to `t_max` (`per_decade` per factor 10)."""
     if not (0 < t_min < t_max) or not math.isfinite(t_max):
@@ -65,7 +77,8 @@ class StressTracker(TrackerBase):
         self.rows: list[dict[str, float]] = []
         self._info: dict = {}
 
-    def initialize(self, field, info=None) -> float:
+    def initialize(self, field: FieldBase, info: dict[str, Any] | None = None) -> float:
+        """Start tracking; keep the solver's info (its exact observables, if any)."""
         self._info = (info or {}).get("solver", {})
         return super().initialize(field, info)
 
@@ -78,7 +91,9 @@ class StressTracker(TrackerBase):
             raise TypeError(msg)
         return drive.strain(self.pde.t_start, t)
 
-    def handle(self, field, t: float) -> None:
+    def handle(self, field: FieldBase, t: float) -> None:
+        """Record the observables of `field` at time `t` (the solver's exact ones
+        when it gives them for this time)."""
         exact = self._info.get("observables")
         if exact is not None and exact["time"] == t:
             self.rows.append(dict(exact))
@@ -121,7 +136,8 @@ class EdgeTracker(TrackerBase):
         self.upper = 0.0
         self.history: list[tuple[float, float, float]] = []
 
-    def handle(self, field, t: float) -> None:
+    def handle(self, field: FieldBase, t: float) -> None:
+        """Keep the largest weights P has had in the grid's edge cells."""
         lower, upper = obs.edge_weights(field)
         self.lower, self.upper = max(self.lower, lower), max(self.upper, upper)
         self.history.append((float(t), lower, upper))
@@ -138,12 +154,15 @@ class StreamingFileStorage(FileStorage):
         super().__init__(filename, **kwargs)
 
     def end_writing(self) -> None:
+        """Finish writing; reopen the file for appending if it is to stay readable."""
         if self._is_writing and not self.keep_opened and self._file is None:
             self._open("appending")
         super().end_writing()
 
 
-def kymograph_storage(path=None, *, compression=True):
+def kymograph_storage(
+    path: str | os.PathLike[str] | None = None, *, compression: bool = True
+):
     """py-pde storage for P(l, t) frames: a :class:`StreamingFileStorage` (HDF5,
     closed after every frame, so that an interrupted run keeps what it recorded
     and frames stream to disk instead of accumulating in memory), or a
@@ -153,7 +172,12 @@ def kymograph_storage(path=None, *, compression=True):
     return StreamingFileStorage(path, compression=compression)
 
 
-def kymograph_tracker(interrupts, path=None, *, compression=True) -> StorageTracker:
+def kymograph_tracker(
+    interrupts: Sequence[float] | np.ndarray,
+    path: str | os.PathLike[str] | None = None,
+    *,
+    compression: bool = True,
+) -> StorageTracker:
     """A tracker storing P(l, t) frames in py-pde storage (see
     :func:`kymograph_storage`).
 
@@ -164,7 +188,7 @@ def kymograph_tracker(interrupts, path=None, *, compression=True) -> StorageTrac
     return StorageTracker(kymograph_storage(path, compression=compression), interrupts)
 
 
-def log_time_derivative(times, frames) -> np.ndarray:
+def log_time_derivative(times: ArrayLike, frames: ArrayLike) -> np.ndarray:
     """dP/d ln t of stored frames (times > 0), by second-order finite differences."""
     times = np.asarray(times, float)
     if np.any(times <= 0):
@@ -199,7 +223,14 @@ class LivePlotTracker(TrackerBase):
         t_origin: times are drawn relative to this (e.g. the step start)
     """
 
-    def __init__(self, path, interrupts="0:02", *, source=None, t_origin=0.0):
+    def __init__(
+        self,
+        path: str | os.PathLike[str] | None,
+        interrupts="0:02",
+        *,
+        source=None,
+        t_origin=0.0,
+    ):
         super().__init__(interrupts=interrupts)
         self.source = source
         self.path = path
@@ -213,16 +244,19 @@ class LivePlotTracker(TrackerBase):
         self._drawn = None  # the time of the last figure
         self.last_frame = None  # (t, P) of the last figure
 
-    def initialize(self, field, info=None) -> float:
+    def initialize(self, field: FieldBase, info: dict[str, Any] | None = None) -> float:
+        """Start the live plot (the rows of its source, if any)."""
         if self.source is not None:
             self._rows = self.source.rows
         else:
             self._rows = (info or {}).get("protocol", {}).get("rows")
         return super().initialize(field, info)
 
-    def handle(self, field, t: float) -> None:
+    def handle(self, field: FieldBase, t: float) -> None:
         # a reference, not a copy: py-pde's controller and protocol runs update
         # the state they hand in place, so at the end it holds the final state
+        """Keep the state and its stress at `t`; redraw at most once per wall-time
+        interval."""
         self._field = field
         x, P, dl = _distribution(field)
         self._own.append((t, float((x * P).sum() * dl)))
@@ -236,7 +270,8 @@ class LivePlotTracker(TrackerBase):
             return
         self._draw(field, t)
 
-    def finalize(self, info=None) -> None:
+    def finalize(self, info: dict[str, Any] | None = None) -> None:
+        """Draw the final state (whatever the spacing), or the one still pending."""
         info = info or {}
         state = info.get("state", self._field)
         t = info.get("controller", {}).get("t_final")

@@ -23,12 +23,24 @@ import numpy as np
 
 from .result import ModelChoice, Variant
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from ..units import HBFit
+    from .curves import Curve
+    from .options import FitOptions
+    from .result import Variant
+
 __all__ = ["VariantSpec", "choose", "information_criteria", "variants"]
 
 STRENGTH = ((2, "weak"), (6, "positive"), (10, "strong"), (math.inf, "very strong"))
 
 
-def information_criteria(r, k: int, rss: float | None = None) -> tuple[float, float]:
+def information_criteria(
+    r: np.ndarray, k: int, rss: float | None = None
+) -> tuple[float, float]:
     """(BIC, AIC) of log residuals `r` (N = len(r)) with k free parameters, the
     variance included; `rss`: the (weighted) residual sum of squares if it is not
     r @ r."""
@@ -60,7 +72,7 @@ def nu_freed(spec: VariantSpec) -> VariantSpec:
                                nu_free=True)  # fmt: skip
 
 
-def ages(curve) -> bool:
+def ages(curve: Curve) -> bool:
     """Whether a curve's state before the test may be an aged one: SAOS of the
     rest state or a relaxation after a step from rest, the state not stated."""
     if curve.label == "saos":
@@ -70,7 +82,9 @@ def ages(curve) -> bool:
     return False
 
 
-def variants(curves, options) -> tuple[list[VariantSpec], str | None]:
+def variants(
+    curves: Sequence[Curve], options: FitOptions
+) -> tuple[list[VariantSpec], str | None]:
     """The variants of these curves under `options`, and a note on the solvent
     when it is not compared (None when it is)."""
     fixed = options.fixed
@@ -114,7 +128,9 @@ def variants(curves, options) -> tuple[list[VariantSpec], str | None]:
     return out, note
 
 
-def choose(fits: dict, specs, n: int, reference=None) -> ModelChoice:
+def choose(
+    fits: dict, specs: Sequence[VariantSpec], n: int, reference: Variant | None = None
+) -> ModelChoice:
     """The variant of lowest BIC among `fits` ({name: (FitResult, bic, aic, k)}),
     with the sentence that says why; `reference`: a closed-form model's Variant
     shown beside them (not a choice)."""
@@ -140,7 +156,7 @@ def choose(fits: dict, specs, n: int, reference=None) -> ModelChoice:
     return ModelChoice("BIC", chosen, why, table, reference)
 
 
-def hb_reference(hb, rates, stress) -> Variant:
+def hb_reference(hb: HBFit, rates: np.ndarray, stress: np.ndarray) -> Variant:
     """The Herschel-Bulkley fit of a flow curve as a Variant on the same criterion."""
     r = np.log(hb(rates) / stress)
     bic, aic = information_criteria(r, 4)

@@ -15,10 +15,20 @@ import numpy as np
 
 from .choice import information_criteria
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from .curves import Curve
+    from .pipeline import FitContext, VariantFit
+    from .reference import ReferenceFit
+    from .result import FitResult
+
 __all__ = ["attach_references", "likely_reason"]
 
 
-def attach_references(result, ctx, chosen):
+def attach_references(result: FitResult, ctx: FitContext, chosen: VariantFit):
     """`result` with ``references`` (best BIC first) and ``comparison``."""
     from .reference import fit_references
 
@@ -35,7 +45,9 @@ def attach_references(result, ctx, chosen):
     return dataclasses.replace(result, references=refs, comparison=tuple(sentences))
 
 
-def comparison(ctx, chosen, refs) -> list[str]:
+def comparison(
+    ctx: FitContext, chosen: VariantFit, refs: Mapping[str, tuple[ReferenceFit, ...]]
+) -> list[str]:
     """One sentence per curve: EP-PLY against the best closed-form model."""
     out = []
     joint = len(ctx.raw) > 1
@@ -70,7 +82,7 @@ def comparison(ctx, chosen, refs) -> list[str]:
     return out
 
 
-def where_worst(curve, r) -> str:
+def where_worst(curve: Curve, r: np.ndarray) -> str:
     """ "low", "middle" or "high": the third of the curve's log range where the
     mean squared residual is largest."""
     lx = np.log(curve.x)
@@ -82,7 +94,7 @@ def where_worst(curve, r) -> str:
     return ("low", "middle", "high")[int(np.argmax(means))]
 
 
-def likely_reason(curve, r) -> str:
+def likely_reason(curve: Curve, r: np.ndarray) -> str:
     """Why a homogeneous EP-PLY state may not represent this curve (a sentence)."""
     where = where_worst(curve, r)
     kind = curve.label

@@ -19,12 +19,19 @@ from .curves import FlowCurve, check_curve
 from .options import UNSET, FitOptions
 from .pipeline import fit
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .posterior import PosteriorOptions
+
 __all__ = ["fit_flow_curve", "information_criteria"]
 
 
 def fit_flow_curve(
-    rates_per_s,
-    stress_pa,
+    rates_per_s: ArrayLike,
+    stress_pa: ArrayLike,
     *,
     well: str = UNSET,
     fixed: Mapping[str, float] | None = UNSET,
@@ -32,7 +39,7 @@ def fit_flow_curve(
     solvent: str | bool | None = UNSET,
     compare_nu: float | None = UNSET,
     options: FitOptions | None = None,
-    posterior=False,
+    posterior: bool | PosteriorOptions = False,
     source: dict | None = None,
 ):
     """Fit the EP-PLY steady flow curve to measured data, choosing between the

@@ -26,20 +26,29 @@ from .curves import CreepCurve, RelaxationCurve, SAOSCurve, StartUpCurve
 from .options import UNSET, FitOptions
 from .pipeline import fit
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from numpy.typing import ArrayLike
+
+    from .posterior import PosteriorOptions
+
 __all__ = ["fit_creep", "fit_joint", "fit_probe", "fit_saos", "fit_startup"]
 
 
 def fit_joint(
     curves: Sequence,
     *,
-    weights=None,
+    weights: Sequence[float] | Mapping[str, float] | None = None,
     nu: float | str | None = UNSET,
     well: str = UNSET,
     solvent: str | bool = UNSET,
     fixed: Mapping[str, float] | None = UNSET,
     bounds: Mapping[str, tuple[float, float]] | None = UNSET,
     options: FitOptions | None = None,
-    posterior=False,
+    posterior: bool | PosteriorOptions = False,
     source: dict | None = None,
 ):
     """Fit EP-PLY to several measured curves of one material at once.
@@ -65,7 +74,16 @@ def fit_joint(
                bounds=bounds)  # fmt: skip
 
 
-def fit_saos(omega, storage, loss, *, weight: float = 1.0, prior=(), times=None, **kw):
+def fit_saos(
+    omega: ArrayLike,
+    storage: ArrayLike,
+    loss: ArrayLike,
+    *,
+    weight: float = 1.0,
+    prior: object = (),
+    times: ArrayLike | None = None,
+    **kw,
+):
     """Fit the linear moduli to G'(omega), G''(omega) [Pa] at omega [rad/s], of
     the rest state or after a stated `prior` protocol (SI units), each point
     measured `times` [s] after it (see :class:`~.curves.SAOSCurve`). From rest
@@ -80,7 +98,7 @@ def fit_saos(omega, storage, loss, *, weight: float = 1.0, prior=(), times=None,
     return fit_joint([curve], **kw)
 
 
-def fit_startup(times, stress, *, rate: float, **kw):
+def fit_startup(times: ArrayLike, stress: ArrayLike, *, rate: float, **kw):
     """Fit a start-up from rest: stress [Pa] at times [s] at `rate` [1/s].
     Determines G = S/s and l0 (the overshoot); at one rate S, s and tau0 slide
     along one valley (reported as correlated), which a flow curve
@@ -89,7 +107,7 @@ def fit_startup(times, stress, *, rate: float, **kw):
     return fit_joint([StartUpCurve(times, stress, rate)], **kw)
 
 
-def fit_creep(times, strain, *, stress: float, **kw):
+def fit_creep(times: ArrayLike, strain: ArrayLike, *, stress: float, **kw):
     """Fit a creep from rest: strain at times [s] under `stress` [Pa] (the elastic
     jump included). Above the yield stress it determines G = S/s, S, s, tau0,
     l0 and eps (the delayed yielding and the flow); below it the creep is a
@@ -98,7 +116,7 @@ def fit_creep(times, strain, *, stress: float, **kw):
     return fit_joint([CreepCurve(times, strain, stress)], **kw)
 
 
-def fit_probe(readings, *, rate: float, t_train: float, **kw):
+def fit_probe(readings: Iterable[object], *, rate: float, t_train: float, **kw):
     """Fit residual-stress-probe readings: each (times [s], stress [Pa], step,
     conditioning sign +1/-1/0) after conditioning at ``sign * rate`` [1/s] and
     training for `t_train` [s]; the readings share every parameter. Accepts

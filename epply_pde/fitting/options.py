@@ -178,9 +178,11 @@ class FitOptions:
         return dataclasses.replace(self, **changes)
 
     def screen_size(self, default: int) -> int:
+        """The candidates to screen: ``screen`` (or `default`), at least ``starts``."""
         return max(self.screen if self.screen is not None else default, self.starts)
 
     def say(self, line: str) -> None:
+        """Pass one line to ``progress``, if given."""
         if self.progress:
             self.progress(line)
 
@@ -213,7 +215,7 @@ class _Unset:
 UNSET = _Unset()
 
 
-def resolve_options(options=None, **changes) -> FitOptions:
+def resolve_options(options: FitOptions | None = None, **changes) -> FitOptions:
     """`options` (a FitOptions or None), with keyword `changes` applied; changes
     left at :data:`UNSET` (a wrapper's keyword not given) are dropped."""
     if options is None:

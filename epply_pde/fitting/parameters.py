@@ -20,6 +20,11 @@ from ..model import EPPLY
 from ..units import Scaling
 from ..wells import check_parameter, well_parameters
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Collection, Iterable, Mapping
+
 # name: (transform, lower, upper, unit, description); bounds in natural units
 PARAMETERS: dict[str, tuple[str, float, float, str, str]] = {
     "nu": ("lin", 0.1, 6.0, "", "power-law incline of the well [Owens 2025, eq. 2]"),
@@ -73,7 +78,7 @@ def check_fixed(well: str, fixed: Mapping[str, float] | None) -> dict[str, float
     return out
 
 
-def check_bounds(name: str, bounds) -> tuple[float, float]:
+def check_bounds(name: str, bounds: Iterable[float]) -> tuple[float, float]:
     """A pair (lower, upper) in natural units for `name`, checked."""
     tr = PARAMETERS[name][0]
     try:
@@ -109,7 +114,13 @@ class Space:
     upper: tuple[float, ...]
 
     @classmethod
-    def build(cls, well, free, bounds, fixed) -> Space:
+    def build(
+        cls,
+        well: str,
+        free: Iterable[str],
+        bounds: Mapping[str, tuple[float, float]],
+        fixed: Mapping[str, float],
+    ) -> Space:
         """The space of the `free` parameters not in `fixed` (the scales not freed
         are held at :data:`SCALE_DEFAULTS`); `bounds` override the defaults."""
         held = {k: v for k, v in SCALE_DEFAULTS.items() if k not in free}
@@ -131,7 +142,7 @@ class Space:
             upper.append(_forward(n, hi))
         return cls(well, names, tuple(held.items()), tuple(lower), tuple(upper))
 
-    def natural(self, x) -> dict[str, float]:
+    def natural(self, x: np.ndarray) -> dict[str, float]:
         """Every parameter's natural value at the transformed point `x`."""
         vals = dict(self.fixed)
         for n, v in zip(self.names, x):
@@ -143,18 +154,18 @@ class Space:
         out = [_forward(n, float(vals[n])) for n in self.names]
         return np.clip(np.array(out), self.lower, self.upper)
 
-    def model(self, vals) -> EPPLY:
+    def model(self, vals: Mapping[str, float]) -> EPPLY:
         """The material of natural values `vals` (model units)."""
         shape = {k: vals[k] for k in well_parameters(self.well)}
         return EPPLY.from_params(self.well, l0=vals["l0"], **shape)
 
     @staticmethod
-    def scaling(vals) -> Scaling:
+    def scaling(vals: Mapping[str, float]) -> Scaling:
         """The physical scales of natural values `vals`."""
         return Scaling(tau0=vals["tau0"], stress_scale=vals["stress_scale"],
                        strain_scale=vals["strain_scale"])  # fmt: skip
 
-    def at_bound(self, x, within: float = 1e-3) -> np.ndarray:
+    def at_bound(self, x: np.ndarray, within: float = 1e-3) -> np.ndarray:
         """Which free parameters sit at a bound: within this fraction of the
         search range (trf stays strictly inside; eta_s = 0 within 1e-3 Pa s)."""
         lo, hi = np.asarray(self.lower), np.asarray(self.upper)
@@ -163,7 +174,7 @@ class Space:
         x = np.asarray(x, float)
         return (np.abs(x - lo) < tol) | (np.abs(hi - x) < tol)
 
-    def bound_of(self, x, i: int) -> tuple[str, float]:
+    def bound_of(self, x: np.ndarray, i: int) -> tuple[str, float]:
         """("lower" or "upper", the bound in natural units) nearest parameter i."""
         lower = abs(x[i] - self.lower[i]) <= abs(self.upper[i] - x[i])
         b = self.lower[i] if lower else self.upper[i]
@@ -171,7 +182,7 @@ class Space:
 
 
 def widened(
-    space: Space, x, skip=()
+    space: Space, x: np.ndarray, skip: Collection[str] = ()
 ) -> tuple[Space, dict[str, tuple[str, float, float]]]:
     """The space with every bound that `x` presses against widened to the physics'
     limit (:data:`WIDEST`), and {name: (side, old, new)} of the bounds moved (empty

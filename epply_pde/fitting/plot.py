@@ -11,6 +11,15 @@ from __future__ import annotations
 
 import numpy as np
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
+
+    from .posterior import Posterior
+    from .result import FitResult
+
 #: (x label, y labels) of each curve kind
 AXES = {
     "flow_curve": ("shear rate [1/s]", ("stress [Pa]",)),
@@ -21,7 +30,12 @@ AXES = {
 }
 
 
-def plot_fit(result, axes=None, title=None, band=True):
+def plot_fit(
+    result: FitResult,
+    axes: Sequence[Any] | None = None,
+    title: str | None = None,
+    band: bool = True,
+):
     """See :meth:`FitResult.plot`."""
     from ..plotting import _pyplot
 
@@ -136,7 +150,9 @@ def _band(ax, axr, result, curve, key, post):
                      lw=0)  # fmt: skip
 
 
-def corner_plot(posterior, names=None, bins=30):
+def corner_plot(
+    posterior: Posterior, names: Sequence[str] | None = None, bins: int = 30
+):
     """Pairwise 2-D histograms and 1-D marginals of the posterior samples (log
     axes for the log-transformed parameters), with the 95 % intervals and the
     least-squares optimum marked."""

@@ -36,6 +36,16 @@ from .parameters import PARAMETERS
 from .problem import Problem
 from .uncertainty import derived_values, max_rate
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
+    from numpy.typing import ArrayLike
+
+    from .options import FitOptions
+    from .result import FitResult
+
 __all__ = ["Posterior", "PosteriorOptions", "attach_posterior"]
 
 NOISE_PRIOR = (1e-4, 1.0)
@@ -150,6 +160,7 @@ class Posterior:
         return float(med), float(lo), float(hi)
 
     def summary(self) -> str:
+        """One line: the walkers, steps, acceptance, autocorrelation and ESS."""
         d = self.diagnostics
         return (
             f"posterior: {len(self.samples)} samples ({d['walkers']} walkers x "
@@ -165,6 +176,8 @@ class Posterior:
         )
 
     def to_dict(self) -> dict:
+        """The posterior for the JSON: the sampler, likelihood, priors, noise sigma and
+        diagnostics."""
         if self.noise_given:
             noise = {"value": float(self.noise[0]), "given": True}
         else:
@@ -195,7 +208,7 @@ class Posterior:
         data += [self.noise, self.log_prob]
         return cols, np.column_stack(data)
 
-    def band(self, key: str, x, level: float = 95.0):
+    def band(self, key: str, x: ArrayLike, level: float = 95.0):
         """(lo, median, hi, predictive lo, predictive hi) of the model curve at `x`
         (rates [1/s] for "flow_curve", times [s] for "relaxation") over
         `options.draws` posterior draws; the predictive band adds the noise."""
@@ -230,7 +243,8 @@ class Posterior:
         return lo, mid, hi, plo, phi
 
 
-def resolve_posterior_options(spec) -> PosteriorOptions:
+def resolve_posterior_options(spec: bool | PosteriorOptions) -> PosteriorOptions:
+    """The PosteriorOptions of ``posterior=`` (True: the defaults)."""
     if spec is True:
         return PosteriorOptions()
     if isinstance(spec, PosteriorOptions):
@@ -238,14 +252,20 @@ def resolve_posterior_options(spec) -> PosteriorOptions:
     raise TypeError(f"posterior={spec!r}: give True or a PosteriorOptions(...)")
 
 
-def ridge_parameters(sd, span) -> list[int]:
+def ridge_parameters(sd: np.ndarray, span: np.ndarray) -> list[int]:
     """The weakly determined parameters: a linearised standard deviation (in
     transformed coordinates) wider than a twentieth of the prior span, or none."""
     return [j for j in range(len(sd)) if not (0 < sd[j] <= 0.05 * span[j])]
 
 
-def ridge_points(problem: Problem, x_best, weak, s_hat, points: int = RIDGE_POINTS,
-                 reach: float = RIDGE_REACH) -> list[np.ndarray]:  # fmt: skip
+def ridge_points(
+    problem: Problem,
+    x_best: np.ndarray,
+    weak: Sequence[int],
+    s_hat: float,
+    points: int = RIDGE_POINTS,
+    reach: float = RIDGE_REACH,
+) -> list[np.ndarray]:
     """Points along the profile of each weakly determined parameter: the parameter
     stepped across its bounds (`points` values, outward from the optimum, each
     start warm from the last), the others re-fitted by least squares; those within
@@ -291,7 +311,8 @@ def _refit(problem: Problem, x, j: int, v: float):
     z = np.array(x, float)
     z[j] = v
 
-    def res(y):
+    def res(y: np.ndarray):
+        """The stacked residuals with parameter j held at `v` and the others at `y`."""
         z[others] = y
         return problem.residuals(z)
 
@@ -305,8 +326,14 @@ def _refit(problem: Problem, x, j: int, v: float):
     return z if np.isfinite(sol.cost) else None
 
 
-def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=None,
-           kind: str = "flow_curve") -> Posterior:  # fmt: skip
+def sample(
+    problem: Problem,
+    x_best: np.ndarray,
+    cov: np.ndarray,
+    options: PosteriorOptions,
+    progress: Callable[[str], None] | None = None,
+    kind: str = "flow_curve",
+) -> Posterior:
     """Run emcee from balls drawn from `cov` around `x_best` and the ridge points of
     its weak parameters (see the module)."""
     try:
@@ -393,7 +420,12 @@ def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=No
     )
 
 
-def attach_posterior(result, spec, fit_options, problem: Problem):
+def attach_posterior(
+    result: FitResult,
+    spec: bool | PosteriorOptions,
+    fit_options: FitOptions,
+    problem: Problem,
+):
     """`result` with a posterior sampled around its optimum, and each free and
     derived parameter's median and 95 % credible interval."""
     options = resolve_posterior_options(spec)

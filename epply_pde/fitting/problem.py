@@ -17,6 +17,11 @@ import numpy as np
 from ..cache import ResultCache
 from .parameters import PARAMETERS, SCALES, Space
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Collection, Sequence
+
 __all__ = ["Evaluation", "Problem"]
 
 
@@ -40,10 +45,11 @@ class Evaluation:
     exact: bool = False
     cache: ResultCache | None = None
 
-    def model(self, vals):
+    def model(self, vals: dict[str, float]):
+        """The model at natural values `vals`."""
         return self.space.model(vals)
 
-    def material(self, vals):
+    def material(self, vals: dict[str, float]):
         """(model, scaling, eta_s) at natural values `vals`."""
         return self.space.model(vals), self.space.scaling(vals), vals["eta_s"]
 
@@ -88,31 +94,39 @@ class Problem:
     # -- parameters -------------------------------------------------------------
     @property
     def names(self) -> tuple[str, ...]:
+        """The free parameters' names, in the order of `x`."""
         return self.space.names
 
     @property
     def lower(self) -> tuple[float, ...]:
+        """The lower bounds of the free parameters (transformed coordinates)."""
         return self.space.lower
 
     @property
     def upper(self) -> tuple[float, ...]:
+        """The upper bounds of the free parameters (transformed coordinates)."""
         return self.space.upper
 
     @property
     def well(self) -> str:
+        """The well's name."""
         return self.space.well
 
-    def natural(self, x) -> dict[str, float]:
+    def natural(self, x: np.ndarray) -> dict[str, float]:
+        """{name: natural value} of the transformed point `x` (held values included)."""
         return self.space.natural(x)
 
-    def transformed(self, vals) -> np.ndarray:
+    def transformed(self, vals: dict[str, float]) -> np.ndarray:
+        """The transformed point of natural values `vals` (the free parameters)."""
         return self.space.transformed(vals)
 
-    def model(self, vals):
+    def model(self, vals: dict[str, float]):
+        """The model at natural values `vals`."""
         return self.space.model(vals)
 
     @property
     def n_residuals(self) -> int:
+        """The number of stacked residuals (every curve's points)."""
         return sum(c.data.size for c in self.curves)
 
     @property
@@ -127,25 +141,30 @@ class Problem:
         return dataclasses.replace(self, **changes)
 
     def evaluation(self, exact: bool = False) -> Evaluation:
+        """The evaluation settings of the curves (at full accuracy if `exact`)."""
         return Evaluation(self.space, self.accuracy, self.rtol, self.nodes_per_decade,
                           exact, self.cache)  # fmt: skip
 
     # -- residuals and Jacobian ---------------------------------------------------
-    def parts(self, x, exact=False) -> tuple:
+    def parts(self, x: np.ndarray, exact: bool = False) -> tuple:
         """(residuals, exact columns) of every curve at `x`, unweighted."""
         vals = self.natural(x)
         ctx = self.evaluation(exact)
         return tuple(c.evaluate(vals, ctx) for c in self.curves)
 
-    def stack(self, parts) -> np.ndarray:
+    def stack(self, parts: Sequence[tuple[np.ndarray, dict]]) -> np.ndarray:
+        """The weighted residuals of every curve's `parts`, stacked (plus the
+        offset)."""
         blocks = [c.point_weights * r for c, (r, _) in zip(self.curves, parts)]
         out = np.concatenate(blocks)
         return out if self.offset is None else out + self.offset
 
-    def residuals(self, x, exact=False) -> np.ndarray:
+    def residuals(self, x: np.ndarray, exact: bool = False) -> np.ndarray:
+        """The stacked weighted residuals at `x` (every curve at full accuracy if
+        `exact`)."""
         return self.stack(self.parts(x, exact))
 
-    def curve_residuals(self, x, exact=False) -> list[np.ndarray]:
+    def curve_residuals(self, x: np.ndarray, exact: bool = False) -> list[np.ndarray]:
         """Each curve's unweighted residuals at `x`."""
         return [r for r, _ in self.parts(x, exact)]
 
@@ -173,7 +192,14 @@ class Problem:
              for n in self.names], bool,
         )  # fmt: skip
 
-    def jacobian(self, x, exact=False, central=False, parts=None, skip=None):
+    def jacobian(
+        self,
+        x: np.ndarray,
+        exact: bool = False,
+        central: bool = False,
+        parts: Sequence[tuple[np.ndarray, dict]] | None = None,
+        skip: Collection[int] | None = None,
+    ):
         """d r / d x: a curve's exact columns where it has them, differences
         otherwise (`parts`: the blocks at `x` if already computed; `skip`: columns
         not to difference, left zero)."""
@@ -196,7 +222,8 @@ class Problem:
         return np.vstack(blocks)
 
     def _difference(self, curve, x, j, h, r, ctx, central) -> np.ndarray:
-        def shifted(d):
+        def shifted(d: float):
+            """The curve's unweighted residuals with parameter j shifted by `d`."""
             xs = x.copy()
             xs[j] += d
             return curve.evaluate(self.natural(xs), ctx)[0]
@@ -212,4 +239,5 @@ class Problem:
             return (r - shifted(-h)) / h
 
     def is_log(self, name: str) -> bool:
+        """Whether parameter `name` is fitted in log coordinates."""
         return PARAMETERS[name][0] == "log"

@@ -38,6 +38,18 @@ from ..model import EPPLY
 from ..units import Scaling
 from ..wells import check_parameter
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+
+    from numpy.typing import ArrayLike
+
+    from ..accuracy import Accuracy
+    from ..cache import ResultCache
+    from ..protocols import ResidualStressProbe
+    from ..protocols.steps import Step
+
 __all__ = [
     "check_probe",
     "creep_log_slope",
@@ -60,7 +72,9 @@ STEADY_TOL = 1e-6
 STEADY_PER_RTOL = 0.1
 
 
-def model_flow_curve(model: EPPLY, rates, rtol: float | None = None) -> np.ndarray:
+def model_flow_curve(
+    model: EPPLY, rates: ArrayLike, rtol: float | None = None
+) -> np.ndarray:
     """The exact steady stress at the model `rates`, to relative accuracy `rtol`
     (None: the full accuracy of :func:`epply_pde.flow_curve`)."""
     from ..steady import flow_curve
@@ -69,7 +83,9 @@ def model_flow_curve(model: EPPLY, rates, rtol: float | None = None) -> np.ndarr
     return flow_curve(model, rates, rtol=1e-12 if rtol is None else rtol)
 
 
-def rest_reading(model: EPPLY, times, step=None) -> np.ndarray:
+def rest_reading(
+    model: EPPLY, times: ArrayLike, step: float | None = None
+) -> np.ndarray:
     """The reading after a step from the rest state (model units), exact quadrature:
     sigma(t) for a step, G(t)/G for ``step=None`` (linear response)."""
     from ..response import rest_response
@@ -78,7 +94,11 @@ def rest_reading(model: EPPLY, times, step=None) -> np.ndarray:
 
 
 def saos_reading(
-    model: EPPLY, omegas, prior=(), accuracy="fast", times=None
+    model: EPPLY,
+    omegas: ArrayLike,
+    prior: Sequence[Step] = (),
+    accuracy: Accuracy | str = "fast",
+    times: ArrayLike | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(G', G'') at the model angular frequencies, in units of the modulus.
 
@@ -113,7 +133,9 @@ def saos_reading(
     return gstar.real, gstar.imag
 
 
-def aged_reading(model: EPPLY, t_wait: float, times, step=None) -> np.ndarray:
+def aged_reading(
+    model: EPPLY, t_wait: float, times: ArrayLike, step: float | None = None
+) -> np.ndarray:
     """The reading after a step `step` (None: G(t)/G, the linear response) from a
     sample rejuvenated and at rest for `t_wait` (model units), at the model
     `times` after it, by exact quadrature (:func:`epply_pde.aging.aged_response`)."""
@@ -122,7 +144,9 @@ def aged_reading(model: EPPLY, t_wait: float, times, step=None) -> np.ndarray:
     return aged_response(model, t_wait, times, step)
 
 
-def aged_saos(model: EPPLY, omegas, t_wait: float, times=None):
+def aged_saos(
+    model: EPPLY, omegas: ArrayLike, t_wait: float, times: ArrayLike | None = None
+):
     """(G', G'') in units of the modulus of the aged state at the model angular
     frequencies, each point at its own age `t_wait` + `times` (None: all at
     `t_wait`): the sample goes on aging while it is swept
@@ -139,7 +163,7 @@ def aged_saos(model: EPPLY, omegas, t_wait: float, times=None):
     return gstar.real, gstar.imag
 
 
-def prior_in_model_units(steps, scaling: Scaling) -> tuple:
+def prior_in_model_units(steps: Iterable[Step], scaling: Scaling) -> tuple:
     """Steps in SI (1/s, s, Pa, strain) in model units for `scaling`, recording
     nothing (a fit needs only the state they leave, and the engine then stops
     only at each step's end)."""
@@ -154,7 +178,9 @@ def prior_in_model_units(steps, scaling: Scaling) -> tuple:
     return tuple(out)
 
 
-def startup_reading(model: EPPLY, rate: float, times, accuracy="fast") -> np.ndarray:
+def startup_reading(
+    model: EPPLY, rate: float, times: ArrayLike, accuracy: Accuracy | str = "fast"
+) -> np.ndarray:
     """The stress of a start-up from rest at the model `rate`, at the model
     `times` since the start (time-stepped, ``StartUp`` with its record at
     `times`)."""
@@ -172,7 +198,11 @@ def startup_reading(model: EPPLY, rate: float, times, accuracy="fast") -> np.nda
 
 
 def creep_reading(
-    model: EPPLY, stress: float, times, accuracy="fast", cache=None
+    model: EPPLY,
+    stress: float,
+    times: ArrayLike,
+    accuracy: Accuracy | str = "fast",
+    cache: ResultCache | None = None,
 ) -> np.ndarray:
     """The strain of a creep from rest under the model `stress`, at the model
     `times` since the load: the elastic jump stress/G included (time-stepped,
@@ -194,7 +224,11 @@ def creep_reading(
 
 
 def creep_log_slope(
-    model: EPPLY, stress: float, times, accuracy="fast", cache=None
+    model: EPPLY,
+    stress: float,
+    times: ArrayLike,
+    accuracy: Accuracy | str = "fast",
+    cache: ResultCache | None = None,
 ) -> np.ndarray:
     """d ln(strain)/d ln(t) of :func:`creep_reading` at the same `times`: t times
     the shear rate the run records (the exact control law's, the trajectory's own
@@ -215,6 +249,7 @@ def _creep_run(model, stress, times, accuracy, cache=None):
     acc = fit_accuracy(accuracy)
 
     def make():
+        """The run of the creep from rest to the last time (the cache's maker)."""
         duration = float(t[-1])
         # the steady-flow test of a long hold at the accuracy's own noise floor: a
         # fast run's rate jitters by ~1e-4, so the default 1e-6 is seldom met and
@@ -239,7 +274,7 @@ def _creep_run(model, stress, times, accuracy, cache=None):
     return cached(cache, key, make)
 
 
-def run_settings(spec) -> dict:
+def run_settings(spec: Accuracy | str) -> dict:
     """The keywords for ``Protocol.run`` and ``reading_stress`` of an accuracy.
 
     Args:
@@ -248,14 +283,14 @@ def run_settings(spec) -> dict:
     return {"accuracy": fit_accuracy(spec)}
 
 
-def fit_accuracy(spec):
+def fit_accuracy(spec: Accuracy | str):
     """An accuracy for the many runs of a fit: the engine's compiled loop from the
     first step (a one-off run takes its first steps in the numpy loop to spare
     the compilation; a fit compiles once and runs hundreds of times)."""
     return accuracy(spec).replace(interpreted_steps=0)
 
 
-def accuracy_name(spec) -> str:
+def accuracy_name(spec: Accuracy | str) -> str:
     """A short name of an accuracy for notes and the JSON."""
     acc = accuracy(spec)
     return acc.name if LEVELS.get(acc.name) == acc else repr(acc)
@@ -264,7 +299,7 @@ def accuracy_name(spec) -> str:
 # -------------------------------------------------------------------- the probe
 
 
-def check_probe(probe):
+def check_probe(probe: object):
     """Validate a probe in SI units (the fits' boundary); return it.
 
     Raises:
@@ -300,7 +335,7 @@ def check_probe(probe):
     )
 
 
-def describe_probe(probe) -> str:
+def describe_probe(probe: ResidualStressProbe) -> str:
     """One line: the test in SI units."""
     step = (
         "unknown step (linear response)"
@@ -312,7 +347,7 @@ def describe_probe(probe) -> str:
     return f"conditioning at {probe.rate:g} 1/s, training {probe.t_train:g} s, {step}"
 
 
-def probe_in_model_units(probe, scaling: Scaling):
+def probe_in_model_units(probe: ResidualStressProbe, scaling: Scaling):
     """The probe (SI: 1/s, s, strain, s) in model units for `scaling` (rate *
     tau0/strain_scale, t_train/tau0, step/strain_scale, t_read/tau0), with a
     training that records nothing (the fit needs only the state at the step, and
@@ -324,13 +359,13 @@ def probe_in_model_units(probe, scaling: Scaling):
 
 def relaxation_prediction(
     model: EPPLY,
-    probe,
-    times_s,
+    probe: ResidualStressProbe,
+    times_s: ArrayLike,
     *,
     kind: str,
     scaling: Scaling,
-    accuracy="default",
-    cache=None,
+    accuracy: Accuracy | str = "default",
+    cache: ResultCache | None = None,
     aged: float | None = None,
 ) -> np.ndarray:
     """The model's reading after `probe` in physical units.

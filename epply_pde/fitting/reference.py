@@ -101,6 +101,11 @@ from scipy import optimize, special
 
 from ..analytic import herschel_bulkley
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["KINDS", "ReferenceFit", "fit_reference", "fit_references", "models"]
 
 #: the data each kind takes: arrays first, then the test's control scalar
@@ -310,10 +315,12 @@ class _Data:
 
     @property
     def cond(self) -> dict[str, float]:
+        """The curve's conditions as a dict (rate [1/s], step, ...)."""
         return dict(self.conditions)
 
     @property
     def pos(self) -> np.ndarray:
+        """The positive measured values."""
         return self.y[self.y > 0]
 
 
@@ -697,7 +704,7 @@ class ReferenceFit:
     notes: tuple[str, ...] = ()
     seconds: float = 0.0
 
-    def predict(self, x) -> np.ndarray:
+    def predict(self, x: ArrayLike) -> np.ndarray:
         """The model at `x` (rates [1/s], times [s] or omega [rad/s]): stress
         [Pa], G(t) [Pa], strain, or for SAOS an array (2, len(x)) of G', G''."""
         model = _model(self.kind, self.name)
@@ -723,7 +730,8 @@ class ReferenceFit:
         }
 
     def __str__(self) -> str:
-        def one(k, v, e, u):
+        def one(k: str, v: float, e: float | None, u: str):
+            """`k` = `v` (± `e`) `u`: one parameter."""
             err = "" if e is None else f" ± {e:.2g}"
             return f"{k} = {v:.4g}{err}" + (f" {u}" if u else "")
 
@@ -816,7 +824,8 @@ def _residual_function(model, d) -> Callable[[np.ndarray], np.ndarray]:
 
     cond = d.cond
 
-    def resid(theta):
+    def resid(theta: np.ndarray):
+        """The residuals at log parameters `theta`."""
         with np.errstate(all="ignore"):
             r = f(np.ravel(model.curve(np.exp(theta), d.x, cond))) - target
         return np.nan_to_num(r, nan=1e3, posinf=1e3, neginf=-1e3)
@@ -853,10 +862,12 @@ def _polish(resid, starts, lo, hi, ftol):
     theta = lo + (hi - lo)/(1 + e^-u), then polished by the bounded trust-region
     solver in theta itself (which alone crawls along a valley near a bound)."""
 
-    def theta(u):
+    def theta(u: np.ndarray):
+        """The bounded parameters of unbounded `u` (a logistic map into [lo, hi])."""
         return lo + (hi - lo) / (1.0 + np.exp(-np.clip(u, -700.0, 700.0)))
 
-    def u_of(x):
+    def u_of(x: np.ndarray):
+        """The inverse of :func:`theta`."""
         z = np.clip((x - lo) / (hi - lo), 1e-12, 1.0 - 1e-12)
         return np.log(z / (1.0 - z))
 

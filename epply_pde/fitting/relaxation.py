@@ -21,15 +21,23 @@ from .curves import FlowCurve, RelaxationCurve, check_curve
 from .options import UNSET, FitOptions
 from .pipeline import fit
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..protocols import ResidualStressProbe
+    from .posterior import PosteriorOptions
+
 __all__ = ["fit_relaxation"]
 
 
 def fit_relaxation(
-    times_s,
-    values,
+    times_s: ArrayLike,
+    values: ArrayLike,
     *,
     kind: str = "modulus",
-    probe=None,
+    probe: ResidualStressProbe | None = None,
     nu: float | str | None = UNSET,
     well: str = UNSET,
     flow_curve: tuple | None = None,
@@ -37,7 +45,7 @@ def fit_relaxation(
     fixed: Mapping[str, float] | None = UNSET,
     bounds: Mapping[str, tuple[float, float]] | None = UNSET,
     options: FitOptions | None = None,
-    posterior=False,
+    posterior: bool | PosteriorOptions = False,
     source: dict | None = None,
 ):
     """Fit EP-PLY to a relaxation curve (stress or G(t)) after a known test.

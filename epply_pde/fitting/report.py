@@ -22,10 +22,25 @@ from .readings import accuracy_name
 from .result import FitResult
 from .uncertainty import covariance, derived, parameter_table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+
+    from .choice import VariantSpec
+    from .pipeline import FitContext, VariantFit
+
 __all__ = ["build_result", "summary_lines"]
 
 
-def build_result(ctx, chosen, fits, specs, solvent_note, source) -> FitResult:
+def build_result(
+    ctx: FitContext,
+    chosen: VariantFit,
+    fits: Mapping[str, VariantFit],
+    specs: Sequence[VariantSpec],
+    solvent_note: str | None,
+    source: dict | None,
+) -> FitResult:
     """The FitResult of the chosen variant, with the model choice, the notes, the
     rows accounted for and the reference models."""
     flow = ctx.flow
@@ -58,7 +73,7 @@ def build_result(ctx, chosen, fits, specs, solvent_note, source) -> FitResult:
     return result
 
 
-def variant_result(ctx, vf, source) -> FitResult:
+def variant_result(ctx: FitContext, vf: VariantFit, source: dict | None) -> FitResult:
     """The FitResult of one variant at its optimum (see :mod:`.uncertainty`)."""
     problem, x = vf.check, vf.x
     cov, at = covariance(problem, x, vf.r, vf.J)
@@ -194,7 +209,7 @@ def _flow_notes(ctx, vf) -> list[str]:
     return out
 
 
-def solvent_implication(fit) -> str | None:
+def solvent_implication(fit: FitResult) -> str | None:
     """What a fitted eta_s implies: the linear high-rate term, where it takes over."""
     eta = fit.parameters["eta_s"]
     if eta.value <= 0 or "rates" not in fit.data:
@@ -300,6 +315,6 @@ def _reference_lines(fit) -> list[str]:
     return out
 
 
-def bic_of(residuals, k: int) -> float:
+def bic_of(residuals: np.ndarray, k: int) -> float:
     """BIC of one curve's log residuals with k parameters (variance counted)."""
     return information_criteria(np.asarray(residuals), k)[0]

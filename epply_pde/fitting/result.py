@@ -12,13 +12,25 @@ import numpy as np
 from ..model import EPPLY
 from ..wells import well_parameters
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+
+    from ..accuracy import Accuracy
+    from .curves import Curve
+
 METHOD = (
     "least squares on ln(model) - ln(data); 1-sigma errors from the Jacobian at the "
     "optimum scaled by the residual variance"
 )
 
 
-def nan_to_none(v):
+def nan_to_none(v: object):
+    """`v`, or None if it is a float that is not finite (for the JSON)."""
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
@@ -75,9 +87,11 @@ class FitParameter:
 
     @property
     def determined(self) -> bool:
+        """Whether the data determine the parameter (fixed, or no reason against)."""
         return self.fixed or self.why is None
 
     def to_dict(self) -> dict:
+        """The parameter for the JSON (value and error None where undetermined)."""
         out = {
             "value": nan_to_none(float(self.value)) if self.determined else None,
             "uncertainty": None
@@ -139,9 +153,11 @@ class Variant:
 
     @property
     def k(self) -> int:
+        """The number of free parameters, the noise variance included."""
         return len(self.free) + 1  # the noise variance is estimated too
 
     def to_dict(self, best_bic: float, chosen: bool) -> dict:
+        """The variant for the JSON, its BIC difference to the best (`best_bic`)."""
         out = {
             "description": self.description,
             "free": list(self.free),
@@ -182,6 +198,7 @@ class ModelChoice:
     solvent: str | None = None
 
     def to_dict(self) -> dict:
+        """The model choice for the JSON (each variant with its criteria)."""
         best = self.variants[self.chosen].bic
         out = {
             "criterion": self.criterion,
@@ -269,10 +286,12 @@ class FitResult:
 
     # -- the fitted material --------------------------------------------------------
     def value(self, name: str) -> float:
+        """The fitted value of parameter `name` (natural units)."""
         return self.parameters[name].value
 
     @property
     def values(self) -> dict[str, float]:
+        """{name: fitted value} of every parameter (natural units)."""
         return {k: p.value for k, p in self.parameters.items()}
 
     @property
@@ -292,7 +311,7 @@ class FitResult:
             strain_scale=self.value("strain_scale"),
         )
 
-    def flow_stress(self, rates_per_s) -> np.ndarray:
+    def flow_stress(self, rates_per_s: ArrayLike) -> np.ndarray:
         """The fitted steady stress [Pa] at `rates_per_s` (exact), solvent included."""
         from .readings import model_flow_curve
 
@@ -303,7 +322,9 @@ class FitResult:
             + self.value("eta_s") * g
         )
 
-    def relaxation(self, times_s, accuracy="default") -> np.ndarray:
+    def relaxation(
+        self, times_s: ArrayLike, accuracy: Accuracy | str = "default"
+    ) -> np.ndarray:
         """The fitted relaxation curve [Pa] at `times_s` for the fitted probe."""
         from .readings import relaxation_prediction
 
@@ -318,7 +339,9 @@ class FitResult:
             accuracy=accuracy,
         )
 
-    def curve_prediction(self, curve, accuracy="default") -> np.ndarray:
+    def curve_prediction(
+        self, curve: Curve, accuracy: Accuracy | str = "default"
+    ) -> np.ndarray:
         """The fitted model's prediction of one of :attr:`curves` (SI units; SAOS:
         G' then G'')."""
         return curve.predict(self.model, self.scaling, self.value("eta_s"), accuracy)
@@ -412,9 +435,15 @@ class FitResult:
         return out
 
     def to_json(self) -> str:
+        """The result as JSON text (no NaN)."""
         return json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
 
-    def plot(self, axes=None, title: str | None = None, band: bool = True):
+    def plot(
+        self,
+        axes: Sequence[Any] | None = None,
+        title: str | None = None,
+        band: bool = True,
+    ):
         """Data against the fit, with the residuals below (log axes); with a
         posterior and `band`, its 95 % posterior-predictive band.
 

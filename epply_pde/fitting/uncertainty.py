@@ -34,6 +34,14 @@ from ..wells import well_parameters
 from .parameters import MODEL_ORDER, PARAMETERS, SCALES
 from .result import FitParameter
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Mapping, Sequence
+
+    from .curves import Curve
+    from .problem import Problem
+
 POOR_RELATIVE = 0.5
 UNDETERMINED_RELATIVE = 1.0
 POOR_CORRELATION = 0.99
@@ -73,7 +81,7 @@ def derived_values(v: dict, max_rate: float | None = None) -> dict[str, float]:
     return out
 
 
-def max_rate(problem) -> float | None:
+def max_rate(problem: Problem) -> float | None:
     """The highest rate of a flow curve whose eta_s is free (None otherwise)."""
     if "eta_s" not in problem.names:
         return None
@@ -81,7 +89,7 @@ def max_rate(problem) -> float | None:
     return float(np.max(rates[0])) if rates else None
 
 
-def unseen(curves) -> dict[str, str]:
+def unseen(curves: Iterable[Curve]) -> dict[str, str]:
     """{derived quantity: why} of those the curves cannot see at all."""
     kinds = sorted({c.label for c in curves})
     flow = "flow_curve" in kinds
@@ -100,7 +108,7 @@ def unseen(curves) -> dict[str, str]:
     return out
 
 
-def covariance(problem, x, r, J):
+def covariance(problem: Problem, x: np.ndarray, r: np.ndarray, J: np.ndarray):
     """Covariance of the free parameters not at a bound (see the module)."""
     names = problem.names
     at = problem.space.at_bound(x)
@@ -125,7 +133,13 @@ def covariance(problem, x, r, J):
     return cov, at
 
 
-def parameter_table(problem, x, cov, at, bound_notes=()):
+def parameter_table(
+    problem: Problem,
+    x: np.ndarray,
+    cov: np.ndarray,
+    at: np.ndarray,
+    bound_notes: Sequence[str] = (),
+):
     """(parameters, poorly determined {name: reason}, correlation) at `x`."""
     vals = problem.natural(x)
     names = problem.names
@@ -173,7 +187,7 @@ def _why(problem, x, i, err, value, bound_notes) -> str | None:
     return None
 
 
-def correlation(names, cov, at):
+def correlation(names: Sequence[str], cov: np.ndarray, at: np.ndarray):
     """(names, matrix) of the correlations of the parameters with finite errors."""
     ok = [i for i in range(len(names)) if not at[i] and np.isfinite(cov[i, i])]
     sub = cov[np.ix_(ok, ok)]
@@ -182,7 +196,9 @@ def correlation(names, cov, at):
     return tuple(names[i] for i in ok), corr
 
 
-def derived(problem, x, cov, params) -> dict[str, FitParameter]:
+def derived(
+    problem: Problem, x: np.ndarray, cov: np.ndarray, params: Mapping[str, FitParameter]
+) -> dict[str, FitParameter]:
     """Derived quantities with errors propagated from the covariance, each
     undetermined where the data cannot see it or its parameters are."""
     names = problem.names

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -31,6 +31,13 @@ from ..wells import check_parameter, finite
 from .result import Result
 from .runner import Protocol, initial_lattice
 from .steps import LOG, Hold, Oscillate, Record, Relax, Shear, StepStrain
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pde import CartesianGrid
+
+    from ..accuracy import Accuracy
+    from ..cache import ResultCache
 
 
 def _positive(name, value, strict=True) -> float:
@@ -100,6 +107,7 @@ class ResidualStressProbe:
 
     @property
     def notation(self) -> str:
+        """The probe's sign notation, (conditioning, step) as "(+,-)"."""
         sign = "+" if self.rate > 0 else "-" if self.rate < 0 else "0"
         step = "?" if self.step is None else "+" if self.step >= 0 else "-"
         return f"({sign},{step})"
@@ -116,6 +124,7 @@ class ResidualStressProbe:
 
     @property
     def protocol(self) -> Protocol:
+        """The probe as a :class:`Protocol` of steps (it needs a step strain)."""
         if self.step is None:
             msg = "the probe has no step strain (step=None); give one to run it"
             raise ValueError(msg)
@@ -138,6 +147,7 @@ class ResidualStressProbe:
         from ..cache import cached
 
         def make():
+            """The exact lattice just before the step (conditioned and trained)."""
             g = grid if grid is not None else proto.grid_for(model, accuracy)
             before = self.before_step
             if not before or self._relaxed_by_training(model, g):
@@ -164,12 +174,12 @@ class ResidualStressProbe:
     def reading_stress(
         self,
         model: EPPLY,
-        times,
+        times: ArrayLike,
         *,
-        steps=None,
-        accuracy="default",
-        grid=None,
-        cache=None,
+        steps: ArrayLike | None = None,
+        accuracy: Accuracy | str = "default",
+        grid: CartesianGrid | None = None,
+        cache: ResultCache | None = None,
     ) -> np.ndarray:
         """The reading stress at `times` after the step, without time-stepping the
         reading: the exact survivor sum over the state at the step (symmetric wells,
@@ -212,7 +222,13 @@ class ResidualStressProbe:
         return out if many else out[0]
 
     def reading_modulus(
-        self, model: EPPLY, times, *, accuracy="default", grid=None, cache=None
+        self,
+        model: EPPLY,
+        times: ArrayLike,
+        *,
+        accuracy: Accuracy | str = "default",
+        grid: CartesianGrid | None = None,
+        cache: ResultCache | None = None,
     ) -> np.ndarray:
         """The linear response of the state at the step: G(t) = d sigma(t)/d gamma
         at zero step (units of the modulus), for readings whose step is not known.
@@ -327,6 +343,7 @@ class FlowCurveSweep:
         object.__setattr__(self, "rates", rates)
 
     def sequence(self) -> list[float]:
+        """The rates in the order they are swept (up, down or up then down)."""
         up = list(self.rates)
         return {"up": up, "down": up[::-1], "up-down": up + up[::-1]}[self.direction]
 

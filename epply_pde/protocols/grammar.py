@@ -31,6 +31,11 @@ from collections.abc import Mapping
 from ..quantities import QuantityError, parse_quantity
 from .steps import LOG, Hold, Oscillate, Record, Relax, Shear, Step, StepStrain
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from ..units import Scaling
+
 __all__ = [
     "FORMS",
     "KINDS",
@@ -232,7 +237,13 @@ def _record(table, where: str, scaling, duration) -> Record:
         _fail(where, str(err))
 
 
-def parse_step(spec, *, scaling=None, where: str = "", **options) -> Step:
+def parse_step(
+    spec: str | Mapping[str, object] | Step,
+    *,
+    scaling: Scaling | None = None,
+    where: str = "",
+    **options,
+) -> Step:
     """Parse one step into a step object (model units).
 
     Args:
@@ -357,7 +368,7 @@ def _required(kind: str, values: dict, where: str, physical: bool) -> None:
 # ---------------------------------------------------------------- and back
 
 
-def step_table(step: Step, scaling=None) -> dict:
+def step_table(step: Step, scaling: Scaling | None = None) -> dict:
     """The explicit-key table of a step, in SI with a scaling (else model units)."""
     out: dict = {"kind": step.kind}
     for key, dim in type(step).quantities.items():
@@ -388,7 +399,7 @@ def step_table(step: Step, scaling=None) -> dict:
     return out
 
 
-def describe(step: Step, scaling=None) -> str:
+def describe(step: Step, scaling: Scaling | None = None) -> str:
     """A readable description, in physical units with a scaling (the step's
     :meth:`~.steps.Step.describe`)."""
     return step.describe(scaling)

@@ -31,6 +31,16 @@ import numpy as np
 from ..engine.stepper import node_arrays
 from ..grid import FLOWS_FAR
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from ..engine import Lattice
+    from ..model import EPPLY
+    from ..units import Scaling
+    from .steps import Step
+
 __all__ = [
     "FLOW_TOL",
     "LONG_SHEAR",
@@ -63,7 +73,7 @@ the step-size control, which moves the yield rate at a chunk's end by ~1e-2 rtol
 (measured: 1e-6 to 1e-5 at the fast level's rtol = 1e-3)."""
 
 
-def settle_time(model, lat, t0: float) -> float:
+def settle_time(model: EPPLY, lat: Lattice, t0: float) -> float:
     """The time from which a relaxation or hold that began at `t0` is stationary:
     ``t0 + SETTLE / r_min`` (inf if some node never yields, r_min = 0)."""
     r = node_arrays(model, lat.x, lat.dl)[0]
@@ -71,7 +81,7 @@ def settle_time(model, lat, t0: float) -> float:
     return t0 + SETTLE / rmin if rmin > 0 else math.inf
 
 
-def hold_steady_rate(model, stress: float) -> float:
+def hold_steady_rate(model: EPPLY, stress: float) -> float:
     """The exact steady shear rate of a held `stress` (the inverse flow curve,
     :func:`~epply_pde.grid.steady_rate`), continued linearly below the lowest rate
     whose steady state is computed (with eps > 0 the flow curve is Newtonian
@@ -89,7 +99,7 @@ def hold_steady_rate(model, stress: float) -> float:
     return lo * stress / steady_state(model, lo, rtol=1e-7).stress
 
 
-def flows_far_stress(model, duration: float) -> float:
+def flows_far_stress(model: EPPLY, duration: float) -> float:
     """The stress above which a hold of `duration` flows far (steady flow strains
     by more than FLOWS_FAR l_y), also where that rate lies below the range the
     steady state is computed in (there the flow curve is Newtonian, eps > 0, or
@@ -119,7 +129,7 @@ the time) apart (see check_steps)."""
 BIG = sys.float_info.max
 
 
-def step_offsets(step) -> np.ndarray | None:
+def step_offsets(step: Step) -> np.ndarray | None:
     """The record offsets of a time-stepped step (None for jumps and steady
     shortcuts), as its ``apply`` makes them."""
     duration = getattr(step, "duration", None)
@@ -133,7 +143,9 @@ def step_offsets(step) -> np.ndarray | None:
     return record.offsets(duration)
 
 
-def check_steps(steps, *, where: str = "", scaling=None) -> None:
+def check_steps(
+    steps: Sequence[Step], *, where: str = "", scaling: Scaling | None = None
+) -> None:
     """Refuse, before any work, a protocol beyond the stated limits: more than
     MAX_ROWS recorded rows, an oscillation of more than MAX_CYCLES cycles, or a
     step whose records its start time cannot tell apart (the protocol's clock is

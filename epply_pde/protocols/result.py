@@ -11,6 +11,14 @@ from ..engine import Lattice
 from ..io import save_figure, write_csv
 from ..trackers import COLUMNS, UNITS, log_time_derivative
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    from matplotlib.axes import Axes
+
 
 @dataclasses.dataclass(frozen=True)
 class StepRecord:
@@ -109,7 +117,7 @@ class Result:
             msg = f"step {step!r} does not exist; there are {len(self.steps)} steps"
             raise KeyError(msg) from None
 
-    def step_table(self, step) -> dict[str, np.ndarray]:
+    def step_table(self, step: int | str | StepRecord) -> dict[str, np.ndarray]:
         """The rows of one step (index, kind, or record), with ``step_time``."""
         s = self._step(step)
         out = {c: v[s.rows] for c, v in self.columns.items()}
@@ -131,7 +139,14 @@ class Result:
         return ScalarField(grid, lat.P.copy(), label="P")
 
     # -------------------------------------------------------------------- output
-    def to_csv(self, path, *, step=None, columns=None, force=True):
+    def to_csv(
+        self,
+        path: str | os.PathLike[str] | None,
+        *,
+        step: int | str | StepRecord | None = None,
+        columns: Sequence[str] | None = None,
+        force: bool = True,
+    ):
         """Write the table (or one step's rows, with ``step_time``) as CSV."""
         tab = self.columns if step is None else self.step_table(step)
         cols = list(columns) if columns is not None else list(tab)
@@ -142,7 +157,14 @@ class Result:
         rows = zip(*[tab[c].tolist() for c in cols])
         return write_csv(path, cols, rows, force=force)
 
-    def plot(self, path=None, *, y="stress", logx=True, ax=None):
+    def plot(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        y: str = "stress",
+        logx: bool = True,
+        ax: Axes | None = None,
+    ):
         """Plot a column against the time since each step's start, step by step."""
         from ..plotting import _pyplot
 
@@ -167,7 +189,9 @@ class Result:
             save_figure(fig, path)
         return fig
 
-    def plot_snapshots(self, path=None, *, ax=None):
+    def plot_snapshots(
+        self, path: str | os.PathLike[str] | None = None, *, ax: Axes | None = None
+    ):
         """P(l) before and after every step (Fig. 1b of the paper)."""
         from ..plotting import _pyplot
 
@@ -192,7 +216,9 @@ class Result:
             save_figure(fig, path)
         return fig
 
-    def kymograph_data(self, step=None, quantity="P"):
+    def kymograph_data(
+        self, step: int | str | StepRecord | None = None, quantity: str = "P"
+    ):
         """(times since step start > 0, l, values) of a stored kymograph.
 
         Args:
@@ -219,7 +245,15 @@ class Result:
             raise ValueError(msg)
         return times, x, values
 
-    def kymograph(self, path=None, *, step=None, quantity="P", track_max=True, ax=None):
+    def kymograph(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        step: int | str | StepRecord | None = None,
+        quantity: str = "P",
+        track_max: bool = True,
+        ax: Axes | None = None,
+    ):
         """Draw a kymograph on a log time axis (py-pde's assumes equal spacing)."""
         from ..plotting import plot_kymograph
 

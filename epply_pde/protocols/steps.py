@@ -22,12 +22,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from ..drives import Oscillation, ShearRate
 from ..wells import check_parameter, finite
+
+if TYPE_CHECKING:
+    from ..grid import Reach
+    from ..units import Scaling
+    from .runner import Run
 
 
 @dataclasses.dataclass(frozen=True)
@@ -99,17 +104,18 @@ class Step:
     #: (:mod:`epply_pde.quantities`; None: a plain number)
     quantities: ClassVar[dict[str, str | None]] = {}
 
-    def apply(self, run) -> None:  # pragma: no cover - interface
+    def apply(self, run: Run) -> None:  # pragma: no cover - interface
+        """Run this step on `run` (its state, time and records advance)."""
         raise NotImplementedError
 
     #: the step in words, with its quantities as {fields} (see :meth:`describe`)
     template: ClassVar[str] = "step"
 
-    def reach(self, reach):
+    def reach(self, reach: Reach):
         """Where P goes during this step (a :class:`~epply_pde.grid.Reach`)."""
         return reach
 
-    def describe(self, scaling=None) -> str:
+    def describe(self, scaling: Scaling | None = None) -> str:
         """The step in words: model units, or physical ones with a scaling."""
         values = {}
         for key, dim in self.quantities.items():
@@ -172,7 +178,9 @@ class Shear(Step):
         if self.steady_tol is not None:
             check_parameter("steady_tol", self.steady_tol, strict=True)
 
-    def apply(self, run) -> None:
+    def apply(self, run: Run) -> None:
+        """Shear at :attr:`rate` for :attr:`duration`, or until steady (at once, by the
+        exact steady state, with :attr:`shortcut`)."""
         if self.until_steady:
             if self.shortcut:
                 run.jump_to_steady_state(self.rate)
@@ -181,12 +189,14 @@ class Shear(Step):
         else:
             run.shear_for(self.rate, self.duration, self.record, self.steady_tol)
 
-    def reach(self, reach):
+    def reach(self, reach: Reach):
+        """Where P goes under this shear (to the steady state if until steady)."""
         strain = None if self.until_steady else self.rate * self.duration
         return reach.sheared(self.rate, strain)
 
     @property
     def template(self):
+        """The step's description with placeholders for its quantities."""
         how = "until steady" if self.until_steady else "for {duration}"
         return "shear at {rate} " + how
 
@@ -226,11 +236,13 @@ class Hold(Step):
         if self.steady_tol is not None:
             check_parameter("steady_tol", self.steady_tol, strict=True)
 
-    def apply(self, run) -> None:
+    def apply(self, run: Run) -> None:
+        """Jump elastically to :attr:`stress`, then hold it for :attr:`duration`."""
         run.elastic_jump_to(self.stress)
         run.hold_stress(self.stress, self.duration, self.record, self.steady_tol)
 
-    def reach(self, reach):
+    def reach(self, reach: Reach):
+        """Where P goes during a creep at :attr:`stress` for :attr:`duration`."""
         return reach.creep(self.stress, self.duration)
 
     template = "hold stress {stress} for {duration}"
@@ -248,10 +260,12 @@ class StepStrain(Step):
     def __post_init__(self):
         object.__setattr__(self, "strain", finite("strain", self.strain))
 
-    def apply(self, run) -> None:
+    def apply(self, run: Run) -> None:
+        """Shift the state by :attr:`strain` at once."""
         run.strain_step(self.strain)
 
-    def reach(self, reach):
+    def reach(self, reach: Reach):
+        """The reach shifted by :attr:`strain`."""
         return reach.shifted(self.strain)
 
     template = "step {strain}"
@@ -276,7 +290,8 @@ class Relax(Step):
         d = check_parameter("duration", self.duration, strict=True)
         object.__setattr__(self, "duration", d)
 
-    def apply(self, run) -> None:
+    def apply(self, run: Run) -> None:
+        """Evolve at zero rate for :attr:`duration`."""
         run.evolve(ShearRate(0.0), self.duration, self.record)
 
     template = "relax for {duration}"
@@ -316,9 +331,12 @@ class Oscillate(Step):
 
     @property
     def duration(self) -> float:
+        """The whole cycles' time, 2 pi cycles / omega."""
         return 2 * math.pi * self.cycles / self.omega
 
-    def apply(self, run) -> None:
+    def apply(self, run: Run) -> None:
+        """Oscillate the strain for :attr:`cycles` cycles (64 records per cycle by
+        default)."""
         rec = self.record or Record(
             spacing="linear", points=max(1, int(round(64 * self.cycles)))
         )
@@ -328,7 +346,8 @@ class Oscillate(Step):
             rec,
         )
 
-    def reach(self, reach):
+    def reach(self, reach: Reach):
+        """Where P goes under an oscillation of this amplitude and frequency."""
         return reach.oscillated(self.amplitude, self.omega)
 
     template = "oscillate {amplitude} at {omega} for {cycles} cycles"
