@@ -37,6 +37,11 @@ import numpy as np
 
 from .model import EPPLY
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 __all__ = ["aged_density", "aged_moduli", "aged_nodes", "aged_response"]
 
 #: time steps per decade of the product integration of Y(t)
@@ -56,7 +61,9 @@ def _phi(z):
     return p1, p2
 
 
-def renewal(rates, weights, t_wait: float, extra=()):
+def renewal(
+    rates: np.ndarray, weights: np.ndarray, t_wait: float, extra: ArrayLike = ()
+):
     """u(r, t_wait) at the `rates` of nodes whose birth weights are `weights`
     (P0 w, normalised), and at `extra` rates that carry no weight.
 
@@ -93,7 +100,7 @@ def _breaks(model: EPPLY, step: float):
     return np.array(sorted(b for b in br if -span <= b <= span))
 
 
-def aged_density(model: EPPLY, t_wait: float, x, w):
+def aged_density(model: EPPLY, t_wait: float, x: np.ndarray, w: np.ndarray):
     """The normalised aged density :math:`P_0 u(r(x), t)` on quadrature nodes `x`
     with weights `w`, and the function giving it at other positions."""
     p0 = model.post_hop(x)
@@ -101,7 +108,8 @@ def aged_density(model: EPPLY, t_wait: float, x, w):
     u, _ = renewal(model.rate(x), p0 * w, t_wait)
     norm = float((p0 * u) @ w)
 
-    def at(y):
+    def at(y: ArrayLike):
+        """The normalised aged density at the points `y`."""
         y = np.atleast_1d(np.asarray(y, float))
         _, uy = renewal(model.rate(x), p0 * w, t_wait, model.rate(y))
         return model.post_hop(y) / (model.post_hop(x) @ w) * uy / norm
@@ -136,7 +144,9 @@ def _jumps(model: EPPLY, t_wait: float):
     return out
 
 
-def aged_response(model: EPPLY, t_wait: float, times, step=None) -> np.ndarray:
+def aged_response(
+    model: EPPLY, t_wait: float, times: ArrayLike, step: float | None = None
+) -> np.ndarray:
     """The reading after a step from the aged state (model units): sigma(t) for a
     `step`, G(t) (in units of the modulus) for None; the rest state's formulas
     (:func:`~epply_pde.response.rest_response`) over the aged density."""
@@ -147,7 +157,7 @@ def aged_response(model: EPPLY, t_wait: float, times, step=None) -> np.ndarray:
                           step, _jumps(model, t_wait))  # fmt: skip
 
 
-def aged_moduli(model: EPPLY, t_wait: float, omegas) -> np.ndarray:
+def aged_moduli(model: EPPLY, t_wait: float, omegas: ArrayLike) -> np.ndarray:
     """The complex modulus G* of the aged state at the model angular frequencies
     (units of the modulus)."""
     from .response import nodes_moduli

@@ -36,6 +36,14 @@ from pde import ScalarField
 
 from .model import EPPLY
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pde import CartesianGrid
+
+    from .wells import Well
+
 STIFF = 100.0  # k * L above which the slow-manifold series is used
 SLOW_DECAY = 100.0  # least decay across a slow-manifold panel (series stays stable)
 RATIO = 1.5  # largest rate ratio across a panel (unless it barely decays)
@@ -167,7 +175,7 @@ def _refine_geometric(edges, points, levels=12):
     return np.unique(np.concatenate([edges, extra]))
 
 
-def singularities(well, ly: float) -> tuple[float, float, bool]:
+def singularities(well: Well, ly: float) -> tuple[float, float, bool]:
     """(sx, sy, outer): the rate of a built-in well is analytic but at
     +-sx +- i sy (in units of l; sx = inf: nowhere but at its breaks, and for
     plugin wells, unknown); `outer`: only on the pieces outside [-sx, sx]. The
@@ -184,7 +192,7 @@ def singularities(well, ly: float) -> tuple[float, float, bool]:
     return math.inf, 0.0, False
 
 
-def gap(a, b, sx: float, sy: float, outer: bool = False):
+def gap(a: np.ndarray, b: np.ndarray, sx: float, sy: float, outer: bool = False):
     """The distance from the panels [a, b] to the nearest point +-sx +- i sy (see
     :func:`singularities`)."""
     d = np.full(np.shape(a), np.inf)
@@ -198,7 +206,7 @@ def gap(a, b, sx: float, sy: float, outer: bool = False):
     return d
 
 
-def inside(a, b, x):
+def inside(a: np.ndarray, b: np.ndarray, x: np.ndarray):
     """The points `x` of the panels [a, b] moved just inside their ends (by 1e-13
     of the panel, and more than round-off): the rate of a well that jumps at a
     break is that of the panel's side there, not the other's (a top hat's outer
@@ -225,17 +233,19 @@ class _Problem:
         self.l0 = model.l0
         self.src = SOURCE_TAIL * model.l0
 
-    def k(self, l):
+    def k(self, l: ArrayLike):
+        """r(l)/gdot: the decay per unit strain."""
         return self.model.rate(l) / self.g
 
-    def dK(self, a, b):
+    def dK(self, a: ArrayLike, b: ArrayLike):
         """Decay (e-folds) from a to b."""
         return self.model.rate_integral(a, b) / self.g
 
-    def f(self, l):
+    def f(self, l: ArrayLike):
+        """P0(l)/gdot: the source per unit strain."""
         return self.model.post_hop(l) / self.g
 
-    def scale(self, l, r):
+    def scale(self, l: ArrayLike, r: ArrayLike):
         """The length on which P0/r varies (smaller of the two scales)."""
         dr = np.abs(self.model.rate_derivative(l))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -344,7 +354,9 @@ def _slow(prob: _Problem, a, b):
     inv_k = prob.g / r
     deriv = _CH_D[None, :, :] / width[:, :, None]  # d/ds on each panel
 
-    def T(x):  # T x = (1/k) dx/ds, batched over panels
+    def T(x: np.ndarray):  # T x = (1/k) dx/ds, batched over panels
+        """(1/k) dx/ds on every panel: the operator of the slow series (batched over
+        panels)."""
         return inv_k * np.einsum("pij,pj->pi", deriv, x)
 
     g0 = prob.model.post_hop(s) / r  # f/k = P0/r
@@ -358,7 +370,9 @@ def _slow(prob: _Problem, a, b):
         if np.all(np.abs(term) <= 1e-16 * (np.abs(Qs) + 1e-300)):
             break
 
-    def boundary_series(start):
+    def boundary_series(start: np.ndarray):
+        """The sum of T^n `start` over n >= 0, to round-off (at most MAX_SERIES
+        terms)."""
         total = start.copy()
         term = start
         for _ in range(MAX_SERIES):
@@ -432,13 +446,15 @@ class _Solution:
 
     @property
     def yield_rate(self) -> float:
+        """The yield rate Y = 1/M0."""
         return 1.0 / self.m0
 
     @property
     def stress(self) -> float:
+        """The stress G M1/M0."""
         return self.prob.model.modulus * self.m1 / self.m0
 
-    def q(self, x):
+    def q(self, x: ArrayLike):
         """Return Q at the sorted points `x`."""
         x = np.asarray(x, float)
         prob, edges = self.prob, self.edges
@@ -492,7 +508,9 @@ def _barycentric(u, values):
     return res
 
 
-def panel_steady_state(model: EPPLY, g: float, grid=None, *, rtol=1e-14) -> SteadyState:
+def panel_steady_state(
+    model: EPPLY, g: float, grid: CartesianGrid | None = None, *, rtol: float = 1e-14
+) -> SteadyState:
     """The exact steady state without noise (alpha = 0, l0 > 0) by the panels; the
     arguments and result are those of :func:`epply_pde.steady_state`, with the
     rate `g` already checked (:func:`epply_pde.steady.check_rate`)."""
@@ -539,7 +557,11 @@ def rate_range(model: EPPLY) -> tuple[float, float]:
     return max(RATE_RANGE[0], REL_MIN * r0), RATE_RANGE[1]
 
 
-def check_rate(shear_rate, model: EPPLY | None = None, span=None) -> float:
+def check_rate(
+    shear_rate: float,
+    model: EPPLY | None = None,
+    span: tuple[float, float] | None = None,
+) -> float:
     """Return the rate as a float, or raise a ValueError that names the value, the
     range of |gdot| computed correctly (:data:`RATE_RANGE`, and with a `model` at
     least :data:`REL_MIN` times the rate r(0) at the centre of the well; `span`:

@@ -16,6 +16,13 @@ import shutil
 import tempfile
 from pathlib import Path
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+
+    from matplotlib.figure import Figure
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -27,7 +34,9 @@ class OutputExistsError(FileExistsError):
     """The output exists and overwriting was not allowed."""
 
 
-def check_writable(path, *, force: bool = True, probe: bool = False) -> Path:
+def check_writable(
+    path: str | os.PathLike[str], *, force: bool = True, probe: bool = False
+) -> Path:
     """Return `path` as a Path after checking that it may be written.
 
     Args:
@@ -61,7 +70,7 @@ def check_writable(path, *, force: bool = True, probe: bool = False) -> Path:
     return p
 
 
-def check_folder_writable(folder) -> Path:
+def check_folder_writable(folder: str | os.PathLike[str]) -> Path:
     """Create `folder` if needed and check that a file can be written in it (a
     temporary file, removed at once).
 
@@ -84,7 +93,9 @@ def check_folder_writable(folder) -> Path:
     return folder
 
 
-def check_space(folder, nbytes: float, what: str = "the outputs") -> None:
+def check_space(
+    folder: str | os.PathLike[str], nbytes: float, what: str = "the outputs"
+) -> None:
     """Refuse before the work if the file system of `folder` has less free space
     than `nbytes` (with a 10 % and 1 MB margin).
 
@@ -123,7 +134,7 @@ FULL = (errno.ENOSPC, errno.EDQUOT)
 """The errors of a full file system (no space; quota exceeded)."""
 
 
-def full_disk_error(err: OSError, path) -> OSError:
+def full_disk_error(err: OSError, path: str | os.PathLike[str]) -> OSError:
     """The one-line error of a write that found the file system full."""
     msg = (
         f"the file system is full writing {path}; the files written before are "
@@ -138,7 +149,9 @@ named near the file system's limit still fits, and easy to recognise."""
 
 
 @contextlib.contextmanager
-def atomic_path(path, *, force: bool = True, suffix: str | None = None):
+def atomic_path(
+    path: str | os.PathLike[str], *, force: bool = True, suffix: str | None = None
+):
     """Yield a temporary path beside `path`; rename it onto `path` on success.
 
     The data are flushed to disk before the rename, so a crash leaves the old file
@@ -169,14 +182,21 @@ def atomic_path(path, *, force: bool = True, suffix: str | None = None):
         raise
 
 
-def write_text(path, text: str, *, force: bool = True) -> Path:
+def write_text(path: str | os.PathLike[str], text: str, *, force: bool = True) -> Path:
     """Write `text` to `path` atomically."""
     with atomic_path(path, force=force) as tmp:
         tmp.write_text(text)
     return Path(path)
 
 
-def write_csv(path, header, rows, *, force: bool = True, comments=()) -> Path:
+def write_csv(
+    path: str | os.PathLike[str],
+    header: Sequence[str],
+    rows: Iterable[Sequence[object]],
+    *,
+    force: bool = True,
+    comments: Iterable[str] = (),
+) -> Path:
     """Write a CSV (optional leading ``# comment`` lines) atomically."""
     buf = io.StringIO()
     for c in comments:
@@ -188,7 +208,7 @@ def write_csv(path, header, rows, *, force: bool = True, comments=()) -> Path:
     return write_text(path, buf.getvalue(), force=force)
 
 
-def figure_format(path, what: str = "a figure") -> str:
+def figure_format(path: str | os.PathLike[str], what: str = "a figure") -> str:
     """The image format of a figure file, from its suffix (none: png).
 
     Raises:
@@ -209,7 +229,9 @@ def figure_format(path, what: str = "a figure") -> str:
     return fmt
 
 
-def save_figure(fig, path, *, force: bool = True, dpi: int = 130) -> Path:
+def save_figure(
+    fig: Figure, path: str | os.PathLike[str], *, force: bool = True, dpi: int = 130
+) -> Path:
     """Save a matplotlib figure atomically (format from the suffix, see
     :func:`figure_format`)."""
     p = Path(path)

@@ -29,6 +29,11 @@ import numpy as np
 
 from .wells import Well, check_parameter, get_well
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 SQRT2PI = math.sqrt(2.0 * math.pi)
 # the ranges the package computes correctly, and tests (tests/test_ranges.py)
 L0_MAX = 100.0  # l0 / l_y
@@ -166,23 +171,23 @@ class EPPLY:
             raise NotImplementedError(msg)
 
     # -- the functions of the equation ------------------------------------------------
-    def rate(self, l):
+    def rate(self, l: ArrayLike):
         """Return the yield rate r(l), vectorised (the well's numpy method; the
         compiled loops use its kernel, the same formula)."""
         return self.well.rate(np.asarray(l, float) / self.l_y)
 
-    def rate_integral(self, a, b):
+    def rate_integral(self, a: ArrayLike, b: ArrayLike):
         """Return the integral of r from `a` to `b` (vectorised, cancellation-free;
         the well's numpy method)."""
         ly = self.l_y
         a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
         return ly * self.well.integral(a / ly, b / ly)
 
-    def rate_derivative(self, l):
+    def rate_derivative(self, l: ArrayLike):
         """Return dr/dl, vectorised."""
         return self.well.derivative(np.asarray(l, float) / self.l_y) / self.l_y
 
-    def post_hop(self, l):
+    def post_hop(self, l: ArrayLike):
         """Return the continuous, normalised post-hop density P0(l).
 
         Raises:
@@ -192,7 +197,7 @@ class EPPLY:
         l = np.asarray(l, float)
         return np.exp(-0.5 * (l / self.l0) ** 2) / (self.l0 * SQRT2PI)
 
-    def check_rates(self, l=None, where: str = "") -> None:
+    def check_rates(self, l: ArrayLike | None = None, where: str = "") -> None:
         """Check the well's rate where the package is about to use it.
 
         A plugin well whose rate is nan, infinite, negative, or zero beyond the
@@ -244,7 +249,7 @@ class EPPLY:
                 )
                 raise ValueError(msg)
 
-    def rest_density(self, l):
+    def rest_density(self, l: ArrayLike):
         """The unnormalised fully relaxed state: :math:`P \\propto P_0/r`, the
         stationary state at zero rate; for a zero rate inside the well (eps = 0)
         P0 truncated to the well, the limit of relaxation from any state born by
@@ -294,7 +299,7 @@ class EPPLY:
             )
             raise ValueError(msg)
 
-    def post_hop_on(self, l, dl: float):
+    def post_hop_on(self, l: ArrayLike, dl: float):
         """Return P0 sampled at nodes `l` of spacing `dl`, normalised on the nodes.
 
         For ``l0 = 0`` (a delta at 0) the nodes are the uniform lattice ``l[0] + i

@@ -16,8 +16,13 @@ from .engine.lattice import cells
 from .engine.loops import EDGE_CELLS
 from .model import EPPLY
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
-def distribution(state) -> ScalarField:
+if TYPE_CHECKING:
+    from pde import FieldCollection
+
+
+def distribution(state: ScalarField | FieldCollection) -> ScalarField:
     """P: the state itself, or the first member of ``FieldCollection([P, strain])``
     (the state of :class:`~epply_pde.EPPLYPDE` under a stress drive)."""
     if isinstance(state, FieldCollection):
@@ -39,7 +44,7 @@ def _coords(state):
     return x, dl, P.data
 
 
-def edge_weights(state) -> tuple[float, float]:
+def edge_weights(state: ScalarField | FieldCollection) -> tuple[float, float]:
     """The weight of P in the outer cells at each end of the grid, (lower, upper):
     the cells the engine watches (``EDGE_CELLS``, at most a quarter of the grid),
     where a distribution that outgrows its grid shows first."""
@@ -89,7 +94,7 @@ def summary(state: ScalarField, model: EPPLY) -> dict[str, float]:
     }
 
 
-def moments(x, P, dl):
+def moments(x: np.ndarray, P: np.ndarray, dl: float):
     """(mass, first moment) of P on nodes x (helper for arrays)."""
     P = np.asarray(P)
     return float(P.sum() * dl), float((np.asarray(x) * P).sum() * dl)

@@ -324,7 +324,8 @@ class EPPLYPDE(PDEBase):
 
         if isinstance(state, FieldCollection):
 
-            def pde_rhs(state_data, t=0.0):
+            def pde_rhs(state_data: np.ndarray, t: float = 0.0) -> np.ndarray:
+                """d/dt of the state data [P, strain] at time `t` (compiled)."""
                 out = np.empty_like(state_data)
                 g = _rhs(state_data[0], x, r, p0, dl, kind, params, t, out[0], alpha,
                          G, k)  # fmt: skip

@@ -188,7 +188,9 @@ def _fail(where: str, msg: str):
     raise QuantityError(f"{where}: {msg}" if where else msg)
 
 
-def parse_quantity(value, dim: str, where: str = "", *, unit_required=True) -> float:
+def parse_quantity(
+    value: float | str, dim: str, where: str = "", *, unit_required: bool = True
+) -> float:
     """Return `value` in the SI unit of `dim` (s, 1/s, Pa, fraction, rad/s, Pa s,
     1/Pa).
 

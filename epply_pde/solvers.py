@@ -23,6 +23,11 @@ from pde.solvers.base import SolverBase
 from . import observables as obs
 from .engine import Controls, Engine, Lattice, lattice_from_field
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from pde import ScalarField
+
 TIME_RESOLUTION = 2e-9  # relative; see the note in the stepper
 
 
@@ -55,7 +60,11 @@ class EPPLYSolver(SolverBase):
             raise RuntimeError(msg)
         return self._lattice
 
-    def make_stepper(self, state, dt=None):
+    def make_stepper(
+        self, state: ScalarField | FieldCollection, dt: float | None = None
+    ):
+        """The stepper of `state` (py-pde's solver hook): the engine's exact steps on
+        the state's lattice; `dt`, if given, is the first trial step."""
         pde = self.pde
         P = obs.distribution(state)
         carried = isinstance(state, FieldCollection)  # [P, strain]
@@ -74,7 +83,10 @@ class EPPLYSolver(SolverBase):
         self.info["observables"] = engine.observables(lat)
         reported = {"data": None, "first": True}
 
-        def stepper(field, t_start, t_end):
+        def stepper(field: ScalarField | FieldCollection, t_start: float, t_end: float):
+            """Advance `field` from `t_start` to `t_end` by the engine (in place),
+            continuing from the field if it was changed outside the solver; return
+            `t_end`."""
             if reported["first"]:
                 lat.t = t_start
                 self.info["observables"] = engine.observables(lat)

@@ -25,6 +25,12 @@ from .model import EPPLY
 from .noise import steady as noisy
 from .steady_kernels import MARCH_RTOL_MIN, march_stress
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pde import CartesianGrid
+
 MARCH_MIN_RATES = 8
 """'auto' marches from this many rates on: below, the panels (~2 ms a rate) cost
 less than the march's first compilation in a fresh process (~3 s), which a single
@@ -36,7 +42,11 @@ METHODS = ("auto", "march", "panels")
 
 
 def steady_state(
-    model: EPPLY, shear_rate: float, grid=None, *, rtol=1e-14
+    model: EPPLY,
+    shear_rate: float,
+    grid: CartesianGrid | None = None,
+    *,
+    rtol: float = 1e-14,
 ) -> SteadyState:
     """Return the exact steady state at a constant shear rate.
 
@@ -59,7 +69,9 @@ def steady_state(
     return panel_steady_state(model, check_rate(shear_rate, model), grid, rtol=rtol)
 
 
-def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7, method="auto") -> np.ndarray:
+def flow_curve(
+    model: EPPLY, shear_rates: ArrayLike, *, rtol: float = 1e-7, method: str = "auto"
+) -> np.ndarray:
     """Return the steady stress at each rate, exact to `rtol`.
 
     Args:

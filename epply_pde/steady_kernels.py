@@ -47,6 +47,11 @@ import numpy as np
 from .characteristics import MAX_SERIES, lobatto, singularities
 from .wells.builtin import kernel_integral, kernel_rate
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from .model import EPPLY
+
 SQRT2PI = math.sqrt(2.0 * math.pi)
 MAX_PANELS = 20000  # beyond this the panels method is cheaper (slow manifold)
 
@@ -141,6 +146,8 @@ def chebyshev(n: int):
 
 
 def rules(m: int):
+    """The m-point Gauss-Legendre nodes, weights and integration matrix on [0, 1]
+    (:func:`_rules`, computed once per m)."""
     if m not in _RULES:
         _RULES[m] = _rules(m)
     return _RULES[m]
@@ -359,7 +366,7 @@ def _many(kind, p, ly, l0, rates, breaks, u, w, S, cu, cd, cw, kappa, ratio, fla
         )  # fmt: skip
 
 
-def march_terms(model, rates, st: Settings):
+def march_terms(model: EPPLY, rates: np.ndarray, st: Settings):
     """Return (M0, M1, S1, panels) of the march with the settings `st` at the
     positive `rates`: S1 is the integral of |l| Q (the size of the parts M1 is
     the difference of), panels = -1 where the rate is too stiff for the march.
@@ -383,14 +390,18 @@ def march_terms(model, rates, st: Settings):
     return m0, m1, s1, panels
 
 
-def march_moments(model, rates, rtol: float, st: Settings | None = None):
+def march_moments(
+    model: EPPLY, rates: np.ndarray, rtol: float, st: Settings | None = None
+):
     """Return (M0, M1, panels) of the march at the positive `rates` for `rtol`
     (see :func:`march_terms`)."""
     m0, m1, _, panels = march_terms(model, rates, settings(rtol) if st is None else st)
     return m0, m1, panels
 
 
-def march_stress(model, rates, rtol: float) -> tuple[np.ndarray, np.ndarray]:
+def march_stress(
+    model: EPPLY, rates: np.ndarray, rtol: float
+) -> tuple[np.ndarray, np.ndarray]:
     """The steady stress over G at the positive `rates` by the march, to `rtol`,
     and where the march served it (False: the panels must).
 

@@ -61,6 +61,16 @@ from .notation import GRID_SYNTAX
 from .scenes import SceneError, load_scene
 from .scenes.outputs import FolderLock
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable, Mapping
+
+    from numpy.typing import ArrayLike
+
+    from .accuracy import Accuracy
+    from .scenes import Scene
+
 __all__ = [
     "SweepError",
     "SweepResult",
@@ -135,7 +145,7 @@ def _parse_values(spec: str, body: str) -> np.ndarray:
     return np.array([_number(s.strip(), spec) for s in items])
 
 
-def parse_grid(specs) -> dict[str, np.ndarray]:
+def parse_grid(specs: Iterable[str] | Mapping[str, ArrayLike]) -> dict[str, np.ndarray]:
     """Read a grid: ``{name: values}`` in the order given.
 
     Args:
@@ -212,7 +222,14 @@ def _reading_times(scene, times) -> np.ndarray | None:
     return np.asarray(scene.scaling.time_model(t), float)
 
 
-def evaluate_point(scene, params=None, *, accuracy="fast", rtol=None, times=None):
+def evaluate_point(
+    scene: Scene | str | os.PathLike[str],
+    params: Mapping[str, float] | None = None,
+    *,
+    accuracy: str | Accuracy = "fast",
+    rtol: float | None = None,
+    times: ArrayLike | None = None,
+):
     """Evaluate one grid point: the stress during the last step of the protocol.
 
     Runs in a worker: everything it needs comes in the arguments, and it returns
@@ -333,18 +350,18 @@ def _summarise(t, s) -> list[float]:
 
 
 def sweep(
-    scene,
-    grid,
+    scene: Scene | str | os.PathLike[str],
+    grid: Iterable[str] | Mapping[str, ArrayLike],
     *,
-    out=None,
+    out: str | os.PathLike[str] | None = None,
     executor: cf.Executor | None = None,
     workers: int | None = None,
     accuracy: str | None = None,
     rtol: float | None = None,
-    times=None,
+    times: ArrayLike | None = None,
     force: bool = False,
     parquet: bool = False,
-    log=None,
+    log: Callable[[str], None] | None = None,
 ) -> SweepResult:
     """Evaluate `scene` at every point of `grid`; merge into one tidy table.
 
@@ -518,8 +535,22 @@ def _check_point(res, params) -> None:
         raise ValueError("non-finite values")
 
 
-def _run(base, grid, scenes, points, keys, columns, folder, planned, times,
-         accuracy, rtol, executor, workers, log) -> SweepResult:  # fmt: skip
+def _run(
+    base,
+    grid,
+    scenes,
+    points,
+    keys,
+    columns,
+    folder,
+    planned,
+    times,
+    accuracy,
+    rtol,
+    executor,
+    workers,
+    log,
+) -> SweepResult:
     """Evaluate the points not done before, merge, write (see :func:`sweep`)."""
     results = _reuse(folder, keys, points, log)
     reused = len(results)
@@ -534,6 +565,7 @@ def _run(base, grid, scenes, points, keys, columns, folder, planned, times,
     start = _time.perf_counter()
 
     def finished(k: int, res: dict) -> None:
+        """Keep point `k`'s result `res`, write it to its file and log a line."""
         res = {"params": points[k], "scene": base.name, **res}
         results[k] = res
         if folder is not None:
@@ -633,6 +665,7 @@ def _worker_start(parent: int) -> None:
         os._exit(1)
 
     def watch():
+        """Exit the worker when its parent has gone (checked every 0.5 s)."""
         while True:
             _time.sleep(0.5)
             if os.getppid() != parent:

@@ -350,7 +350,7 @@ def _header_at(items, i):
     if isinstance(row, Block) or not _is_header(row.fields):
         return None
 
-    def skip_fillers(k):
+    def skip_fillers(k: int):
         """The index of the first item from `k` on that is a block or a row with
         cells."""
         while (

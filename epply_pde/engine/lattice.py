@@ -10,6 +10,11 @@ import numpy as np
 from .loops import EDGE_CELLS, EDGE_MASS
 from .vectorised import relabel, subcell  # numpy twins: nothing to compile
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from pde import CartesianGrid, ScalarField
+
 
 class DomainError(RuntimeError):
     """The distribution reached the edge of the grid: widen the domain."""
@@ -45,9 +50,11 @@ class Lattice:
 
     @property
     def x(self) -> np.ndarray:
+        """The node positions x0 + i dl (strain)."""
         return self.x0 + self.dl * np.arange(len(self.P))
 
     def copy(self) -> Lattice:
+        """A copy with its own P."""
         return dataclasses.replace(self, P=self.P.copy())
 
     def shift(self, delta: float) -> None:
@@ -90,7 +97,7 @@ class Lattice:
         return out
 
 
-def cells(grid) -> tuple[np.ndarray, float]:
+def cells(grid: CartesianGrid) -> tuple[np.ndarray, float]:
     """The cell centres and spacing of a 1D grid (EP-PLY lives on one)."""
     if grid.dim != 1:
         msg = f"EP-PLY lives on a 1D grid; got a {grid.dim}D grid"
@@ -98,7 +105,9 @@ def cells(grid) -> tuple[np.ndarray, float]:
     return grid.cell_coords[:, 0], float(grid.discretization[0])
 
 
-def lattice_from_field(field, *, strain: float = 0.0, t: float = 0.0) -> Lattice:
+def lattice_from_field(
+    field: ScalarField, *, strain: float = 0.0, t: float = 0.0
+) -> Lattice:
     """Return a :class:`Lattice` whose nodes are the cells of `field`'s grid."""
     x, dl = cells(field.grid)
     data = np.asarray(field.data, float)

@@ -23,6 +23,13 @@ from .vectorised import (
     simpson_decays,
 )
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..drives import Oscillation, ShearRate, _StressDrive
+
 # the numpy loop runs the numpy twins of the array kernels (.vectorised) and the
 # Python source of the scalar ones: a short run compiles nothing
 corrected_path = K.corrected_path.py_func
@@ -76,7 +83,7 @@ def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
     return r, q
 
 
-def cell_rates(model: EPPLY, x, dl: float) -> np.ndarray:
+def cell_rates(model: EPPLY, x: ArrayLike, dl: float) -> np.ndarray:
     """The rate averaged over the cells [x - dl/2, x + dl/2] (exact integrals)."""
     x = np.asarray(x, float)
     return model.rate_integral(x - 0.5 * dl, x + 0.5 * dl) / dl
@@ -106,15 +113,19 @@ def kernel_model(model: EPPLY, lat: Lattice) -> EPPLY:
 
 
 def yield_rate(model: EPPLY, lat: Lattice) -> float:
+    """The yield rate Y = sum(r P) dl of the lattice's state (noise: cell rates)."""
     r = node_arrays(model, lat.x, lat.dl)[0] if model.alpha > 0 else model.rate(lat.x)
     return float((r * lat.P).sum() * lat.dl)
 
 
 def stress(model: EPPLY, lat: Lattice) -> float:
+    """The stress G sum(x P) dl of the lattice's state."""
     return float(model.modulus * (lat.x * lat.P).sum() * lat.dl)
 
 
-def observables(model: EPPLY, drive, lat: Lattice) -> dict[str, float]:
+def observables(
+    model: EPPLY, drive: ShearRate | Oscillation | _StressDrive, lat: Lattice
+) -> dict[str, float]:
     """time, strain, stress, shear rate, yield rate and mass of a state under a
     drive (the shear rate of a stress hold from the control law)."""
     x, P, dl = lat.x, lat.P, lat.dl

@@ -814,12 +814,14 @@ def _residual_function(model, d) -> Callable[[np.ndarray], np.ndarray]:
         target = np.log(d.y)
         tiny = 1e-12 * float(d.y.max())  # as EP-PLY's curves floor a prediction
 
-        def f(v):
+        def f(v: np.ndarray) -> np.ndarray:
+            """ln of the prediction `v`, floored."""
             return np.log(np.maximum(v, tiny))
     else:
         target = np.arcsinh(d.y / d.floor)
 
-        def f(v):
+        def f(v: np.ndarray) -> np.ndarray:
+            """asinh of the prediction `v` over the floor."""
             return np.arcsinh(v / d.floor)
 
     cond = d.cond

@@ -59,6 +59,11 @@ import numpy as np
 
 from .geometry import NO_FLUX, Gap
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 LAMBDA_MAX = 1e6  # the largest factor a layer's rates are scaled by
 
 
@@ -94,7 +99,14 @@ def operator(gap: Gap) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
 
 
 @nb.njit(cache=True)
-def activity_factors(y, lower, diag, upper, walls, out):  # pragma: no cover
+def activity_factors(
+    y: np.ndarray,
+    lower: np.ndarray,
+    diag: np.ndarray,
+    upper: np.ndarray,
+    walls: np.ndarray,
+    out: np.ndarray,
+):  # pragma: no cover
     """lambda_j = Y_j / y_j with (1 - xi^2 nabla^2) Y = y, solved for Z = Y - y:
     (1 - xi^2 nabla^2) Z = xi^2 nabla^2 y + the walls' terms (Thomas algorithm:
     the system is an M-matrix, so Y > 0 for y >= 0, y != 0), so that a uniform y
@@ -132,7 +144,7 @@ def activity_factors(y, lower, diag, upper, walls, out):  # pragma: no cover
             out[j] = 1.0
 
 
-def factors(gap: Gap, y) -> np.ndarray:
+def factors(gap: Gap, y: ArrayLike) -> np.ndarray:
     """The activity factors lambda of bare activities `y` (N,) (numpy entry)."""
     out = np.empty(gap.cells)
     activity_factors(np.ascontiguousarray(y, float), *operator(gap), out)

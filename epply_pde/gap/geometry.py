@@ -57,6 +57,13 @@ import numpy as np
 
 from ..wells import check_parameter
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from numpy.typing import ArrayLike
+
 GEOMETRIES = ("planar", "couette")
 NO_FLUX = "no-flux"
 RADIUS_RATIO_MAX = 100.0  # kappa: beyond it a Couette cell is no rheometer gap
@@ -182,7 +189,7 @@ class Gap:
         """The layer centres y_j = (j + 1/2)/N, 0..1 from the moving or inner wall."""
         return (np.arange(self.cells) + 0.5) / self.cells
 
-    def radius(self, y) -> np.ndarray:
+    def radius(self, y: ArrayLike) -> np.ndarray:
         """r/R_i = 1 + (kappa - 1) y (1 in a planar gap)."""
         return 1.0 + (self.kappa - 1.0) * np.asarray(y, float)
 
@@ -236,7 +243,7 @@ class Gap:
             return np.where(wall != 0, self.radius(y) * upper / wall, np.nan)
 
     @classmethod
-    def from_table(cls, table) -> Gap:
+    def from_table(cls, table: Mapping[str, object]) -> Gap:
         """A gap from a scene's ``[geometry]`` table (the keys of
         :data:`TABLE_KEYS`; ``walls`` a list of two)."""
         unknown = [k for k in table if k not in TABLE_KEYS]
@@ -274,7 +281,15 @@ class Gap:
 
 
 @nb.njit(cache=True)
-def local_rates(h, a, c, b, wall_rate, stress_held, out):  # pragma: no cover
+def local_rates(
+    h: np.ndarray,
+    a: np.ndarray,
+    c: np.ndarray,
+    b: np.ndarray,
+    wall_rate: float,
+    stress_held: bool,
+    out: np.ndarray,
+):  # pragma: no cover
     """The local rates of the layers in closed form (the one copy).
 
     gdot_j = c_j wall_rate + h_j - c_j sum_k a_k h_k with a rate imposed, and

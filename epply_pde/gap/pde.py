@@ -34,6 +34,11 @@ from .cooperativity import activity_factors, operator
 from .geometry import Gap, local_rates
 from .kernels import wall_rate
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from pde.backends.base import BackendBase
+
 
 @nb.njit(cache=True)
 def _gap_rhs(P, x, r, p0, dl, a, c, b, dkind, dp, t, coop, lo, di, up, wa, out):
@@ -114,7 +119,7 @@ class GapPDE(PDEBase):
         """The right-hand side, evaluated by the interpreted kernels."""
         return ScalarField(state.grid, self._evaluate(state, t)[0], label="rate")
 
-    def make_evolution_rate(self, state: ScalarField, backend):
+    def make_evolution_rate(self, state: ScalarField, backend: BackendBase | str):
         """The compiled right-hand side (numba backend; py-pde >= 0.50 hook)."""
         if getattr(backend, "name", backend) != "numba":
             msg = f"GapPDE compiles only for the numba backend, not {backend}"
@@ -125,7 +130,8 @@ class GapPDE(PDEBase):
         coop = self.gap.cooperativity > 0
         lo, di, up, wa = operator(self.gap)
 
-        def pde_rhs(state_data, t=0.0):
+        def pde_rhs(state_data: np.ndarray, t: float = 0.0):
+            """dP/dt of every layer's state data at time `t` (compiled)."""
             out = np.empty_like(state_data)
             _gap_rhs(state_data, x, r, p0, dl, a, c, b, kind, params, t, coop, lo,
                      di, up, wa, out)  # fmt: skip

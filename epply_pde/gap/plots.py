@@ -7,6 +7,17 @@ import numpy as np
 
 from ..io import write_csv
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
+    from matplotlib.axes import Axes
+    from numpy.typing import ArrayLike
+
+    from ..protocols.result import Result
+    from ..units import Scaling
+
 PROFILE_COLUMNS = ("time_s", "y", "shear_rate_1/s", "stress_Pa", "velocity")
 
 
@@ -16,7 +27,9 @@ def _check(result) -> None:
         raise ValueError(msg)
 
 
-def profile_table(result, scaling=None) -> dict[str, np.ndarray]:
+def profile_table(
+    result: Result, scaling: Scaling | None = None
+) -> dict[str, np.ndarray]:
     """The profiles as long columns, one row per recorded time and layer:
     ``time_s, y, shear_rate_1/s, stress_Pa, velocity`` (with a
     :class:`~epply_pde.units.Scaling`; model units, same names, without one).
@@ -33,14 +46,26 @@ def profile_table(result, scaling=None) -> dict[str, np.ndarray]:
     return dict(zip(PROFILE_COLUMNS, (times, y, rate, stress, p["velocity"].ravel())))
 
 
-def write_profiles_csv(path, result, scaling=None, *, force=True):
+def write_profiles_csv(
+    path: str | os.PathLike[str],
+    result: Result,
+    scaling: Scaling | None = None,
+    *,
+    force: bool = True,
+):
     """Write :func:`profile_table` as CSV (atomically)."""
     tab = profile_table(result, scaling)
     return write_csv(path, list(tab), zip(*[v.tolist() for v in tab.values()]),
                      force=force)  # fmt: skip
 
 
-def plot_velocity_kymograph(result, *, quantity="velocity", time_scale=1.0, ax=None):
+def plot_velocity_kymograph(
+    result: Result,
+    *,
+    quantity: str = "velocity",
+    time_scale: float = 1.0,
+    ax: Axes | None = None,
+):
     """A kymograph of a profile: `quantity` (``"velocity"``, ``"shear_rate"``,
     ...) against the position y and the time (times `time_scale`, e.g. tau0 in
     seconds)."""
@@ -64,7 +89,14 @@ def plot_velocity_kymograph(result, *, quantity="velocity", time_scale=1.0, ax=N
     return fig
 
 
-def plot_profiles(result, times=None, *, quantity="velocity", time_scale=1.0, ax=None):
+def plot_profiles(
+    result: Result,
+    times: ArrayLike | None = None,
+    *,
+    quantity: str = "velocity",
+    time_scale: float = 1.0,
+    ax: Axes | None = None,
+):
     """`quantity` across the gap at chosen times (default: five, spread over the
     run), one line each."""
     from ..plotting import _pyplot

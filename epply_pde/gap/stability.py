@@ -50,6 +50,11 @@ import numpy as np
 
 from ..model import EPPLY
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 
 def mode_wavenumber(mode: int, cells: int) -> float:
     """The wavenumber k of mode m on `cells` layers with no-flux walls (the
@@ -68,7 +73,7 @@ def _ddx(P: np.ndarray, ds: float) -> np.ndarray:
 def tangent_linear(
     model: EPPLY,
     rate: float,
-    times,
+    times: ArrayLike,
     *,
     wavenumber: float = 0.0,
     cooperativity: float = 0.0,
@@ -106,7 +111,7 @@ def tangent_linear(
     P0 = model.post_hop_on(s, ds)
     dP0 = -(P0 + s * _ddx(P0, ds))  # the unit dilation (the mean of P0 is 0)
 
-    def terms(t, u):
+    def terms(t: float, u: np.ndarray):
         """(P, dP, r, q, y, dy, dlam, dgam) at time t: the linearised closure."""
         P, dP = u[:n], u[n:]
         l = s + rate * t
@@ -119,7 +124,9 @@ def tangent_linear(
                 - chi * dy * (l * q).sum()) * ds  # fmt: skip
         return P, dP, r, q, y, dy, dlam, dgam
 
-    def rhs(t, u):
+    def rhs(t: float, u: np.ndarray):
+        """d/dt of the state `u` = (P, dP) (2n,) at time `t`: the base state and its
+        linear perturbation."""
         P, dP, r, q, y, dy, dlam, dgam = terms(t, u)
         out = np.empty_like(u)
         out[:n] = -r * P + q * y

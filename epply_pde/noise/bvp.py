@@ -39,6 +39,11 @@ from scipy.linalg import solve_banded
 
 from ..characteristics import lobatto
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
 SOURCE_TAIL = math.sqrt(2.0 * math.log(1e19))  # P0 < 1e-19 P0(0) beyond this * l0
 TAIL_DECAY = 42.0  # e-folds of decay beyond the outermost structure
 RATIO = 2.0  # largest rate ratio across a panel
@@ -72,12 +77,14 @@ _CHEB: dict[int, tuple] = {}
 
 
 def chebyshev(n: int):
+    """The Lobatto points, derivative, weights and coefficient map of order `n`
+    (:func:`_chebyshev`, computed once per n)."""
     if n not in _CHEB:
         _CHEB[n] = _chebyshev(n)
     return _CHEB[n]
 
 
-def exponents(g, D, r):
+def exponents(g: float, D: float, r: ArrayLike):
     """The local exponents (lambda_+ >= 0 >= lambda_-) of D Q'' - g Q' - r Q = 0."""
     r = np.asarray(r, float)
     s = np.sqrt(g * g + 4.0 * D * r)
@@ -107,7 +114,7 @@ class Rates:
         l = np.asarray(l, float)
         return self.model.rate(self.sign * l) if self.sign < 0 else self.model.rate(l)
 
-    def integral(self, a, b):
+    def integral(self, a: ArrayLike, b: ArrayLike):
         """The integral of r from a to b."""
         if self.sign < 0:
             return self.model.rate_integral(-np.asarray(b), -np.asarray(a))
@@ -409,7 +416,7 @@ class Solution:
         scale1 = float(np.sum(self.panels.wt * np.abs(self.x * self.values)))
         return tail * h, tail * h * far, scale1
 
-    def q(self, x) -> np.ndarray:
+    def q(self, x: ArrayLike) -> np.ndarray:
         """Q at the points x (any order)."""
         x = np.asarray(x, float)
         out = np.zeros_like(x)
@@ -432,7 +439,8 @@ class Solution:
         return out
 
 
-def model_post_hop(x, l0):
+def model_post_hop(x: ArrayLike, l0: float):
+    """The normalised Gaussian post-hop density P0 of width `l0` at `x`."""
     return np.exp(-0.5 * (x / l0) ** 2) / (l0 * math.sqrt(2.0 * math.pi))
 
 
@@ -448,7 +456,14 @@ def _barycentric(u, values, nodes, bary):
     return res
 
 
-def solve(rate: Rates, g, D, l0, rtol, panels=None) -> Solution:
+def solve(
+    rate: Rates,
+    g: float,
+    D: float,
+    l0: float,
+    rtol: float,
+    panels: np.ndarray | None = None,
+) -> Solution:
     """Solve at (g, D) on `panels` (built if None), splitting unresolved panels
     until the estimated errors of m0 and m1 are below rtol; return the Solution
     (its ``panels`` are the refined ones)."""

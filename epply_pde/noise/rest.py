@@ -56,14 +56,15 @@ def _q_of(r, q, dl, D):
     return solve_banded((1, 1), ab, q)
 
 
-def rest_diffusivity_on(model: EPPLY, x, dl) -> float:
+def rest_diffusivity_on(model: EPPLY, x: np.ndarray, dl: float) -> float:
     """The noise D = alpha Y of the stationary state at rest on the nodes `x` (0
     when the noise cannot sustain itself, see the module docstring)."""
     if model.alpha == 0:
         return 0.0
     r, q = node_arrays(model, x, dl)
 
-    def F(u):
+    def F(u: float):
+        """ln(D sum(Q) dl) - ln alpha at D = e^u: zero at the self-consistent D."""
         D = math.exp(u)
         return math.log(D * _q_of(r, q, dl, D).sum() * dl) - math.log(model.alpha)
 
@@ -81,7 +82,7 @@ def rest_diffusivity_on(model: EPPLY, x, dl) -> float:
     return math.exp(brentq(F, lo, hi, xtol=1e-14, rtol=1e-15))
 
 
-def rest_on_nodes(model: EPPLY, x, dl) -> np.ndarray:
+def rest_on_nodes(model: EPPLY, x: np.ndarray, dl: float) -> np.ndarray:
     """The stationary state at zero rate on the uniform nodes `x` (spacing `dl`),
     normalised (sum(P) dl = 1); see the module docstring."""
     x = np.asarray(x, float)

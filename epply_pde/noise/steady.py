@@ -53,6 +53,12 @@ from ..model import EPPLY
 from ..wells.builtin import PowerLaw, TopHat
 from . import bvp, exact
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pde import CartesianGrid
+
 # ----------------------------------------------------------- other wells, no noise
 
 
@@ -66,14 +72,17 @@ class _Collocation:
         self.mesh_d = None  # the diffusivity the panels were made for
         self.last = None
 
-    def solution(self, D, fresh=False):
+    def solution(self, D: float, fresh: bool = False):
+        """The collocation solution at the diffusivity `D` (on new panels if
+        `fresh`)."""
         if fresh or self.panels is None:
             self.panels, self.mesh_d = None, D
         sol = bvp.solve(self.rate, self.g, D, self.l0, self.rtol, self.panels)
         self.panels, self.last = sol.panels, sol
         return sol
 
-    def moments(self, D):
+    def moments(self, D: float):
+        """(int Q, int l Q, int r Q) at the diffusivity `D`."""
         sol = self.solution(D)
         return sol.m0, sol.m1, sol.mr
 
@@ -130,17 +139,20 @@ class _Advected:
         self.x = (a[:, None] + (b - a)[:, None] * self.u).ravel()
         self.wt = ((b - a)[:, None] * self.w).ravel()
 
-    def decay(self, a, b):
+    def decay(self, a: ArrayLike, b: ArrayLike):
+        """int_a^b r dl / gdot: the e-folds between a and b."""
         return self.rate.integral(a, b) / self.g
 
-    def q(self, x):
+    def q(self, x: ArrayLike):
+        """Q at the points `x` without noise (advected from the source)."""
         x = np.asarray(x, float)
         out = np.zeros_like(x)
         pos = x >= 0
         out[pos] = np.exp(-self.decay(0.0, x[pos])) / self.g
         return out
 
-    def moments(self, D=0.0):
+    def moments(self, D: float = 0.0):
+        """(int Q, int l Q, int r Q) without noise (`D` is not used)."""
         q = self.q(self.x) * self.wt
         return float(q.sum()), float(q @ self.x), float(q @ self.rate(self.x))
 
@@ -217,12 +229,14 @@ class _Steady:
         alpha = model.alpha
         cache: dict[float, tuple] = {}
 
-        def moments(u):
+        def moments(u: float):
+            """The moments at D = e^u (memoised)."""
             if u not in cache:
                 cache[u] = self._moments(math.exp(u))
             return cache[u]
 
-        def phi(u):
+        def phi(u: float):
+            """u + ln M0(e^u) - ln alpha: zero at the self-consistent noise."""
             m0 = moments(u)[0]
             return u + math.log(m0) - math.log(alpha)
 
@@ -286,14 +300,20 @@ class _Steady:
         self.flux = mr  # the integral of r Q: 1 up to the discretisation
         self._q = q
 
-    def density(self, x):
+    def density(self, x: ArrayLike):
         """P at the points x (the mirror image of the solved one for gdot < 0)."""
         if self._q is None:
             self._q = self._q_function(self.diffusivity)
         return self.yield_rate * self._q(self.sign * np.asarray(x, float))
 
 
-def steady_state(model: EPPLY, shear_rate, grid=None, *, rtol=1e-14) -> SteadyState:
+def steady_state(
+    model: EPPLY,
+    shear_rate: float,
+    grid: CartesianGrid | None = None,
+    *,
+    rtol: float = 1e-14,
+) -> SteadyState:
     """The steady state of a model with noise (alpha > 0) or delta rebirth (l0 = 0);
     the arguments and the result are those of :func:`~epply_pde.steady_state`."""
     g = check_rate(shear_rate)
@@ -317,7 +337,9 @@ def _result(st: _Steady, g: float, grid) -> SteadyState:
     return SteadyState(g, st.stress, st.yield_rate, field, mass_defect=abs(1.0 - mass))
 
 
-def flow_curve(model: EPPLY, shear_rates, *, rtol=1e-7) -> np.ndarray:
+def flow_curve(
+    model: EPPLY, shear_rates: ArrayLike, *, rtol: float = 1e-7
+) -> np.ndarray:
     """The steady stress at each rate, continuing the noise from rate to rate."""
     rates = np.atleast_1d(np.asarray(shear_rates, float))
     out = np.empty(rates.size)

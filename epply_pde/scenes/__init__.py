@@ -73,7 +73,7 @@ def available_presets():
     return available_materials()
 
 
-def preset_text(name):
+def preset_text(name: str):
     """Old name of :func:`material_text` (goes in 0.3)."""
     _warnings.warn("preset_text() is now material_text()", FutureWarning, stacklevel=2)
     return material_text(name)

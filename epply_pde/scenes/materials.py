@@ -57,7 +57,7 @@ def _names() -> str:
     return ", ".join(available_materials())
 
 
-def load_scene(spec) -> Scene:
+def load_scene(spec: Scene | str | os.PathLike[str]) -> Scene:
     """Load a scene from a TOML file path, a material name or TOML text (a Scene
     passes through).
 

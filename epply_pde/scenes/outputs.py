@@ -32,6 +32,16 @@ from ..engine import Lattice
 from ..protocols import Result, Snapshot, StepRecord
 from .schema import Scene, fail, known_yield_stress
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from ..model import EPPLY
+    from ..protocols import Protocol
+    from ..protocols.result import Result
+    from ..units import Scaling
+
 UNFINISHED = ".unfinished"
 LOCK = ".epply-lock"
 CHECKPOINT = "checkpoint.npz"
@@ -220,7 +230,7 @@ def read_checkpoint(path: Path) -> bytes:
     return blob
 
 
-def load_checkpoint(path: Path, model, protocol, staging: Path):
+def load_checkpoint(path: Path, model: EPPLY, protocol: Protocol, staging: Path):
     """The Result (and the stored meta) of a checkpoint, verified first (its
     checksum, and those of the kymograph files of its steps).
 
@@ -315,7 +325,7 @@ def estimated_bytes(scene: Scene, cells: int) -> float:
     return out + len(scene.to_toml()) * 2 + 65_536
 
 
-def physical_table(result, scaling) -> dict[str, np.ndarray]:
+def physical_table(result: Result, scaling: Scaling) -> dict[str, np.ndarray]:
     """The columns of a :class:`Result` in physical units, named with their units:
     ``time_s, step, step_time_s, strain, stress_Pa, shear_rate_1/s,
     yield_rate_1/s, mass``."""
@@ -335,7 +345,13 @@ def physical_table(result, scaling) -> dict[str, np.ndarray]:
     }
 
 
-def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
+def write_outputs(
+    scene: Scene,
+    result: Result,
+    folder: Path,
+    staging: Path,
+    planned: Mapping[str, Path],
+) -> dict:
     """Build the whole set in staging, then commit it into `folder` (see module)."""
     from pde.storage import FileStorage
 
@@ -346,7 +362,8 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
     build.mkdir()
     made = {}
 
-    def target(role):
+    def target(role: str):
+        """The staging path of output `role` (recorded as made)."""
         made[role] = build / planned[role].name
         return made[role]
 
@@ -459,7 +476,7 @@ def _digest(path: Path) -> dict:
     return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}
 
 
-def check_outputs(folder) -> dict:
+def check_outputs(folder: str | os.PathLike[str]) -> dict:
     """Check that `folder` holds one complete, consistent set of outputs.
 
     Returns the summary. Raises :class:`SceneError` if there is no summary.json

@@ -42,6 +42,15 @@ from .outputs import (
 )
 from .schema import Scene, fail
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from ..accuracy import Accuracy
+    from ..protocols.result import Result
+    from .schema import Scene
+
 __all__ = ["SceneResult", "run_scene"]
 
 
@@ -76,16 +85,16 @@ class SceneResult:
 
 
 def run_scene(
-    scene,
-    out=None,
+    scene: Scene | str | os.PathLike[str],
+    out: str | os.PathLike[str] | None = None,
     *,
     force: bool = False,
     resume: bool = False,
-    accuracy=None,
+    accuracy: str | Accuracy | None = None,
     rtol: float | None = None,
     progress: bool | None = None,
     write: bool = True,
-    log=None,
+    log: Callable[[str], None] | None = None,
 ) -> SceneResult:
     """Run a whole scene, checkpointing after every step, and write its outputs.
 
@@ -214,7 +223,8 @@ def _checkpointer(scene, staging: Path, manifest: dict, log):
     """The run's on_step: save the checkpoint, and log the step in units."""
     labels = scene.labels()
 
-    def checkpoint(part):
+    def checkpoint(part: Result):
+        """Save the run so far (`part`) as the checkpoint, and log its last step."""
         save_checkpoint(staging / CHECKPOINT, part, manifest)
         if log is not None:
             rec = part.steps[-1]

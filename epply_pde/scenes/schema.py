@@ -67,6 +67,11 @@ from ..quantities import QuantityError, parse_quantity, si_unit
 from ..units import Scaling
 from ..wells import available_wells, well_parameters
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
 __all__ = [
     "Scene",
     "SceneError",
@@ -94,6 +99,7 @@ class SceneError(ValueError):
 
 
 def fail(where: str, msg: str):
+    """Raise a :class:`SceneError` of `msg`, prefixed by `where` if given."""
     raise SceneError(f"{where}: {msg}" if where else msg)
 
 
@@ -149,7 +155,7 @@ def _float_param(table, key, where, *, dim=None, strict=True):
     return _positive(value, where, key, strict=strict)
 
 
-def model_yield_stress(model, where="") -> float:
+def model_yield_stress(model: EPPLY, where: str = "") -> float:
     r"""The model yield stress that ``sigma_y`` is matched to.
 
     :math:`\sigma_{y,model} = G\,\ell_y\,\sigma_y(\ell_0/\ell_y)` with the
@@ -179,7 +185,7 @@ def model_yield_stress(model, where="") -> float:
     )
 
 
-def known_yield_stress(model) -> float | None:
+def known_yield_stress(model: EPPLY) -> float | None:
     """The model yield stress of :func:`model_yield_stress`, or None where it has
     no closed form (other wells; noise other than HL's)."""
     from ..analytic import yield_stress
@@ -237,7 +243,14 @@ class Scene:
 
     # --------------------------------------------------------------- reading
     @classmethod
-    def from_dict(cls, data, *, name="scene", source=None, text=None) -> Scene:
+    def from_dict(
+        cls,
+        data: Mapping[str, object],
+        *,
+        name: str = "scene",
+        source: str | os.PathLike[str] | None = None,
+        text: str | None = None,
+    ) -> Scene:
         """Validate a scene given as nested dicts (the parsed TOML).
 
         Raises:
