@@ -55,6 +55,6 @@ def configure() -> str | None:
         os.environ["NUMBA_CACHE_DIR"] = folder
         config = sys.modules.get("numba.core.config")
         if config is not None:  # numba read the environment already
-            config.CACHE_DIR = folder
+            vars(config)["CACHE_DIR"] = folder
         return folder
     return None

@@ -40,6 +40,8 @@ from .model import EPPLY
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from numpy.typing import ArrayLike
 
 __all__ = ["aged_density", "aged_moduli", "aged_nodes", "aged_response"]
@@ -62,7 +64,10 @@ def _phi(z):
 
 
 def renewal(
-    rates: np.ndarray, weights: np.ndarray, t_wait: float, extra: ArrayLike = ()
+    rates: np.ndarray,
+    weights: np.ndarray,
+    t_wait: float,
+    extra: Sequence[float] | np.ndarray = (),
 ):
     """u(r, t_wait) at the `rates` of nodes whose birth weights are `weights`
     (P0 w, normalised), and at `extra` rates that carry no weight.

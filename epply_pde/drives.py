@@ -91,7 +91,7 @@ class Oscillation:
         """The compiled loops' drive parameters [amplitude, omega, phase - omega t0]."""
         return np.array([self.amplitude, self.omega, self.phase - self.omega * self.t0])
 
-    def strain_at(self, t: ArrayLike):
+    def strain_at(self, t: float | np.ndarray):
         """The strain gamma_0 sin(omega (t - t0) + phase) at `t`."""
         return self.amplitude * np.sin(self.omega * (t - self.t0) + self.phase)
 
@@ -118,6 +118,11 @@ class _StressDrive:
     kind = KIND_STRESS
     stress_controlled = True
     linear = False
+
+    @property
+    def params(self) -> np.ndarray:
+        """[c0, c1, a, omega, phi] of the target stress (each drive gives them)."""
+        raise NotImplementedError  # pragma: no cover - every drive overrides
 
     def target(self, t: float) -> tuple[float, float]:
         """The target stress at `t` and its rate of change (model units)."""

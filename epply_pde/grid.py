@@ -28,8 +28,6 @@ from .model import EPPLY
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
-    from collections.abc import Iterable
-
     from numpy.typing import ArrayLike
 
     from .engine import Lattice
@@ -181,12 +179,12 @@ def _noise_lengths(model: EPPLY, gdot: float, efolds: float) -> tuple[float, flo
     if not D > 0:
         return 0.0, 0.0
 
-    def up(r: ArrayLike):
+    def up(r: float | np.ndarray):
         """(g + sqrt(g^2 + 4 D r)) / 2D: the upstream decay rate per unit strain at
         rate r."""
         return (g + np.sqrt(g * g + 4.0 * D * r)) / (2.0 * D)
 
-    def down(r: ArrayLike):
+    def down(r: float | np.ndarray):
         """2 r / (g + sqrt(g^2 + 4 D r)): the downstream decay rate per unit strain at
         rate r."""
         return 2.0 * r / (g + np.sqrt(g * g + 4.0 * D * r))
@@ -430,7 +428,7 @@ def scene_grid(
     model: EPPLY,
     *,
     reach: Reach | None = None,
-    rates: Iterable[float] = (),
+    rates: ArrayLike = (),
     strain_range: tuple[float, float] = (0.0, 0.0),
     accuracy: str | Accuracy | None = "default",
     cells_per_l0: float | None = None,

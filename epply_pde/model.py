@@ -60,13 +60,24 @@ class EPPLY:
             ``l_y**2``): the diffusivity of l is :math:`\\alpha Y(t)`
     """
 
-    well: Well | str
+    well: Well
     l0: float
     l_y: float = 1.0
     modulus: float = 1.0
     alpha: float = 0.0
 
-    def __post_init__(self):
+    if TYPE_CHECKING:  # the constructor takes a well's name too (resolved below)
+
+        def __init__(
+            self,
+            well: Well | str,
+            l0: float,
+            l_y: float = 1.0,
+            modulus: float = 1.0,
+            alpha: float = 0.0,
+        ) -> None: ...
+
+    def __post_init__(self) -> None:
         object.__setattr__(self, "well", get_well(self.well))
         lo, hi = SCALE
         units = "model units are near 1: use l_y = modulus = 1 and give Scaling"

@@ -20,17 +20,18 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
     from pde import FieldCollection
+    from pde.fields.base import FieldBase
 
 
-def distribution(state: ScalarField | FieldCollection) -> ScalarField:
+def distribution(state: FieldBase) -> ScalarField:
     """P: the state itself, or the first member of ``FieldCollection([P, strain])``
     (the state of :class:`~epply_pde.EPPLYPDE` under a stress drive)."""
     if isinstance(state, FieldCollection):
-        return state[0]
-    return state
+        return state[0]  # type: ignore[return-value]  # P: a ScalarField
+    return state  # type: ignore[return-value]  # P itself: a ScalarField
 
 
-def strain(state: FieldCollection) -> float:
+def strain(state: FieldBase) -> float:
     """The strain carried by ``FieldCollection([P, strain])`` (a uniform field)."""
     if not isinstance(state, FieldCollection) or len(state) < 2:
         msg = "only FieldCollection([P, strain]) carries the strain"
@@ -44,7 +45,7 @@ def _coords(state):
     return x, dl, P.data
 
 
-def edge_weights(state: ScalarField | FieldCollection) -> tuple[float, float]:
+def edge_weights(state: FieldBase) -> tuple[float, float]:
     """The weight of P in the outer cells at each end of the grid, (lower, upper):
     the cells the engine watches (``EDGE_CELLS``, at most a quarter of the grid),
     where a distribution that outgrows its grid shows first."""
@@ -54,19 +55,19 @@ def edge_weights(state: ScalarField | FieldCollection) -> tuple[float, float]:
     return float(lower), float(upper)
 
 
-def mass(state: ScalarField) -> float:
+def mass(state: FieldBase) -> float:
     """:math:`\\int P\\,d\\ell` (1 for a normalised state)."""
     _, dl, P = _coords(state)
     return float(P.sum() * dl)
 
 
-def stress(state: ScalarField, model: EPPLY) -> float:
+def stress(state: FieldBase, model: EPPLY) -> float:
     """:math:`\\sigma = G\\int\\ell P\\,d\\ell` [Owens 2025]."""
     x, dl, P = _coords(state)
     return float(model.modulus * (x * P).sum() * dl)
 
 
-def yield_rate(state: ScalarField, model: EPPLY) -> float:
+def yield_rate(state: FieldBase, model: EPPLY) -> float:
     """:math:`Y = \\int r P\\,d\\ell`, the rate of plastic events per element."""
     x, dl, P = _coords(state)
     return float((model.rate(x) * P).sum() * dl)

@@ -334,7 +334,7 @@ class EPPLYPDE(PDEBase):
 
             return pde_rhs
 
-        def pde_rhs(state_data: np.ndarray, t: float = 0.0):
+        def pde_rhs(state_data: np.ndarray, t: float = 0.0) -> np.ndarray:
             """dP/dt of the state data at time `t` (compiled)."""
             out = np.empty_like(state_data)
             _rhs(state_data, x, r, p0, dl, kind, params, t, out, alpha, G, k)

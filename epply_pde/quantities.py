@@ -19,6 +19,11 @@ from __future__ import annotations
 import math
 import re
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from typing import NoReturn
+
 __all__ = [
     "DIMENSIONS",
     "UNITS",
@@ -184,7 +189,7 @@ def dimension_of(unit: str) -> str | None:
     return None if found is None or found[0] == "ambiguous" else found[0]
 
 
-def _fail(where: str, msg: str):
+def _fail(where: str, msg: str) -> NoReturn:
     raise QuantityError(f"{where}: {msg}" if where else msg)
 
 

@@ -133,8 +133,8 @@ def _rules(m: int):
     return u, w, S
 
 
-_RULES = {}
-_CHEB = {}
+_RULES: dict[int, tuple] = {}
+_CHEB: dict[int, tuple] = {}
 
 
 def chebyshev(n: int):

@@ -64,7 +64,7 @@ from .scenes.outputs import FolderLock
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterable, Mapping
+    from collections.abc import Callable, Iterable, Mapping, Sequence
 
     from numpy.typing import ArrayLike
 
@@ -228,7 +228,7 @@ def evaluate_point(
     *,
     accuracy: str | Accuracy = "fast",
     rtol: float | None = None,
-    times: ArrayLike | None = None,
+    times: Sequence[float] | np.ndarray | None = None,
 ):
     """Evaluate one grid point: the stress during the last step of the protocol.
 
@@ -358,7 +358,7 @@ def sweep(
     workers: int | None = None,
     accuracy: str | None = None,
     rtol: float | None = None,
-    times: ArrayLike | None = None,
+    times: Sequence[float] | np.ndarray | None = None,
     force: bool = False,
     parquet: bool = False,
     log: Callable[[str], None] | None = None,

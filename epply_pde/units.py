@@ -139,7 +139,7 @@ class Scaling:
         )
 
     # conversions (vectorised); the one place where units are converted
-    def factor(self, dim: str) -> float:
+    def factor(self, dim: str | None) -> float:
         """The SI value of one model unit of dimension `dim` (see
         :data:`epply_pde.quantities.DIMENSIONS`; ``None`` is a plain number)."""
         s, t, g = self.stress_scale, self.tau0, self.strain_scale

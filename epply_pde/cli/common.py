@@ -164,7 +164,9 @@ def model_from_args(args: argparse.Namespace) -> EPPLY:
 # ------------------------------------------------------------------- accuracy
 
 
-def add_accuracy_options(p: argparse.ArgumentParser, default: str = "default") -> None:
+def add_accuracy_options(
+    p: argparse.ArgumentParser, default: str | None = "default"
+) -> None:
     """``--accuracy LEVEL`` and ``--rtol`` (``--preset`` still works, with a note)."""
     g = p.add_argument_group("accuracy")
     levels = ", ".join(LEVELS)

@@ -11,7 +11,7 @@ from .table import Column, DataFileError, Section, Table
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Iterable, Sequence
+    from collections.abc import Callable, Sequence
 
     from numpy.typing import ArrayLike
 
@@ -169,9 +169,9 @@ def sample_column(section: Section) -> Column | None:
 
 def curves_of(
     table: Table,
-    steps: Iterable[Step],
+    steps: Sequence[Step],
     given_sample_column: str | int | None = None,
-    key_columns: Callable[[Section], Sequence[Column | None]] | tuple[()] = (),
+    key_columns: Callable[[Section], Sequence[Column | None]] | tuple[()] | None = (),
 ):
     """The curves of the chosen steps of `table`.
 

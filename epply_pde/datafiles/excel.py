@@ -46,7 +46,9 @@ def _open(path, data_only: bool):
 def _rows(path, sheet, formulas) -> tuple[list[Row], list[str]]:
     """The rows of one sheet (blank rows left out, setting the next row's gap)
     and the notes on formulas without saved values."""
-    rows, notes, gap = [], [], False
+    rows: list[Row] = []
+    notes: list[str] = []
+    gap = False
     f_rows = formulas.iter_rows(values_only=True) if formulas is not None else None
     for no, values in enumerate(sheet.iter_rows(values_only=True), 1):
         f_values = next(f_rows, ()) if f_rows is not None else ()

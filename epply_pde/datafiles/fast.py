@@ -30,6 +30,8 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
 
+    from .table import Row
+
 #: runs shorter than this stay on the careful path (it is exact and fast enough)
 MIN_RUN = 400
 
@@ -87,7 +89,7 @@ class Block:
         return self.first + np.arange(self.n)
 
 
-def is_clean(fields: Sequence[str | float]) -> bool:
+def is_clean(fields: Sequence[str]) -> bool:
     """Whether a split row holds only clean numbers (trailing empty cells aside)."""
     k = len(fields)
     while k and fields[k - 1] == "":
@@ -201,7 +203,7 @@ def read_run(
     delimiter: str | None,
     width: int,
     place: str,
-    resplit: Callable[[str], list[str]],
+    resplit: Callable[[int, int, int], list[Row]],
 ):
     """The block of clean rows of `width` fields that starts at `pos` (line
     `first`): the run ends before the first line of another shape (an empty

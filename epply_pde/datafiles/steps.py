@@ -363,7 +363,7 @@ def describe(table: Table, step: Step) -> StepInfo:
     c = _columns_of(table, step)
     params = stated_parameters(step)
     kind, why = detect(c, params)
-    held_out = []
+    held_out: list[tuple[str, float, str]] = []
     for q, word in (("stress", "stress"), ("rate", "rate"), ("strain", "strain"),
                     ("omega", "frequency"), ("freq", "frequency")):  # fmt: skip
         h = params.get(q) or c.held(q)
@@ -377,7 +377,7 @@ def describe(table: Table, step: Step) -> StepInfo:
     return StepInfo(
         step.index, step.name, kind, why,
         tuple((col.header, col.unit) for col in s.columns),
-        int(len(step.idx) + len(step.skipped)), len(step.skipped), tuple(span),
+        int(len(step.idx) + len(step.skipped)), len(step.skipped), (span[0], span[1]),
         s.parameters, tuple(held_out),
     )  # fmt: skip
 

@@ -65,6 +65,7 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
     from collections.abc import Iterable
+    from typing import Any
 
     from numpy.typing import ArrayLike
 
@@ -72,6 +73,7 @@ if TYPE_CHECKING:
     from ..cache import ResultCache
     from ..datafiles.read import DataRecord
     from ..model import EPPLY
+    from ..protocols import Protocol, ResidualStressProbe
     from ..protocols.steps import Step
     from ..units import Scaling
     from .problem import Evaluation
@@ -197,12 +199,13 @@ class Curve:
 
     label = "curve"
     time_stepped = False
-    sees = ("stress_scale", "tau0")
+    sees: tuple[str, ...] = ("stress_scale", "tau0")
     exact: tuple[str, ...] = ()
     takes_solvent = True
     sign = 1.0
-    floor = None
-    counts = None
+    floor: float | None = None
+    counts: np.ndarray | None = None
+    weight: float  # every kind's dataclass field
     #: (line, reason) of the rows of its data file the fit cannot use
     dropped: tuple = ()
     #: the arrays binned together: (independent variable, measured arrays...)
@@ -770,7 +773,9 @@ def _aged_words(aged) -> str:
     return "for a fitted time t_wait" if aged == "fit" else f"for {aged:g} s"
 
 
-def prior_steps(prior: object) -> tuple:
+def prior_steps(
+    prior: ResidualStressProbe | Protocol | Step | Iterable[Step] | None,
+) -> tuple:
     """The steps of a stated prior protocol (SI units) as a tuple, checked.
 
     Raises:
@@ -1050,7 +1055,7 @@ class RelaxationCurve(Curve):
 
     times: np.ndarray
     values: np.ndarray
-    probe: object = None
+    probe: Any = None  # a ResidualStressProbe once checked (__post_init__)
     kind: str = "stress"
     weight: float = 1.0
     floor: float | None = None

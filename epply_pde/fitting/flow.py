@@ -24,6 +24,7 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
+    from .options import _Unset
     from .posterior import PosteriorOptions
 
 __all__ = ["fit_flow_curve", "information_criteria"]
@@ -33,11 +34,11 @@ def fit_flow_curve(
     rates_per_s: ArrayLike,
     stress_pa: ArrayLike,
     *,
-    well: str = UNSET,
-    fixed: Mapping[str, float] | None = UNSET,
-    bounds: Mapping[str, tuple[float, float]] | None = UNSET,
-    solvent: str | bool | None = UNSET,
-    compare_nu: float | None = UNSET,
+    well: str | _Unset = UNSET,
+    fixed: Mapping[str, float] | _Unset | None = UNSET,
+    bounds: Mapping[str, tuple[float, float]] | _Unset | None = UNSET,
+    solvent: str | bool | _Unset | None = UNSET,
+    compare_nu: float | _Unset | None = UNSET,
     options: FitOptions | None = None,
     posterior: bool | PosteriorOptions = False,
     source: dict | None = None,

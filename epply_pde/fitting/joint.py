@@ -33,6 +33,9 @@ if TYPE_CHECKING:
 
     from numpy.typing import ArrayLike
 
+    from ..protocols import Protocol, ResidualStressProbe
+    from ..protocols.steps import Step
+    from .options import _Unset
     from .posterior import PosteriorOptions
 
 __all__ = ["fit_creep", "fit_joint", "fit_probe", "fit_saos", "fit_startup"]
@@ -42,11 +45,11 @@ def fit_joint(
     curves: Sequence,
     *,
     weights: Sequence[float] | Mapping[str, float] | None = None,
-    nu: float | str | None = UNSET,
-    well: str = UNSET,
-    solvent: str | bool = UNSET,
-    fixed: Mapping[str, float] | None = UNSET,
-    bounds: Mapping[str, tuple[float, float]] | None = UNSET,
+    nu: float | str | _Unset | None = UNSET,
+    well: str | _Unset = UNSET,
+    solvent: str | bool | _Unset = UNSET,
+    fixed: Mapping[str, float] | _Unset | None = UNSET,
+    bounds: Mapping[str, tuple[float, float]] | _Unset | None = UNSET,
     options: FitOptions | None = None,
     posterior: bool | PosteriorOptions = False,
     source: dict | None = None,
@@ -80,7 +83,7 @@ def fit_saos(
     loss: ArrayLike,
     *,
     weight: float = 1.0,
-    prior: object = (),
+    prior: ResidualStressProbe | Protocol | Step | Iterable[Step] | None = (),
     times: ArrayLike | None = None,
     **kw,
 ):

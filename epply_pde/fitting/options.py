@@ -19,6 +19,13 @@ from ..accuracy import resolve as resolve_accuracy
 from ..wells import well_parameters
 from .parameters import check_bounds, check_fixed
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from concurrent.futures import Executor
+
+    from ..accuracy import Accuracy
+
 __all__ = ["FitOptions", "resolve_options"]
 
 #: nu of the paper, held where no curve determines the well's incline
@@ -102,10 +109,10 @@ class FitOptions:
     starts: int = 3
     screen: int | None = None
     seed: int = 0
-    executor: object = None
+    executor: Executor | None = None
     progress: Callable[[str], None] | None = None
-    accuracy: object = "fast"
-    check_accuracy: object = "default"
+    accuracy: Accuracy | str = "fast"
+    check_accuracy: Accuracy | str = "default"
     refine_evaluations: int = 6
     points_per_decade: float | None = 30
     rtol: float | None = None

@@ -40,8 +40,7 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
-
-    from numpy.typing import ArrayLike
+    from typing import Any
 
     from .options import FitOptions
     from .result import FitResult
@@ -73,7 +72,7 @@ class PosteriorOptions:
     burn: int | None = None
     noise: float | None = None
     seed: int = 0
-    pool: object = None
+    pool: Any = None  # anything with a map, as emcee takes
     draws: int = 60
 
     def __post_init__(self):
@@ -208,7 +207,7 @@ class Posterior:
         data += [self.noise, self.log_prob]
         return cols, np.column_stack(data)
 
-    def band(self, key: str, x: ArrayLike, level: float = 95.0):
+    def band(self, key: str, x: np.ndarray, level: float = 95.0):
         """(lo, median, hi, predictive lo, predictive hi) of the model curve at `x`
         (rates [1/s] for "flow_curve", times [s] for "relaxation") over
         `options.draws` posterior draws; the predictive band adds the noise."""

@@ -20,7 +20,9 @@ from .parameters import PARAMETERS, SCALES, Space
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
-    from collections.abc import Collection, Sequence
+    from collections.abc import Sequence
+
+    from ..accuracy import Accuracy
 
 __all__ = ["Evaluation", "Problem"]
 
@@ -39,7 +41,7 @@ class Evaluation:
     """
 
     space: Space
-    accuracy: object
+    accuracy: Accuracy | str
     rtol: float | None
     nodes_per_decade: float
     exact: bool = False
@@ -75,10 +77,10 @@ class Problem:
 
     space: Space
     curves: tuple
-    accuracy: object = "fast"
+    accuracy: Accuracy | str = "fast"
     rtol: float = 1e-7
     nodes_per_decade: float = 3.0
-    offset: object = None
+    offset: np.ndarray | None = None
     cache: ResultCache | None = dataclasses.field(default=None, compare=False)
     #: the evaluations that could not be computed (the optimiser's note)
     failures: list = dataclasses.field(default_factory=list, compare=False)
@@ -198,7 +200,7 @@ class Problem:
         exact: bool = False,
         central: bool = False,
         parts: Sequence[tuple[np.ndarray, dict]] | None = None,
-        skip: Collection[int] | None = None,
+        skip: Sequence[bool] | np.ndarray | None = None,
     ):
         """d r / d x: a curve's exact columns where it has them, differences
         otherwise (`parts`: the blocks at `x` if already computed; `skip`: columns

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from ..protocols import ResidualStressProbe
+    from .options import _Unset
     from .posterior import PosteriorOptions
 
 __all__ = ["fit_relaxation"]
@@ -38,12 +39,12 @@ def fit_relaxation(
     *,
     kind: str = "modulus",
     probe: ResidualStressProbe | None = None,
-    nu: float | str | None = UNSET,
-    well: str = UNSET,
+    nu: float | str | _Unset | None = UNSET,
+    well: str | _Unset = UNSET,
     flow_curve: tuple | None = None,
-    solvent: str | bool = UNSET,
-    fixed: Mapping[str, float] | None = UNSET,
-    bounds: Mapping[str, tuple[float, float]] | None = UNSET,
+    solvent: str | bool | _Unset = UNSET,
+    fixed: Mapping[str, float] | _Unset | None = UNSET,
+    bounds: Mapping[str, tuple[float, float]] | _Unset | None = UNSET,
     options: FitOptions | None = None,
     posterior: bool | PosteriorOptions = False,
     source: dict | None = None,

@@ -21,7 +21,10 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from ..accuracy import Accuracy
+    from ..protocols import ResidualStressProbe
+    from ..units import HBFit
     from .curves import Curve
+    from .posterior import Posterior
 
 METHOD = (
     "least squares on ln(model) - ln(data); 1-sigma errors from the Jacobian at the "
@@ -265,10 +268,10 @@ class FitResult:
     rms_by_curve: dict[str, float]
     correlation: tuple[tuple[str, ...], np.ndarray]
     poorly_determined: dict[str, str]
-    herschel_bulkley: object | None
+    herschel_bulkley: HBFit | None
     starts: tuple[dict, ...]
     data: dict[str, np.ndarray]
-    probe: object | None = None
+    probe: ResidualStressProbe | None = None
     kind_of_values: str | None = None
     notes: tuple[str, ...] = ()
     seed: int = 0
@@ -276,7 +279,7 @@ class FitResult:
     source: dict | None = None
     covariance: tuple[tuple[str, ...], np.ndarray] | None = None
     model_choice: ModelChoice | None = None
-    posterior: object | None = None
+    posterior: Posterior | None = None
     curves: tuple = ()
     predictions: dict = dataclasses.field(default_factory=dict)
     references: dict = dataclasses.field(default_factory=dict)

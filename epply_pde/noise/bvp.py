@@ -439,7 +439,7 @@ class Solution:
         return out
 
 
-def model_post_hop(x: ArrayLike, l0: float):
+def model_post_hop(x: float | np.ndarray, l0: float):
     """The normalised Gaussian post-hop density P0 of width `l0` at `x`."""
     return np.exp(-0.5 * (x / l0) ** 2) / (l0 * math.sqrt(2.0 * math.pi))
 

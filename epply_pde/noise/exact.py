@@ -182,7 +182,13 @@ def nodes(
 
 @nb.njit(cache=True)
 def lifetimes(
-    ly: float, r_in: float, r_out: float, g: float, D: float, s: float, out: np.ndarray
+    ly: float,
+    r_in: float,
+    r_out: float,
+    g: float,
+    D: float,
+    s: np.ndarray,
+    out: np.ndarray,
 ):  # pragma: no cover - compiled
     """out[i] = (A, B, C)(s_i): the integrals of G(l, s_i), l G and r G over l."""
     lpo, lmo = exponents(g, D, r_out)

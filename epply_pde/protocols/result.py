@@ -18,6 +18,9 @@ if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from matplotlib.axes import Axes
+    from pde.storage import FileStorage
+
+    from ..gap import Gap
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,12 +85,12 @@ class Result:
     steps: list[StepRecord]
     final: Lattice
     snapshots: list[Snapshot]
-    kymographs: dict[int, object]
+    kymographs: dict[int, FileStorage]
     info: dict
     grid: CartesianGrid | None = None
     profiles: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
     positions: np.ndarray | None = None
-    gap: object = None
+    gap: Gap | None = None
 
     units = UNITS
 
@@ -141,7 +144,7 @@ class Result:
     # -------------------------------------------------------------------- output
     def to_csv(
         self,
-        path: str | os.PathLike[str] | None,
+        path: str | os.PathLike[str],
         *,
         step: int | str | StepRecord | None = None,
         columns: Sequence[str] | None = None,

@@ -68,7 +68,7 @@ class SceneResult:
     """
 
     scene: Scene
-    result: object
+    result: Result
     folder: Path | None
     files: dict
     resumed_from: int = 0

@@ -71,6 +71,9 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
     import os
+    from typing import NoReturn
+
+    from ..gap import Gap
 
 __all__ = [
     "Scene",
@@ -98,7 +101,7 @@ class SceneError(ValueError):
     """A scene that cannot be read or run; the message is one line with the fix."""
 
 
-def fail(where: str, msg: str):
+def fail(where: str, msg: str) -> NoReturn:
     """Raise a :class:`SceneError` of `msg`, prefixed by `where` if given."""
     raise SceneError(f"{where}: {msg}" if where else msg)
 
@@ -239,7 +242,7 @@ class Scene:
     output: dict
     source: str | None = None
     text: str | None = dataclasses.field(default=None, repr=False, compare=False)
-    gap: object = None
+    gap: Gap | None = None
 
     # --------------------------------------------------------------- reading
     @classmethod
