@@ -522,7 +522,7 @@ def scene_grid(
             "or raise max_cells"
         )
         raise ValueError(msg)
-    grid = CartesianGrid([[lo, hi]], [n])
+    grid = CartesianGrid([(lo, hi)], [n])
     model.check_rates(grid.cell_coords[:, 0], "on the grid")
     return grid
 

@@ -157,4 +157,4 @@ def make_grid(bounds: tuple[float, float], cells: int) -> CartesianGrid:
     if int(cells) < 8:
         msg = f"cells={cells!r} is too few; use at least 8"
         raise ValueError(msg)
-    return CartesianGrid([[lo, hi]], [int(cells)])
+    return CartesianGrid([(lo, hi)], [int(cells)])

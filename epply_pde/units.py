@@ -80,7 +80,7 @@ def fit_herschel_bulkley(
     if np.any(g <= 0) or np.any(s <= 0):
         raise ValueError("HB fits need positive rates and stresses")
     fit = fit_reference("flow_curve", "herschel_bulkley", {"rates": g, "stress": s},
-                        bounds={"n": tuple(n_bounds)})  # fmt: skip
+                        bounds={"n": (n_bounds[0], n_bounds[1])})  # fmt: skip
     (sy, e_sy, _), (k, e_k, _), (n, e_n, _) = fit.parameters.values()
     errors = tuple(math.nan if e is None else e for e in (e_sy, e_k, e_n))
     return HBFit(sy, k, n, errors, fit.rms_log_residual)

@@ -217,7 +217,7 @@ def run_kwargs(args: argparse.Namespace) -> dict:
     from ..accuracy import resolve
 
     level, rtol = accuracy_from_args(args)
-    out = {"accuracy": resolve(level, rtol=rtol)}
+    out: dict[str, object] = {"accuracy": resolve(level, rtol=rtol)}
     if getattr(args, "progress", False):
         out["tracker"] = "progress"
     return out

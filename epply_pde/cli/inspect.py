@@ -104,7 +104,7 @@ def describe(
 
     vendor = f"{table.vendor} export" if table.vendor else "table"
     sep = {"\t": "tab-separated", ";": "';'-separated", ",": "','-separated"}
-    layout = sep.get(table.delimiter, "columns aligned by spaces")
+    layout = sep.get(table.delimiter or "", "columns aligned by spaces")
     if str(path).lower().endswith((".xlsx", ".xlsm")):
         vendor, layout = "workbook", "cells"
     head = (

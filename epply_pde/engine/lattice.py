@@ -13,7 +13,8 @@ from .vectorised import relabel, subcell  # numpy twins: nothing to compile
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
-    from pde import CartesianGrid, ScalarField
+    from pde import ScalarField
+    from pde.grids.base import GridBase
 
 
 class DomainError(RuntimeError):
@@ -97,7 +98,7 @@ class Lattice:
         return out
 
 
-def cells(grid: CartesianGrid) -> tuple[np.ndarray, float]:
+def cells(grid: GridBase) -> tuple[np.ndarray, float]:
     """The cell centres and spacing of a 1D grid (EP-PLY lives on one)."""
     if grid.dim != 1:
         msg = f"EP-PLY lives on a 1D grid; got a {grid.dim}D grid"

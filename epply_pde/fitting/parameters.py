@@ -193,7 +193,7 @@ def widened(
         n = space.names[i]
         if n not in WIDEST or n in skip:
             continue
-        side, old = space.bound_of(x, i)
+        side, old = space.bound_of(x, int(i))
         lo, hi = WIDEST[n]
         new = lo if side == "lower" else hi
         if (side == "lower" and new < old) or (side == "upper" and new > old):

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
     from ..protocols import ResidualStressProbe
+    from .curves import Curve
     from .options import _Unset
     from .posterior import PosteriorOptions
 
@@ -88,7 +89,7 @@ def fit_relaxation(
             "rate, t_train, STEP, t_read) (or --step)"
         )
         raise ValueError(msg)
-    curves = [RelaxationCurve(t, v, probe, kind)]
+    curves: list[Curve] = [RelaxationCurve(t, v, probe, kind)]
     if flow_curve is not None:
         try:
             rates, stress = flow_curve

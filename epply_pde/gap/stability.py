@@ -137,12 +137,12 @@ def tangent_linear(
                     method="DOP853", t_eval=times, rtol=rtol, atol=1e-14)  # fmt: skip
     if not sol.success:  # pragma: no cover - the integrator's own failure
         raise RuntimeError(f"the tangent-linear integration failed: {sol.message}")
-    stress, dgam = [], []
+    stress, gammas = [], []
     for t, u in zip(sol.t, sol.y.T, strict=True):
         P, *_, g = terms(t, u)
-        dgam.append(g)
+        gammas.append(g)
         stress.append(model.modulus * ((s + rate * t) * P).sum() * ds)
-    dgam = np.array(dgam)
+    dgam = np.array(gammas)
     with np.errstate(divide="ignore", invalid="ignore"):
         growth = np.gradient(np.log(np.abs(dgam)), sol.t)
     return {

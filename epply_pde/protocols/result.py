@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from pde.storage import FileStorage
 
     from ..gap import Gap
+    from ..model import EPPLY
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,7 +80,7 @@ class Result:
     ``shear_rate`` the wall's (the apparent ones in a Couette cell).
     """
 
-    model: object
+    model: EPPLY
     protocol: object
     columns: dict[str, np.ndarray]
     steps: list[StepRecord]
@@ -138,7 +139,7 @@ class Result:
         """The final P on a grid whose cells are the exact lattice nodes."""
         lat = self.final
         lo = lat.x0 - 0.5 * lat.dl
-        grid = CartesianGrid([[lo, lo + len(lat.P) * lat.dl]], [len(lat.P)])
+        grid = CartesianGrid([(lo, lo + len(lat.P) * lat.dl)], [len(lat.P)])
         return ScalarField(grid, lat.P.copy(), label="P")
 
     # -------------------------------------------------------------------- output

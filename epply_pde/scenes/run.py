@@ -47,6 +47,8 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 if TYPE_CHECKING:
     from collections.abc import Callable
 
+    from pde.trackers.base import TrackerBase
+
     from ..accuracy import Accuracy
     from ..protocols.result import Result
     from .schema import Scene
@@ -146,7 +148,7 @@ def run_scene(
         "version": __version__,
         "steps": len(scene.steps),
     }
-    trackers = ["progress"] if progress else []
+    trackers: list[str | TrackerBase] = ["progress"] if progress else []
     live = scene.run_options["live_plot"]
     if not write:
         if resume:

@@ -138,11 +138,11 @@ class Well(ABC):
         """
         a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
         lo, hi = np.minimum(a, b), np.maximum(a, b)
-        edges = [lo]
+        pieces = [lo]
         for bp in self.breakpoints:
-            edges.append(np.clip(bp, lo, hi))
-        edges.append(hi)
-        edges = np.sort(np.stack(edges), axis=0)
+            pieces.append(np.clip(bp, lo, hi))
+        pieces.append(hi)
+        edges = np.sort(np.stack(pieces), axis=0)
         total = np.zeros_like(lo)
         for k in range(len(edges) - 1):
             x0, x1 = edges[k], edges[k + 1]
