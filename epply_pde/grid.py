@@ -274,7 +274,7 @@ class Reach:
             from .steady import flow_curve
 
             stress = float(flow_curve(m, [rate])[0])
-        elif stress is None:
+        elif stress is None and strain is not None:
             stress = self.stress + m.modulus * strain
         if m.alpha > 0:  # noise carries P upstream beyond l_y too
             c = max(c, m.l_y + _noise_lengths(m, rate, TAIL_EFOLDS)[0])

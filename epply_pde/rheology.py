@@ -482,12 +482,13 @@ def fit_eps_form(
         p0 = [math.log(sy0), math.log(k0), n0]
         if eps is None:
             p0.append(math.log(max(e0, 1e-300)))
-        p0 = np.clip(p0, np.array(lower) + 1e-9, np.array(upper) - 1e-9)
+        start = np.clip(p0, np.array(lower) + 1e-9, np.array(upper) - 1e-9)
         sol = optimize.least_squares(
-            resid, p0, bounds=(lower, upper), x_scale="jac", xtol=1e-14, ftol=1e-14
+            resid, start, bounds=(lower, upper), x_scale="jac", xtol=1e-14, ftol=1e-14
         )
         if best is None or sol.cost < best.cost:
             best = sol
+    assert best is not None  # four starts were tried
     sy, k, n, e = unpack(best.x)
     fit = (sy + k * g**n) / (1.0 + e / (2.0 * g))
     dev = fit / s - 1.0

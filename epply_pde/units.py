@@ -82,8 +82,8 @@ def fit_herschel_bulkley(
     fit = fit_reference("flow_curve", "herschel_bulkley", {"rates": g, "stress": s},
                         bounds={"n": (n_bounds[0], n_bounds[1])})  # fmt: skip
     (sy, e_sy, _), (k, e_k, _), (n, e_n, _) = fit.parameters.values()
-    errors = tuple(math.nan if e is None else e for e in (e_sy, e_k, e_n))
-    return HBFit(sy, k, n, errors, fit.rms_log_residual)
+    e_sy, e_k, e_n = (math.nan if e is None else e for e in (e_sy, e_k, e_n))
+    return HBFit(sy, k, n, (e_sy, e_k, e_n), fit.rms_log_residual)
 
 
 @dataclasses.dataclass(frozen=True)

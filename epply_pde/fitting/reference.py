@@ -791,7 +791,7 @@ def _prepare(kind, data, noise_floor) -> _Data:
             _positive(a, k, kind, "drop it, or give noise_floor (asinh residuals)")
     elif not (math.isfinite(float(noise_floor)) and noise_floor > 0):
         raise ValueError(f"noise_floor={noise_floor!r}: give a positive value or None")
-    cond = ()
+    cond: tuple[tuple[str, float], ...] = ()
     if n_arrays < len(keys):
         c = keys[-1]
         v = float(data[c])
@@ -1030,7 +1030,9 @@ def fit_references(
             continue
         nested = fits.get(m.nests[0]) if m.nests else None
         extra = (
-            [m.nests[1]([v[0] for v in nested.parameters.values()])] if nested else []
+            [m.nests[1]([v[0] for v in nested.parameters.values()])]
+            if nested and m.nests
+            else []
         )
         fits[m.name] = fit_reference(kind, m.name, data, noise_floor=noise_floor,
                                      starts=extra)  # fmt: skip

@@ -38,6 +38,7 @@ if TYPE_CHECKING:
 
     from ..accuracy import Accuracy
     from ..cache import ResultCache
+    from .steps import Step
 
 
 def _positive(name, value, strict=True) -> float:
@@ -115,7 +116,7 @@ class ResidualStressProbe:
     @property
     def before_step(self) -> list:
         """Conditioning and training: the steps before the step strain."""
-        steps = []
+        steps: list[Step] = []
         if self.rate != 0:
             steps.append(Shear(self.rate, until_steady=True, shortcut=self.shortcut))
             if self.t_train > 0:
@@ -355,7 +356,7 @@ class FlowCurveSweep:
             d = (
                 self.dwell_time
                 if self.dwell_time is not None
-                else self.dwell_strain / abs(r)
+                else float(self.dwell_strain or 0.0) / abs(r)  # one of them is given
             )
             steps.append(Shear(r, d, record=Record(spacing="linear", points=20)))
         return Protocol(steps, initial=self.initial).run(model, **options)

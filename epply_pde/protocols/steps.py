@@ -191,8 +191,9 @@ class Shear(Step):
 
     def reach(self, reach: Reach):
         """Where P goes under this shear (to the steady state if until steady)."""
-        strain = None if self.until_steady else self.rate * self.duration
-        return reach.sheared(self.rate, strain)
+        if self.until_steady or self.duration is None:  # None: until steady
+            return reach.sheared(self.rate, None)
+        return reach.sheared(self.rate, self.rate * self.duration)
 
     @property
     def template(self):
