@@ -182,12 +182,12 @@ def singularities(well: Well, ly: float) -> tuple[float, float, bool]:
     power law's (|x| - 1)^nu is singular at its kink unless nu is a whole number
     (inside the well it is the constant eps); the smoothed well's tanh has poles
     at |x| = 1 +- i pi w / 2."""
-    from .wells.builtin import KERNEL_POWER_LAW, KERNEL_SMOOTHED
+    from .wells.builtin import PowerLaw, Smoothed
 
-    kind = well.kernel_id
-    if kind == KERNEL_POWER_LAW and well.nu != round(well.nu):
+    # the two wells of these kernels (kernel_id; a subclass keeps its parent's)
+    if isinstance(well, PowerLaw) and well.nu != round(well.nu):
         return ly, 0.0, True
-    if kind == KERNEL_SMOOTHED:
+    if isinstance(well, Smoothed):
         return ly, 0.5 * math.pi * well.width * ly, False
     return math.inf, 0.0, False
 

@@ -134,7 +134,7 @@ def values(
         (values, unit as written or assumed, whether the unit was assumed)
     """
     factor, unit, assumed = unit_factor(table, column, quantity)
-    if raw is None:
+    if raw is None or state is None:
         raw, state = section.rows.numbers(column.index, idx, section.number)
     need = np.ones(len(raw), bool) if mask is None else np.asarray(mask, bool)
     word = QUANTITIES[quantity].word

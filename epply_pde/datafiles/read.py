@@ -572,7 +572,7 @@ def drop_start(sel: Selection, reason: str) -> None:
 
 def stated(
     sel: Selection, value: float | str | None, role: str, dim: str, what: str, arg: str
-):
+) -> tuple[float, str]:
     """The protocol's constant (a start-up rate, a creep stress): `value` as given
     (a number in SI or a string with its unit), else the step's parameter line,
     else the `role` column if it is held (:func:`~.steps.held`).

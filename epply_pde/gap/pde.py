@@ -115,7 +115,9 @@ class GapPDE(PDEBase):
                    *operator(self.gap), out)  # fmt: skip
         return out, rates
 
-    def evolution_rate(self, state: ScalarField, t: float = 0) -> ScalarField:
+    def evolution_rate(  # type: ignore[override]  # py-pde's is generic in the field
+        self, state: ScalarField, t: float = 0
+    ) -> ScalarField:
         """The right-hand side, evaluated by the interpreted kernels."""
         return ScalarField(state.grid, self._evaluate(state, t)[0], label="rate")
 
