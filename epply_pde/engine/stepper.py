@@ -133,8 +133,8 @@ def observables(
     Y, held = control_law(P, r, q, lat.x0, dl)
     if drive.kind == KIND_STRESS:  # holding, plus the elastic rate of the target
         rate = held + stress_target(drive.params, lat.t)[1] / model.modulus
-    else:
-        rate = drive.shear_rate(lat.t)
+    else:  # a rate or strain drive: its own rate
+        rate = drive.shear_rate(lat.t)  # type: ignore[union-attr]
     return {
         "time": lat.t,
         "strain": lat.strain,
@@ -187,7 +187,7 @@ class Engine:
         self.h = self.controls.h_first
         self.steps = 0
         self.rejected = 0
-        self._rate_prev = None
+        self._rate_prev: float | None = None
         self._h_prev = 0.0
         # True: the compiled loop once `interpreted_steps` steps are done (None:
         # INTERPRETED_STEPS, or INTERPRETED_WORK node-steps if that comes sooner);
@@ -198,7 +198,7 @@ class Engine:
         # at `rate` (see :meth:`advance`); None: time-step throughout
         self.settled: tuple[float, float] | None = None
         self._run = model  # what the loops run: a plugin well as its table
-        self._run_key = None
+        self._run_key: tuple[float, int, float] | None = None
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a

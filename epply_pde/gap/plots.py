@@ -21,10 +21,13 @@ if TYPE_CHECKING:
 PROFILE_COLUMNS = ("time_s", "y", "shear_rate_1/s", "stress_Pa", "velocity")
 
 
-def _check(result) -> None:
-    if not getattr(result, "profiles", None):
+def _check(result) -> np.ndarray:
+    """The layer positions of a gap run's result (refusing a result without)."""
+    positions = getattr(result, "positions", None)
+    if not getattr(result, "profiles", None) or positions is None:
         msg = "this result has no profiles; run the protocol with gap=Gap(...)"
         raise ValueError(msg)
+    return positions
 
 
 def profile_table(
@@ -35,10 +38,10 @@ def profile_table(
     :class:`~epply_pde.units.Scaling`; model units, same names, without one).
     ``y`` is 0..1 from the moving (inner) wall, the velocity is the moving wall's
     fraction."""
-    _check(result)
+    positions = _check(result)
     p = result.profiles
-    times = np.repeat(result["time"], len(result.positions))
-    y = np.tile(result.positions, len(result))
+    times = np.repeat(result["time"], len(positions))
+    y = np.tile(positions, len(result))
     rate, stress = p["shear_rate"].ravel(), p["stress"].ravel()
     if scaling is not None:
         times, rate = scaling.time_s(times), scaling.rate_per_s(rate)
@@ -71,7 +74,7 @@ def plot_velocity_kymograph(
     seconds)."""
     from ..plotting import _lin_edges, _pyplot
 
-    _check(result)
+    positions = _check(result)
     plt = _pyplot()
     if ax is None:
         fig, ax = plt.subplots(figsize=(5.0, 3.8), layout="constrained")
@@ -81,7 +84,7 @@ def plot_velocity_kymograph(
     values = result.profiles[quantity][first]
     if t.size < 2:
         t, values = np.array([0.0, 1.0]), np.repeat(values, 2, axis=0)
-    mesh = ax.pcolormesh(_lin_edges(result.positions), _lin_edges(t * time_scale),
+    mesh = ax.pcolormesh(_lin_edges(positions), _lin_edges(t * time_scale),
                          values, shading="flat", cmap="viridis")  # fmt: skip
     fig.colorbar(mesh, ax=ax, label=quantity.replace("_", " "))
     ax.set_xlabel("y (0: moving or inner wall)")
@@ -101,7 +104,7 @@ def plot_profiles(
     run), one line each."""
     from ..plotting import _pyplot
 
-    _check(result)
+    positions = _check(result)
     plt = _pyplot()
     if ax is None:
         fig, ax = plt.subplots(figsize=(5.0, 3.6), layout="constrained")
@@ -112,7 +115,7 @@ def plot_profiles(
         times = np.linspace(t[0], t[-1], 5)
     for when in np.atleast_1d(times):
         i = int(np.argmin(np.abs(t - when)))
-        ax.plot(result.positions, result.profiles[quantity][i], "o-", ms=3,
+        ax.plot(positions, result.profiles[quantity][i], "o-", ms=3,
                 label=f"t = {t[i] * time_scale:.3g}")  # fmt: skip
     ax.set_xlabel("y (0: moving or inner wall)")
     ax.set_ylabel(quantity.replace("_", " "))
