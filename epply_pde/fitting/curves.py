@@ -185,7 +185,8 @@ def _set(curve, **fields) -> None:
 
 
 class Curve:
-    """What every curve offers the fit (see the module table).
+    """What every curve offers the fit (see the module table); every kind is a
+    frozen dataclass (so :func:`dataclasses.replace` takes it).
 
     Attributes:
         label: the kind ("flow_curve", "saos", "startup", "creep", "relaxation")
@@ -342,10 +343,10 @@ class Curve:
     def with_fields(self, **changes) -> Curve:
         """A copy with fields changed, its bins, rows and dropped rows kept (the
         unbinned curve changed alike)."""
-        out = dataclasses.replace(self, **changes)
+        out = dataclasses.replace(self, **changes)  # type: ignore[type-var]
         raw = self.raw
         if raw is not self:
-            _set(out, counts=self.counts, _raw=dataclasses.replace(raw, **changes))
+            _set(out, counts=self.counts, _raw=dataclasses.replace(raw, **changes))  # type: ignore[type-var]
         _set(out, dropped=self.dropped)
         return out
 
@@ -371,7 +372,7 @@ class Curve:
                 continue
             signed = name != self.binned_fields[0] and self.sign == 0
             arrays[name] = np.array([_mean(a[g], signed) for g in groups])
-        out = dataclasses.replace(self, **arrays)
+        out = dataclasses.replace(self, **arrays)  # type: ignore[type-var]
         _set(out, counts=np.array([len(g) for g in groups], float), _raw=self)
         return out
 

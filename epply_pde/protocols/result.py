@@ -235,7 +235,10 @@ class Result:
             raise KeyError(msg)
         times = np.asarray(storage.times) - s.t_start
         frames = np.asarray(storage.data)
-        x = storage.grid.cell_coords[:, 0]
+        grid = storage.grid
+        if grid is None:  # pragma: no cover - a kymograph always has its grid
+            raise KeyError(f"the kymograph of step {s.index} has no grid")
+        x = grid.cell_coords[:, 0]
         keep = times > 0
         times, frames = times[keep], frames[keep]
         if quantity == "P":
