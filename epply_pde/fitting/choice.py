@@ -75,9 +75,11 @@ def nu_freed(spec: VariantSpec) -> VariantSpec:
 def ages(curve: Curve) -> bool:
     """Whether a curve's state before the test may be an aged one: SAOS of the
     rest state or a relaxation after a step from rest, the state not stated."""
-    if curve.label == "saos":
+    from .curves import RelaxationCurve, SAOSCurve
+
+    if isinstance(curve, SAOSCurve):
         return not curve.prior and curve.aged is None
-    if curve.label == "relaxation":
+    if isinstance(curve, RelaxationCurve):
         return curve.probe.rate == 0 and curve.aged is None
     return False
 

@@ -96,6 +96,8 @@ def where_worst(curve: Curve, r: np.ndarray) -> str:
 
 def likely_reason(curve: Curve, r: np.ndarray) -> str:
     """Why a homogeneous EP-PLY state may not represent this curve (a sentence)."""
+    from .curves import StartUpCurve
+
     where = where_worst(curve, r)
     kind = curve.label
     if kind == "flow_curve":
@@ -109,7 +111,7 @@ def likely_reason(curve: Curve, r: np.ndarray) -> str:
             "high": "the misfit is at the highest rates: a solvent or inertia term "
             "(compare --solvent yes)",
         }[where]
-    if kind == "startup":
+    if isinstance(curve, StartUpCurve):
         t = curve.times
         peak = float(t[int(np.argmax(np.abs(curve.stress)))])
         if t[-1] > 100 * peak:

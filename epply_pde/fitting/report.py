@@ -46,7 +46,7 @@ def build_result(
     flow = ctx.flow
     reference = None
     if flow is not None and len(ctx.curves) == 1:
-        reference = hb_reference(ctx.hb, flow.raw.rates, flow.raw.stress)
+        reference = hb_reference(ctx.hb, flow.raw.rates, flow.raw.stress)  # type: ignore[arg-type, attr-defined]
     table = {n: (variant_result(ctx, v, source), v.bic, v.aic, v.problem.names)
              for n, v in fits.items()}  # fmt: skip
     choice = choose(table, specs, ctx.rows, reference)
@@ -75,6 +75,8 @@ def build_result(
 
 def variant_result(ctx: FitContext, vf: VariantFit, source: dict | None) -> FitResult:
     """The FitResult of one variant at its optimum (see :mod:`.uncertainty`)."""
+    from .curves import RelaxationCurve
+
     problem, x = vf.check, vf.x
     cov, at = covariance(problem, x, vf.r, vf.J)
     params, poor, corr = parameter_table(problem, x, cov, at, vf.notes)
@@ -83,7 +85,7 @@ def variant_result(ctx: FitContext, vf: VariantFit, source: dict | None) -> FitR
     }
     every = np.concatenate(vf.raw_residuals)
     single = ctx.raw[0] if len(ctx.raw) == 1 else None
-    relax = single if single is not None and single.label == "relaxation" else None
+    relax = single if isinstance(single, RelaxationCurve) else None
     return FitResult(
         kind=single.label if single is not None else "joint",
         well=problem.well,
@@ -93,7 +95,7 @@ def variant_result(ctx: FitContext, vf: VariantFit, source: dict | None) -> FitR
         rms_by_curve=rms_by,
         correlation=corr,
         poorly_determined=poor,
-        herschel_bulkley=ctx.hb,
+        herschel_bulkley=ctx.hb,  # type: ignore[arg-type]  # FitContext.hb: an HBFit
         starts=tuple(_starts(problem, vf)),
         data=_data(ctx),
         probe=None if relax is None else relax.probe,
