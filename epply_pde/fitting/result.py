@@ -113,7 +113,7 @@ class FitParameter:
             )
         if self.median is not None:
             out["median"] = nan_to_none(float(self.median))
-            out["credible_95"] = [nan_to_none(float(v)) for v in self.credible_95]
+            out["credible_95"] = [nan_to_none(float(v)) for v in self.credible_95 or ()]
         return out
 
     def __str__(self) -> str:
@@ -203,7 +203,7 @@ class ModelChoice:
     def to_dict(self) -> dict:
         """The model choice for the JSON (each variant with its criteria)."""
         best = self.variants[self.chosen].bic
-        out = {
+        out: dict[str, object] = {
             "criterion": self.criterion,
             "definition": (
                 "BIC = N ln(RSS/N) + k ln N on the log residuals (Gaussian errors "
@@ -331,7 +331,7 @@ class FitResult:
         """The fitted relaxation curve [Pa] at `times_s` for the fitted probe."""
         from .readings import relaxation_prediction
 
-        if self.probe is None:
+        if self.probe is None or self.kind_of_values is None:
             raise ValueError("this fit has no relaxation probe")
         return relaxation_prediction(
             self.model,
