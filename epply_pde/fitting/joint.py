@@ -30,6 +30,7 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
     from collections.abc import Iterable
+    from typing import Any
 
     from numpy.typing import ArrayLike
 
@@ -93,7 +94,8 @@ def fit_saos(
     it determines G = S/s, tau0/eps (the in-well lifetime) and l0; nu is held
     at 2 and s at 1 (SAOS of the rest state sees only S/s; a prior at a rate or
     stress sees s too). See :func:`fit_joint` for `kw`."""
-    curve = SAOSCurve(omega, storage, loss, weight, prior, times)
+    # the curve converts its arrays and prior (__post_init__)
+    curve = SAOSCurve(omega, storage, loss, weight, prior, times)  # type: ignore[arg-type]
     if curve.prior and kw.get("options") is None:
         # after a prior the state is time-stepped: 'fast' is off by more than a
         # 1 % noise there (docs/fitting.md), so the optimiser runs at 'default'
@@ -107,7 +109,7 @@ def fit_startup(times: ArrayLike, stress: ArrayLike, *, rate: float, **kw):
     along one valley (reported as correlated), which a flow curve
     (:func:`fit_joint`) removes; nu is held at 2, eps is weakly determined.
     See :func:`fit_joint` for `kw`."""
-    return fit_joint([StartUpCurve(times, stress, rate)], **kw)
+    return fit_joint([StartUpCurve(times, stress, rate)], **kw)  # type: ignore[arg-type]
 
 
 def fit_creep(times: ArrayLike, strain: ArrayLike, *, stress: float, **kw):
@@ -116,10 +118,10 @@ def fit_creep(times: ArrayLike, strain: ArrayLike, *, stress: float, **kw):
     l0 and eps (the delayed yielding and the flow); below it the creep is a
     slow fluidity-limited rise, and S, s are poorly determined. nu is held at
     2. See :func:`fit_joint` for `kw`."""
-    return fit_joint([CreepCurve(times, strain, stress)], **kw)
+    return fit_joint([CreepCurve(times, strain, stress)], **kw)  # type: ignore[arg-type]
 
 
-def fit_probe(readings: Iterable[object], *, rate: float, t_train: float, **kw):
+def fit_probe(readings: Iterable[Any], *, rate: float, t_train: float, **kw):
     """Fit residual-stress-probe readings: each (times [s], stress [Pa], step,
     conditioning sign +1/-1/0) after conditioning at ``sign * rate`` [1/s] and
     training for `t_train` [s]; the readings share every parameter. Accepts
