@@ -34,6 +34,8 @@ from .steps import LOG, Hold, Oscillate, Record, Relax, Shear, Step, StepStrain
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
+    from typing import NoReturn
+
     from ..units import Scaling
 
 __all__ = [
@@ -100,7 +102,7 @@ PHYSICAL_FORMS = (
 _UNIT = {"time": "s", "rate": "1/s", "stress": "Pa", "strain": "", "frequency": "rad/s"}
 
 
-def _fail(where: str, msg: str):
+def _fail(where: str, msg: str) -> NoReturn:
     raise StepError(f"{where}: {msg}" if where else msg)
 
 
@@ -281,7 +283,7 @@ def parse_step(
     if "until_steady" in raw:
         values["until_steady"] = raw["until_steady"]
     _required(kind, values, where, physical)
-    if physical:
+    if scaling is not None:  # physical
         _check_physical(kind, values, where)
         for key, dim in cls.quantities.items():
             if key in values:
@@ -291,7 +293,9 @@ def parse_step(
     if "record" in opts:
         dur_si = None
         if duration is not None:
-            dur_si = float(scaling.to_si(duration, "time")) if physical else duration
+            dur_si = (
+                duration if scaling is None else float(scaling.to_si(duration, "time"))
+            )
         opts["record"] = _record(opts["record"], where, scaling, dur_si)
     for key in ("shortcut",):
         if key in opts and not isinstance(opts[key], bool):
@@ -379,7 +383,8 @@ def step_table(step: Step, scaling: Scaling | None = None) -> dict:
     if isinstance(step, Shear) and step.until_steady:
         out["until_steady"] = True
     rec = getattr(step, "record", None)
-    default = {f.name: f.default for f in dataclasses.fields(step)}.get("record")
+    fields = dataclasses.fields(step)  # type: ignore[arg-type]  # steps: dataclasses
+    default = {f.name: f.default for f in fields}.get("record")
     if isinstance(rec, Record) and rec != default:
         table = {}
         for key in RECORD_KEYS:

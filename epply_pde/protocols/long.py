@@ -135,11 +135,12 @@ def step_offsets(step: Step) -> np.ndarray | None:
     duration = getattr(step, "duration", None)
     if duration is None:
         return None
-    record = step.record
+    record = getattr(step, "record", None)  # every timed step has one
     if record is None:  # an oscillation: 64 points a cycle (Oscillate.apply)
         from .steps import Record
 
-        record = Record(spacing="linear", points=max(1, int(round(64 * step.cycles))))
+        cycles = float(getattr(step, "cycles", 1.0))
+        record = Record(spacing="linear", points=max(1, int(round(64 * cycles))))
     return record.offsets(duration)
 
 
@@ -168,7 +169,8 @@ def check_steps(
                 "reached within a few)"
             )
             raise ValueError(msg)
-        if getattr(step, "record", None) is not None and step.duration is not None:
+        duration = getattr(step, "duration", None)
+        if getattr(step, "record", None) is not None and duration is not None:
             _check_record_size(step, name)
         offsets = step_offsets(step)
         if offsets is None:
@@ -180,7 +182,7 @@ def check_steps(
                 f"limit of {MAX_ROWS}; record fewer points (record = {{points = ...}})"
             )
             raise ValueError(msg)
-        end = t + step.duration
+        end = t + float(getattr(step, "duration", 0.0))  # timed: offsets above
         if not math.isfinite(end):
             msg = (
                 f"{name}: the protocol lasts beyond the float range ({BIG:g} model "
