@@ -196,7 +196,9 @@ def parse_grid(specs: Iterable[str] | Mapping[str, ArrayLike]) -> dict[str, np.n
     return grid
 
 
-def grid_points(grid: Mapping[str, Sequence[float]]) -> list[dict[str, float]]:
+def grid_points(
+    grid: Mapping[str, Sequence[float] | np.ndarray],
+) -> list[dict[str, float]]:
     """All points of the Cartesian product, the first name varying slowest."""
     names = list(grid)
     return [
@@ -251,7 +253,7 @@ def evaluate_point(
         ``wall_time`` [s]
     """
     from .accuracy import resolve
-    from .protocols import Protocol
+    from .protocols import Protocol, Relax
     from .protocols.runner import initial_lattice
     from .response import survivor_stress
 
@@ -264,7 +266,7 @@ def evaluate_point(
     protocol = s.protocol()
     t_model = _reading_times(s, times)
     last = protocol.steps[-1]
-    if last.kind == "relax" and model.well.symmetric:
+    if isinstance(last, Relax) and model.well.symmetric:
         if t_model is None:
             t_model = last.record.offsets(last.duration)
             t_model = t_model[t_model > 0]

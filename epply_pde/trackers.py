@@ -225,7 +225,7 @@ class LivePlotTracker(TrackerBase):
 
     def __init__(
         self,
-        path: str | os.PathLike[str] | None,
+        path: str | os.PathLike[str],
         interrupts="0:02",
         *,
         source=None,
@@ -237,12 +237,12 @@ class LivePlotTracker(TrackerBase):
         self.t_origin = float(t_origin)
         self.frames_written = 0
         self._last = -math.inf
-        self._pending = None
+        self._pending: tuple[FieldBase, float] | None = None
         self._rows = None
         self._own: list[tuple[float, float]] = []
-        self._field = None
-        self._drawn = None  # the time of the last figure
-        self.last_frame = None  # (t, P) of the last figure
+        self._field: FieldBase | None = None
+        self._drawn: float | None = None  # the time of the last figure
+        self.last_frame: tuple[float, np.ndarray] | None = None  # (t, P) drawn last
 
     def initialize(self, field: FieldBase, info: dict[str, Any] | None = None) -> float:
         """Start the live plot (the rows of its source, if any)."""
