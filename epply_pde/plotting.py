@@ -11,6 +11,8 @@ import numpy as np
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from matplotlib.axes import Axes
     from numpy.typing import ArrayLike
 
@@ -98,7 +100,7 @@ def plot_kymograph(
     else:
         fig = ax.figure
     values = np.asarray(values, float)
-    kw = {"shading": "flat"}
+    kw: dict[str, Any] = {"shading": "flat"}
     if diverging:
         vmax = np.max(np.abs(values)) or 1.0
         kw.update(cmap="RdBu_r", vmin=-vmax, vmax=vmax)

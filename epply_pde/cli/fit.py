@@ -18,6 +18,8 @@ from .common import (
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from ..fitting import FitOptions
 
 
@@ -120,7 +122,7 @@ def fit_options(args: argparse.Namespace) -> FitOptions:
     FitOptions default, which the help states)."""
     from ..fitting import FitOptions
 
-    more = {}
+    more: dict[str, Any] = {}
     if hasattr(args, "accuracy"):
         from ..accuracy import resolve
 

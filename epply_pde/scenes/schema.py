@@ -71,7 +71,7 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
     import os
-    from typing import NoReturn
+    from typing import Any, NoReturn
 
     from ..gap import Gap
 
@@ -84,7 +84,15 @@ __all__ = [
 ]
 
 SECTIONS = ("scene", "material", "protocol", "run", "output", "geometry")
-MATERIAL_KEYS = ("well", "l0", "l_y", "modulus", "tau0", "sigma_y", "stress_scale")
+MATERIAL_KEYS: tuple[str, ...] = (
+    "well",
+    "l0",
+    "l_y",
+    "modulus",
+    "tau0",
+    "sigma_y",
+    "stress_scale",
+)
 MATERIAL_KEYS += ("strain_scale", "alpha")
 RUN_KEYS = ("accuracy", "preset", "rtol", "progress", "live_plot")
 OUTPUT_KEYS = ("folder", "csv", "png", "kymograph")
@@ -132,7 +140,7 @@ def _check_keys(table, known, where: str) -> None:
         )
 
 
-def _section(data, name, where, required=False) -> dict:
+def _section(data, name, where, required=False) -> Mapping:
     if name not in data:
         if required:
             fail(
@@ -248,7 +256,7 @@ class Scene:
     @classmethod
     def from_dict(
         cls,
-        data: Mapping[str, object],
+        data: Mapping[str, Any],
         *,
         name: str = "scene",
         source: str | os.PathLike[str] | None = None,
