@@ -149,6 +149,8 @@ def save_checkpoint(path: Path, result: Result, meta: dict) -> None:
     snapshots, grid), atomically."""
     lat = result.final
     grid = result.grid
+    if grid is None:  # pragma: no cover - a run's result has its grid
+        raise ValueError("a checkpoint needs the result's grid")
     arrays = {
         "P": lat.P,
         "lattice": np.array([lat.x0, lat.dl, lat.anchor, lat.strain, lat.t]),
@@ -181,7 +183,7 @@ def save_checkpoint(path: Path, result: Result, meta: dict) -> None:
     }
     arrays["meta"] = np.array(json.dumps(meta, default=float))
     buf = _bytes.BytesIO()
-    np.savez(buf, **arrays)
+    np.savez(buf, **arrays)  # type: ignore[arg-type]  # numpy's stub: allow_pickle
     data = _sealed(buf.getvalue())
     if path.exists():  # the one before stays, in case this one is damaged later
         os.replace(path, path.with_name(PREVIOUS))
@@ -262,7 +264,7 @@ def load_checkpoint(path: Path, model: EPPLY, protocol: Protocol, staging: Path)
     for s in steps:
         f = staging / f"kymograph_step{s.index}.h5"
         if f.exists():
-            kymographs[s.index] = FileStorage(f, write_mode="read_only")
+            kymographs[s.index] = FileStorage(f, write_mode="readonly")
     result = Result(
         model=model,
         protocol=protocol,
@@ -272,7 +274,7 @@ def load_checkpoint(path: Path, model: EPPLY, protocol: Protocol, staging: Path)
         snapshots=snaps,
         kymographs=kymographs,
         info=meta["info"],
-        grid=CartesianGrid([[lo, hi]], [int(n)]),
+        grid=CartesianGrid([(lo, hi)], [int(n)]),
     )
     return result, meta
 
@@ -385,10 +387,10 @@ def write_outputs(
             # so a build that is interrupted can be made again
             made[key] = staging / f"{key}.h5"
             old = result.kymographs.get(i)
-            if hasattr(old, "close"):  # opened for reading by a resumed run
+            if old is not None and hasattr(old, "close"):  # read by a resumed run
                 old.close()
             _stamp_kymograph(made[key], scene, i)
-            result.kymographs[i] = FileStorage(made[key], write_mode="read_only")
+            result.kymographs[i] = FileStorage(made[key], write_mode="readonly")
     for role, plot in (("png", _plot_scene), ("kymograph_png", _plot_kymograph)):
         if role in planned:
             _save_closed(plot(scene, result), target(role))
@@ -408,7 +410,7 @@ def write_outputs(
     for i in range(len(scene.steps)):
         key = f"kymograph_step{i}"
         if key in planned:
-            result.kymographs[i] = FileStorage(planned[key], write_mode="read_only")
+            result.kymographs[i] = FileStorage(planned[key], write_mode="readonly")
     return dict(planned)
 
 
