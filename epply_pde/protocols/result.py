@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from matplotlib.axes import Axes
-    from pde.storage import FileStorage
+    from pde.storage.base import StorageBase
 
     from ..gap import Gap
     from ..model import EPPLY
@@ -86,7 +86,7 @@ class Result:
     steps: list[StepRecord]
     final: Lattice
     snapshots: list[Snapshot]
-    kymographs: dict[int, FileStorage]
+    kymographs: dict[int, StorageBase]
     info: dict
     grid: CartesianGrid | None = None
     profiles: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)

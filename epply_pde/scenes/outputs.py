@@ -37,6 +37,8 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
+    from pde.storage.base import StorageBase
+
     from ..model import EPPLY
     from ..protocols import Protocol
     from ..protocols.result import Result
@@ -260,7 +262,7 @@ def load_checkpoint(path: Path, model: EPPLY, protocol: Protocol, staging: Path)
         rec = dict(rec)
         rec["rows"] = slice(*rec["rows"])
         steps.append(StepRecord(**rec))
-    kymographs = {}
+    kymographs: dict[int, StorageBase] = {}
     for s in steps:
         f = staging / f"kymograph_step{s.index}.h5"
         if f.exists():
