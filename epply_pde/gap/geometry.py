@@ -61,6 +61,7 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
+    from typing import Any
 
     from numpy.typing import ArrayLike
 
@@ -177,7 +178,7 @@ class Gap:
     @property
     def kappa(self) -> float:
         """float: R_o/R_i (1 for a planar gap)."""
-        return 1.0 if self.geometry == "planar" else float(self.radius_ratio)
+        return 1.0 if self.radius_ratio is None else float(self.radius_ratio)
 
     @property
     def edges(self) -> np.ndarray:
@@ -243,7 +244,7 @@ class Gap:
             return np.where(wall != 0, self.radius(y) * upper / wall, np.nan)
 
     @classmethod
-    def from_table(cls, table: Mapping[str, object]) -> Gap:
+    def from_table(cls, table: Mapping[str, Any]) -> Gap:
         """A gap from a scene's ``[geometry]`` table (the keys of
         :data:`TABLE_KEYS`; ``walls`` a list of two)."""
         unknown = [k for k in table if k not in TABLE_KEYS]
