@@ -104,9 +104,9 @@ def tabulate(well: Well, lo: float, hi: float) -> Table:
     inner = (c for c in (*well.breakpoints, *well.jumps) if lo < c < hi)
     cuts = sorted({lo, hi, *inner})
     todo = []
-    for a, b in zip(cuts[:-1], cuts[1:], strict=False):  # >= 4 pieces a stretch
-        k = max(4, math.ceil(8 * (b - a) / (hi - lo)))
-        todo.append(np.linspace(a, b, k + 1))
+    for left, right in zip(cuts[:-1], cuts[1:], strict=False):  # >= 4 pieces each
+        k = max(4, math.ceil(8 * (right - left) / (hi - lo)))
+        todo.append(np.linspace(left, right, k + 1))
     a = np.concatenate([e[:-1] for e in todo])
     b = np.concatenate([e[1:] for e in todo])
     done_a, done_b, done_c = [], [], []
@@ -316,8 +316,8 @@ class StandIn(Well):
 
     source: Well
 
-    @property
-    def name(self) -> str:
+    @property  # a class's name in Well, the source's here
+    def name(self) -> str:  # type: ignore[override]
         """The source well's name."""
         return self.source.name
 
@@ -326,8 +326,8 @@ class StandIn(Well):
         """The source well's breakpoints (reduced strain)."""
         return self.source.breakpoints
 
-    @property
-    def symmetric(self) -> bool:
+    @property  # as name
+    def symmetric(self) -> bool:  # type: ignore[override]
         """Whether the source well is symmetric."""
         return self.source.symmetric
 
@@ -505,7 +505,10 @@ class Analytic(StandIn):
     @functools.cached_property
     def kernels(self) -> tuple[int, int]:
         """The addresses of the compiled rate and integral callbacks."""
-        rate, integral = analytic_kernels(type(self.source))
+        found = analytic_kernels(type(self.source))
+        if found is None:  # pragma: no cover - Analytic wraps wells that give one
+            raise TypeError(f"{type(self.source).__name__} gives no analytic form")
+        rate, integral = found
         return rate.address, integral.address
 
     def rate(self, x: ArrayLike):
