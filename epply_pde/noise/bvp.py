@@ -212,10 +212,10 @@ def mesh(rate: Rates, g: float, D: float, l0: float, kappa: float) -> np.ndarray
         offs = np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)
         edges = np.unique(np.append(starts + offs * step, hi))
     # geometric grading toward every point that excites the fast mode
-    ex = [0.0] if l0 == 0 else []
-    ex += [k for k in rate.kinks if lo < k < hi]
-    if ex:
-        ex = np.asarray(ex, float)
+    points = [0.0] if l0 == 0 else []
+    points += [k for k in rate.kinks if lo < k < hi]
+    if points:
+        ex = np.asarray(points, float)
         d = 1e-9 * max(ly, 1e-300)
         both = np.concatenate([rate(ex - d), rate(ex + d)])
         lp, lm = exponents(g, D, both)
@@ -462,7 +462,7 @@ def solve(
     D: float,
     l0: float,
     rtol: float,
-    panels: np.ndarray | None = None,
+    panels: Panels | None = None,
 ) -> Solution:
     """Solve at (g, D) on `panels` (built if None), splitting unresolved panels
     until the estimated errors of m0 and m1 are below rtol; return the Solution

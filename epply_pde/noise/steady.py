@@ -68,9 +68,9 @@ class _Collocation:
 
     def __init__(self, rate: bvp.Rates, g: float, l0: float, rtol: float):
         self.rate, self.g, self.l0, self.rtol = rate, g, l0, rtol
-        self.panels = None
-        self.mesh_d = None  # the diffusivity the panels were made for
-        self.last = None
+        self.panels: bvp.Panels | None = None
+        self.mesh_d: float | None = None  # the diffusivity the panels were made for
+        self.last: bvp.Solution | None = None
 
     def solution(self, D: float, fresh: bool = False):
         """The collocation solution at the diffusivity `D` (on new panels if
@@ -195,8 +195,8 @@ def _is_top_hat(model: EPPLY) -> bool:
 
 def _top_hat(model: EPPLY, g: float, rtol: float) -> exact.TopHat:
     well = model.well
-    r_out = well.eps + (1.0 / well.tau if isinstance(well, TopHat) else 1.0)
-    return exact.TopHat(model.l_y, well.eps, r_out, g, model.l0, rtol)
+    r_out = well.floor + (1.0 / well.tau if isinstance(well, TopHat) else 1.0)
+    return exact.TopHat(model.l_y, well.floor, r_out, g, model.l0, rtol)
 
 
 class _Steady:
@@ -216,6 +216,7 @@ class _Steady:
             adv = _Advected(rate, ga, rtol)
             self._finish(0.0, adv.moments(), adv.q)
             return
+        self.solver: exact.TopHat | _Collocation
         if _is_top_hat(model):
             self.solver = _top_hat(model, ga, rtol)
         else:
@@ -249,7 +250,7 @@ class _Steady:
         u, self.slope = _root(phi, math.log(guess), xtol, slope)
         solver = self.solver
         if isinstance(solver, _Collocation):
-            if abs(u - math.log(solver.mesh_d)) > math.log(2.0):
+            if abs(u - math.log(solver.mesh_d or math.exp(u))) > math.log(2.0):
                 # the panels were made for a guess far from the root: remake them
                 solver.solution(math.exp(u), fresh=True)
                 cache.clear()
