@@ -178,7 +178,7 @@ class Posterior:
         """The posterior for the JSON: the sampler, likelihood, priors, noise sigma and
         diagnostics."""
         if self.noise_given:
-            noise = {"value": float(self.noise[0]), "given": True}
+            noise: dict[str, object] = {"value": float(self.noise[0]), "given": True}
         else:
             med, lo, hi = self.interval("noise")
             noise = {"median": med, "credible_95": [lo, hi], "given": False}
@@ -215,25 +215,27 @@ class Posterior:
         n = min(self.options.draws, len(self.samples))
         pick = rng.choice(len(self.samples), size=n, replace=False)
         prob = self.problem
+        if prob is None:
+            raise ValueError("this posterior keeps no problem to draw curves from")
         curve = next(c for c in prob.curves if c.label == key)
         ctx = prob.evaluation()
-        curves = []
+        drawn = []
         for i in pick:
             vals = prob.natural(self.samples[i])
             if key == "flow_curve":
                 from .curves import flow_log_model
 
                 lf, _ = flow_log_model(ctx.model(vals), vals, np.asarray(x), ctx)
-                curves.append(vals["stress_scale"] * np.exp(lf) + vals["eta_s"] * x)
+                drawn.append(vals["stress_scale"] * np.exp(lf) + vals["eta_s"] * x)
             else:
                 from .readings import relaxation_prediction
 
                 model, scaling, _ = ctx.material(vals)
-                curves.append(relaxation_prediction(
+                drawn.append(relaxation_prediction(
                     model, curve.probe, x, kind=curve.kind, scaling=scaling,
                     accuracy=prob.accuracy, cache=prob.cache,
                 ))  # fmt: skip
-        curves = np.array(curves)
+        curves = np.array(drawn)
         noisy = curves * np.exp(self.noise[pick][:, None]
                                 * rng.standard_normal(curves.shape))  # fmt: skip
         q = [(100 - level) / 2, 50, (100 + level) / 2]
@@ -429,6 +431,8 @@ def attach_posterior(
     derived parameter's median and 95 % credible interval."""
     options = resolve_posterior_options(spec)
     x_best = problem.transformed(result.values)
+    if result.covariance is None:
+        raise ValueError("a posterior is sampled around a fit with its covariance")
     cov = result.covariance[1]
     post = sample(problem, x_best, cov, options, fit_options.progress, result.kind)
     params = dict(result.parameters)
