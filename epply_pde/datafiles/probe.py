@@ -21,7 +21,7 @@ from .columns import choose
 from .names import DIRECTION_NAMES, STEP_NAMES
 from .read import DataRecord, Role, check_increasing, drop_nonpositive, find, take
 from .relaxation import drop_step_row
-from .table import guarded
+from .table import DataFileError, guarded
 from .text import read_table
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
@@ -175,7 +175,9 @@ def read_probe(
     )  # fmt: skip
     if sample is not None:
         found = [choose(table, found, sample, "reading")]
-    readings, first, dropped = [], None, []
+    readings: list[ProbeReading] = []
+    first: dict | None = None
+    dropped: list = []
     for entry in found:
         sel = take(table, entry, ROLES, given)
         drop_step_row(sel)
@@ -198,6 +200,8 @@ def read_probe(
         )
         first = first or sel.record(("time", "stress"))
         dropped += sel.dropped
+    if first is None:  # pragma: no cover - find() refuses a file without readings
+        raise DataFileError(f"{path}: no reading found")
     dropped = sorted(set(dropped))  # a section's skipped lines, once
     lines = [n for r in readings for n in r.lines]
     record = {

@@ -72,13 +72,13 @@ def _sniff(lines: list[str]) -> str | None:
     candidates = [
         d for d in ("\t", ";", ",") if sum(d in ln for ln in bare) >= len(body) / 2
     ]
-    scores = {}
+    scores: dict[str | None, int] = {}
     for d in (*candidates, None):
         counts = Counter(n for n in (len(_split(ln, d)) for ln in body) if n >= 2)
         scores[d] = max(counts.values(), default=0)
         if d is not None and scores[d] >= len(body) / 2:
             return d
-    return max(scores, key=scores.get)
+    return max(scores, key=lambda d: scores[d])
 
 
 def _comment(line: str) -> bool:
@@ -99,6 +99,8 @@ def _lines(text: str, pos: int = 0, end: int | None = None, no: int = 0):
     end = len(text) if end is None else end
     while pos < end:
         m = _LINE.match(text, pos, end)
+        if m is None:  # pragma: no cover - the pattern matches an empty line too
+            break
         no += 1
         pos = m.end()
         yield no, m.group(1), pos
