@@ -218,8 +218,9 @@ def read_run(
     if cut <= pos:
         return None, pos
     chunk = text[pos:cut]
-    data = _strip(chunk, delimiter).encode("ascii")
-    counts = _fields_per_line(np.frombuffer(data, np.uint8), delimiter)
+    encoded = _strip(chunk, delimiter).encode("ascii")
+    counts = _fields_per_line(np.frombuffer(encoded, np.uint8), delimiter)
+    data: bytes | None = encoded
     bad = np.flatnonzero(counts != width)
     n = int(bad[0]) if bad.size else counts.size
     if bad.size:  # the run ends before the first line of another shape

@@ -409,7 +409,7 @@ class _Open:
     """A table being built."""
 
     title: str | None
-    head: Row
+    head: Row | None  # None: a headerless block of numbers
     units: Row | None
     data: list
     skipped: list
@@ -479,7 +479,7 @@ def _inside(st: _State, item) -> bool:
         cur.skipped.append((item.no, vendors.invalid_reason(item.fields)))
         st.pending, st.last_data = [], True
         return True
-    wide = len(cur.head.fields) > 2
+    wide = cur.head is not None and len(cur.head.fields) > 2
     if _is_data(item) and not (
         isinstance(item, Row) and _key_value(item.fields) and wide
     ):
@@ -671,7 +671,9 @@ def _columns(header, units, width):
 
 
 def _rows(data, width) -> tuple[Rows, np.ndarray]:
-    parts, lines, run = [], [], []
+    parts: list = []
+    lines: list[np.ndarray] = []
+    run: list[tuple] = []
     for x in data:
         if isinstance(x, Block):
             if run:
@@ -685,8 +687,8 @@ def _rows(data, width) -> tuple[Rows, np.ndarray]:
         lines.append(np.array([x.no]))
     if run:
         parts.append(run)
-    lines = np.concatenate(lines) if lines else np.zeros(0, dtype=np.int64)
-    return Rows(parts, width), lines.astype(np.int64)
+    at = np.concatenate(lines) if lines else np.zeros(0, dtype=np.int64)
+    return Rows(parts, width), at.astype(np.int64)
 
 
 def _section(o: _Open, place, whitespace, spreadsheet, mark) -> Section:
@@ -697,9 +699,9 @@ def _section(o: _Open, place, whitespace, spreadsheet, mark) -> Section:
     header = list(o.head.fields) if o.head else []
     if whitespace and o.head and o.units is None and len(header) != most:
         # whitespace tables: multi-word headers are split on runs of 2+ spaces
-        wide = re.split(r"\s{2,}|\t", o.head.raw.strip())
-        if len(wide) == most:
-            header = wide
+        split = re.split(r"\s{2,}|\t", (o.head.raw or "").strip())
+        if len(split) == most:
+            header = split
     problem, notes = None, list(o.notes)
     if spreadsheet and o.head:
         header, stray = _header_notes(o, header, place)
@@ -739,7 +741,7 @@ def _header_notes(o: _Open, header: list, place) -> tuple[list, list[str]]:
     end = filled[0]
     while end < len(header) and header[end] != "":
         end += 1
-    used = set()
+    used: set[int] = set()
     for x in o.data:
         if isinstance(x, Block):
             used.update(range(x.width))
@@ -748,7 +750,8 @@ def _header_notes(o: _Open, header: list, place) -> tuple[list, list[str]]:
     out, notes = list(header), []
     for j in range(end, len(header)):
         if header[j] != "" and j not in used:
-            where = f"{place.removesuffix(' row')} cell {column_letter(j)}{o.head.no}"
+            row = o.head.no if o.head else ""
+            where = f"{place.removesuffix(' row')} cell {column_letter(j)}{row}"
             notes.append(f"{where}: {str(header[j])[:40]!r} beside the header (no "
                          "data under it), skipped")  # fmt: skip
             out[j] = ""
