@@ -125,8 +125,6 @@ def tangent_linear(
         return P, dP, r, q, y, dy, dlam, dgam
 
     def rhs(t: float, u: np.ndarray):
-        """d/dt of the state `u` = (P, dP) (2n,) at time `t`: the base state and its
-        linear perturbation."""
         P, dP, r, q, y, dy, dlam, dgam = terms(t, u)
         out = np.empty_like(u)
         out[:n] = -r * P + q * y
