@@ -19,6 +19,11 @@ from __future__ import annotations
 import math
 import re
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from typing import NoReturn
+
 __all__ = [
     "DIMENSIONS",
     "UNITS",
@@ -184,11 +189,13 @@ def dimension_of(unit: str) -> str | None:
     return None if found is None or found[0] == "ambiguous" else found[0]
 
 
-def _fail(where: str, msg: str):
+def _fail(where: str, msg: str) -> NoReturn:
     raise QuantityError(f"{where}: {msg}" if where else msg)
 
 
-def parse_quantity(value, dim: str, where: str = "", *, unit_required=True) -> float:
+def parse_quantity(
+    value: float | str, dim: str, where: str = "", *, unit_required: bool = True
+) -> float:
     """Return `value` in the SI unit of `dim` (s, 1/s, Pa, fraction, rad/s, Pa s,
     1/Pa).
 

@@ -18,6 +18,8 @@ from .common import (
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (~5 ms)
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from ..fitting import FitOptions
 
 
@@ -58,7 +60,7 @@ def _check_outputs(args) -> None:
         raise CLIError("--samples and --corner need --posterior")
 
 
-def command_record(args) -> dict:
+def command_record(args: argparse.Namespace) -> dict:
     """The command's own options as parsed (defaults included), for the JSON."""
     out = {}
     for k, v in sorted(vars(args).items()):
@@ -114,13 +116,13 @@ def _source(data) -> dict:
     }
 
 
-def fit_options(args) -> FitOptions:
+def fit_options(args: argparse.Namespace) -> FitOptions:
     """The one FitOptions of a fit command's flags (every ``epply fit`` command
     takes the same names with the same meanings; what a flag leaves out is the
     FitOptions default, which the help states)."""
     from ..fitting import FitOptions
 
-    more = {}
+    more: dict[str, Any] = {}
     if hasattr(args, "accuracy"):
         from ..accuracy import resolve
 
@@ -178,7 +180,7 @@ def _close(post) -> None:
         post.pool.join()
 
 
-def cmd_fit_flow_curve(args) -> int:
+def cmd_fit_flow_curve(args: argparse.Namespace) -> int:
     """``epply fit flow-curve``: read, fit, write the JSON (and the plot)."""
     from ..fitting import fit_flow_curve
 
@@ -211,7 +213,7 @@ def cmd_fit_flow_curve(args) -> int:
     return 0
 
 
-def cmd_fit_relaxation(args) -> int:
+def cmd_fit_relaxation(args: argparse.Namespace) -> int:
     """``epply fit relaxation``: read, fit, write the JSON (and the plot)."""
     from ..datafiles import read_flow_curve
     from ..fitting import fit_relaxation
@@ -287,7 +289,7 @@ def cmd_fit_relaxation(args) -> int:
     return 0
 
 
-def add_commands(subparsers):
+def add_commands(subparsers: argparse._SubParsersAction):
     """Register ``epply fit flow-curve`` and ``epply fit relaxation``.
 
     Returns:

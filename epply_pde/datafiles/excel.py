@@ -19,6 +19,11 @@ import datetime as _dt
 
 from .table import DataFileError, Row, Table, build, column_letter
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+
 
 def _cell(value):
     if value is None:
@@ -41,7 +46,9 @@ def _open(path, data_only: bool):
 def _rows(path, sheet, formulas) -> tuple[list[Row], list[str]]:
     """The rows of one sheet (blank rows left out, setting the next row's gap)
     and the notes on formulas without saved values."""
-    rows, notes, gap = [], [], False
+    rows: list[Row] = []
+    notes: list[str] = []
+    gap = False
     f_rows = formulas.iter_rows(values_only=True) if formulas is not None else None
     for no, values in enumerate(sheet.iter_rows(values_only=True), 1):
         f_values = next(f_rows, ()) if f_rows is not None else ()
@@ -99,7 +106,7 @@ def _sheet_sections(path, sheet, formulas, decimal, title):
     return sections, table.metadata
 
 
-def read_workbook(path, decimal: str | None = None) -> Table:
+def read_workbook(path: str | os.PathLike[str], decimal: str | None = None) -> Table:
     """Parse an .xlsx workbook; the sheets' tables become the sections.
 
     Raises:

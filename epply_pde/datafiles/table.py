@@ -24,6 +24,18 @@ from . import decimals, vendors
 from .fast import Block
 from .names import known_name, normalise, split_unit, unit_key
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Callable
+    from typing import ParamSpec, TypeVar
+
+    from numpy.typing import ArrayLike
+
+    _P = ParamSpec("_P")
+    _T = TypeVar("_T")
+
 
 class DataFileError(ValueError):
     """A data file that cannot be used; the message is one line naming the fix.
@@ -38,13 +50,14 @@ class DataFileError(ValueError):
         self.choices = tuple(choices)
 
 
-def guarded(func):
+def guarded(func: Callable[_P, _T]):
     """A reader whose unexpected failures are one-line :class:`DataFileError` s
     naming the file (a fault of the reader: the message says to report it)."""
     signature = inspect.signature(func)
 
     @functools.wraps(func)
     def read(*args, **kwargs):
+        """The reader, its unexpected failures one-line DataFileErrors."""
         signature.bind(*args, **kwargs)  # a wrong call stays a TypeError
         try:
             return func(*args, **kwargs)
@@ -133,7 +146,9 @@ class Rows(Sequence):
             return row + ("",) * (self.width - len(row))
         return part[j]
 
-    def numbers(self, j: int, positions, parse):
+    def numbers(
+        self, j: int, positions: ArrayLike, parse: Callable[[str], float | None]
+    ):
         """Column `j` at rows `positions` as floats.
 
         Returns:
@@ -200,7 +215,7 @@ class Section:
     notes: tuple[str, ...] = ()
     header_line: int = 0
 
-    def number(self, cell) -> float | None:
+    def number(self, cell: str | float) -> float | None:
         """One cell as a float (None if it is not a number)."""
         return decimals.parse(cell, self.decimal)
 
@@ -236,7 +251,7 @@ class Table:
     vendor: str | None = None
     metadata: tuple[tuple[str, str, str], ...] = ()
 
-    def number(self, cell) -> float | None:
+    def number(self, cell: str | float) -> float | None:
         """One cell as a float (None if it is not a number in this file)."""
         return decimals.parse(cell, self.decimal)
 
@@ -335,7 +350,9 @@ def _header_at(items, i):
     if isinstance(row, Block) or not _is_header(row.fields):
         return None
 
-    def skip_fillers(k):
+    def skip_fillers(k: int):
+        """The index of the first item from `k` on that is a block or a row with
+        cells."""
         while (
             k < len(items) and not isinstance(items[k], Block) and not items[k].fields
         ):
@@ -392,7 +409,7 @@ class _Open:
     """A table being built."""
 
     title: str | None
-    head: Row
+    head: Row | None  # None: a headerless block of numbers
     units: Row | None
     data: list
     skipped: list
@@ -462,7 +479,7 @@ def _inside(st: _State, item) -> bool:
         cur.skipped.append((item.no, vendors.invalid_reason(item.fields)))
         st.pending, st.last_data = [], True
         return True
-    wide = len(cur.head.fields) > 2
+    wide = cur.head is not None and len(cur.head.fields) > 2
     if _is_data(item) and not (
         isinstance(item, Row) and _key_value(item.fields) and wide
     ):
@@ -525,9 +542,16 @@ def _step(st: _State, items, i) -> None:
 
 
 def build(
-    path, items, delimiter, decimal=None, place="line", title=None, *,
-    text_file=False, spreadsheet=False,
-) -> Table:  # fmt: skip
+    path: str | os.PathLike[str],
+    items: Sequence[Row | Block],
+    delimiter: str | None,
+    decimal: str | None = None,
+    place: str = "line",
+    title: str | None = None,
+    *,
+    text_file: bool = False,
+    spreadsheet: bool = False,
+) -> Table:
     """Split `items` (:class:`Row` s and numeric :class:`~.fast.Block` s) into
     sections and decide the decimal mark; see the package docstring for the rules.
 
@@ -613,6 +637,8 @@ def _decimal(path, opened, delimiter, given, place):
         return given
 
     def marks():
+        """(place, text, evidence) of every number-shaped cell of the opened sections
+        (a block's own evidence as it is)."""
         for o in opened:
             for x in o.data:
                 if isinstance(x, Block):
@@ -645,7 +671,9 @@ def _columns(header, units, width):
 
 
 def _rows(data, width) -> tuple[Rows, np.ndarray]:
-    parts, lines, run = [], [], []
+    parts: list = []
+    lines: list[np.ndarray] = []
+    run: list[tuple] = []
     for x in data:
         if isinstance(x, Block):
             if run:
@@ -659,8 +687,8 @@ def _rows(data, width) -> tuple[Rows, np.ndarray]:
         lines.append(np.array([x.no]))
     if run:
         parts.append(run)
-    lines = np.concatenate(lines) if lines else np.zeros(0, dtype=np.int64)
-    return Rows(parts, width), lines.astype(np.int64)
+    at = np.concatenate(lines) if lines else np.zeros(0, dtype=np.int64)
+    return Rows(parts, width), at.astype(np.int64)
 
 
 def _section(o: _Open, place, whitespace, spreadsheet, mark) -> Section:
@@ -671,9 +699,9 @@ def _section(o: _Open, place, whitespace, spreadsheet, mark) -> Section:
     header = list(o.head.fields) if o.head else []
     if whitespace and o.head and o.units is None and len(header) != most:
         # whitespace tables: multi-word headers are split on runs of 2+ spaces
-        wide = re.split(r"\s{2,}|\t", o.head.raw.strip())
-        if len(wide) == most:
-            header = wide
+        split = re.split(r"\s{2,}|\t", (o.head.raw or "").strip())
+        if len(split) == most:
+            header = split
     problem, notes = None, list(o.notes)
     if spreadsheet and o.head:
         header, stray = _header_notes(o, header, place)
@@ -713,7 +741,7 @@ def _header_notes(o: _Open, header: list, place) -> tuple[list, list[str]]:
     end = filled[0]
     while end < len(header) and header[end] != "":
         end += 1
-    used = set()
+    used: set[int] = set()
     for x in o.data:
         if isinstance(x, Block):
             used.update(range(x.width))
@@ -722,7 +750,8 @@ def _header_notes(o: _Open, header: list, place) -> tuple[list, list[str]]:
     out, notes = list(header), []
     for j in range(end, len(header)):
         if header[j] != "" and j not in used:
-            where = f"{place.removesuffix(' row')} cell {column_letter(j)}{o.head.no}"
+            row = o.head.no if o.head else ""
+            where = f"{place.removesuffix(' row')} cell {column_letter(j)}{row}"
             notes.append(f"{where}: {str(header[j])[:40]!r} beside the header (no "
                          "data under it), skipped")  # fmt: skip
             out[j] = ""

@@ -23,6 +23,13 @@ from .vectorised import (
     simpson_decays,
 )
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..drives import Oscillation, ShearRate, _StressDrive
+
 # the numpy loop runs the numpy twins of the array kernels (.vectorised) and the
 # Python source of the scalar ones: a short run compiles nothing
 corrected_path = K.corrected_path.py_func
@@ -76,7 +83,7 @@ def node_arrays(model: EPPLY, x: np.ndarray, dl: float):
     return r, q
 
 
-def cell_rates(model: EPPLY, x, dl: float) -> np.ndarray:
+def cell_rates(model: EPPLY, x: ArrayLike, dl: float) -> np.ndarray:
     """The rate averaged over the cells [x - dl/2, x + dl/2] (exact integrals)."""
     x = np.asarray(x, float)
     return model.rate_integral(x - 0.5 * dl, x + 0.5 * dl) / dl
@@ -106,15 +113,19 @@ def kernel_model(model: EPPLY, lat: Lattice) -> EPPLY:
 
 
 def yield_rate(model: EPPLY, lat: Lattice) -> float:
+    """The yield rate Y = sum(r P) dl of the lattice's state (noise: cell rates)."""
     r = node_arrays(model, lat.x, lat.dl)[0] if model.alpha > 0 else model.rate(lat.x)
     return float((r * lat.P).sum() * lat.dl)
 
 
 def stress(model: EPPLY, lat: Lattice) -> float:
+    """The stress G sum(x P) dl of the lattice's state."""
     return float(model.modulus * (lat.x * lat.P).sum() * lat.dl)
 
 
-def observables(model: EPPLY, drive, lat: Lattice) -> dict[str, float]:
+def observables(
+    model: EPPLY, drive: ShearRate | Oscillation | _StressDrive, lat: Lattice
+) -> dict[str, float]:
     """time, strain, stress, shear rate, yield rate and mass of a state under a
     drive (the shear rate of a stress hold from the control law)."""
     x, P, dl = lat.x, lat.P, lat.dl
@@ -122,8 +133,8 @@ def observables(model: EPPLY, drive, lat: Lattice) -> dict[str, float]:
     Y, held = control_law(P, r, q, lat.x0, dl)
     if drive.kind == KIND_STRESS:  # holding, plus the elastic rate of the target
         rate = held + stress_target(drive.params, lat.t)[1] / model.modulus
-    else:
-        rate = drive.shear_rate(lat.t)
+    else:  # a rate or strain drive: its own rate
+        rate = drive.shear_rate(lat.t)  # type: ignore[union-attr]
     return {
         "time": lat.t,
         "strain": lat.strain,
@@ -176,7 +187,7 @@ class Engine:
         self.h = self.controls.h_first
         self.steps = 0
         self.rejected = 0
-        self._rate_prev = None
+        self._rate_prev: float | None = None
         self._h_prev = 0.0
         # True: the compiled loop once `interpreted_steps` steps are done (None:
         # INTERPRETED_STEPS, or INTERPRETED_WORK node-steps if that comes sooner);
@@ -187,7 +198,7 @@ class Engine:
         # at `rate` (see :meth:`advance`); None: time-step throughout
         self.settled: tuple[float, float] | None = None
         self._run = model  # what the loops run: a plugin well as its table
-        self._run_key = None
+        self._run_key: tuple[float, int, float] | None = None
 
     def _jumps(self, dl: float) -> np.ndarray:
         """Where a node's rate has a kink: the jumps of r (with noise, where a

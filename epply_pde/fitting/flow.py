@@ -19,20 +19,28 @@ from .curves import FlowCurve, check_curve
 from .options import UNSET, FitOptions
 from .pipeline import fit
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from .options import _Unset
+    from .posterior import PosteriorOptions
+
 __all__ = ["fit_flow_curve", "information_criteria"]
 
 
 def fit_flow_curve(
-    rates_per_s,
-    stress_pa,
+    rates_per_s: ArrayLike,
+    stress_pa: ArrayLike,
     *,
-    well: str = UNSET,
-    fixed: Mapping[str, float] | None = UNSET,
-    bounds: Mapping[str, tuple[float, float]] | None = UNSET,
-    solvent: str | bool | None = UNSET,
-    compare_nu: float | None = UNSET,
+    well: str | _Unset = UNSET,
+    fixed: Mapping[str, float] | _Unset | None = UNSET,
+    bounds: Mapping[str, tuple[float, float]] | _Unset | None = UNSET,
+    solvent: str | bool | _Unset | None = UNSET,
+    compare_nu: float | _Unset | None = UNSET,
     options: FitOptions | None = None,
-    posterior=False,
+    posterior: bool | PosteriorOptions = False,
     source: dict | None = None,
 ):
     """Fit the EP-PLY steady flow curve to measured data, choosing between the

@@ -26,20 +26,33 @@ from .curves import CreepCurve, RelaxationCurve, SAOSCurve, StartUpCurve
 from .options import UNSET, FitOptions
 from .pipeline import fit
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+
+    from ..protocols import Protocol, ResidualStressProbe
+    from ..protocols.steps import Step
+    from .options import _Unset
+    from .posterior import PosteriorOptions
+
 __all__ = ["fit_creep", "fit_joint", "fit_probe", "fit_saos", "fit_startup"]
 
 
 def fit_joint(
     curves: Sequence,
     *,
-    weights=None,
-    nu: float | str | None = UNSET,
-    well: str = UNSET,
-    solvent: str | bool = UNSET,
-    fixed: Mapping[str, float] | None = UNSET,
-    bounds: Mapping[str, tuple[float, float]] | None = UNSET,
+    weights: Sequence[float] | Mapping[str, float] | None = None,
+    nu: float | str | _Unset | None = UNSET,
+    well: str | _Unset = UNSET,
+    solvent: str | bool | _Unset = UNSET,
+    fixed: Mapping[str, float] | _Unset | None = UNSET,
+    bounds: Mapping[str, tuple[float, float]] | _Unset | None = UNSET,
     options: FitOptions | None = None,
-    posterior=False,
+    posterior: bool | PosteriorOptions = False,
     source: dict | None = None,
 ):
     """Fit EP-PLY to several measured curves of one material at once.
@@ -65,14 +78,24 @@ def fit_joint(
                bounds=bounds)  # fmt: skip
 
 
-def fit_saos(omega, storage, loss, *, weight: float = 1.0, prior=(), times=None, **kw):
+def fit_saos(
+    omega: ArrayLike,
+    storage: ArrayLike,
+    loss: ArrayLike,
+    *,
+    weight: float = 1.0,
+    prior: ResidualStressProbe | Protocol | Step | Iterable[Step] | None = (),
+    times: ArrayLike | None = None,
+    **kw,
+):
     """Fit the linear moduli to G'(omega), G''(omega) [Pa] at omega [rad/s], of
     the rest state or after a stated `prior` protocol (SI units), each point
     measured `times` [s] after it (see :class:`~.curves.SAOSCurve`). From rest
     it determines G = S/s, tau0/eps (the in-well lifetime) and l0; nu is held
     at 2 and s at 1 (SAOS of the rest state sees only S/s; a prior at a rate or
     stress sees s too). See :func:`fit_joint` for `kw`."""
-    curve = SAOSCurve(omega, storage, loss, weight, prior, times)
+    # the curve converts its arrays and prior (__post_init__)
+    curve = SAOSCurve(omega, storage, loss, weight, prior, times)  # type: ignore[arg-type]
     if curve.prior and kw.get("options") is None:
         # after a prior the state is time-stepped: 'fast' is off by more than a
         # 1 % noise there (docs/fitting.md), so the optimiser runs at 'default'
@@ -80,25 +103,25 @@ def fit_saos(omega, storage, loss, *, weight: float = 1.0, prior=(), times=None,
     return fit_joint([curve], **kw)
 
 
-def fit_startup(times, stress, *, rate: float, **kw):
+def fit_startup(times: ArrayLike, stress: ArrayLike, *, rate: float, **kw):
     """Fit a start-up from rest: stress [Pa] at times [s] at `rate` [1/s].
     Determines G = S/s and l0 (the overshoot); at one rate S, s and tau0 slide
     along one valley (reported as correlated), which a flow curve
     (:func:`fit_joint`) removes; nu is held at 2, eps is weakly determined.
     See :func:`fit_joint` for `kw`."""
-    return fit_joint([StartUpCurve(times, stress, rate)], **kw)
+    return fit_joint([StartUpCurve(times, stress, rate)], **kw)  # type: ignore[arg-type]
 
 
-def fit_creep(times, strain, *, stress: float, **kw):
+def fit_creep(times: ArrayLike, strain: ArrayLike, *, stress: float, **kw):
     """Fit a creep from rest: strain at times [s] under `stress` [Pa] (the elastic
     jump included). Above the yield stress it determines G = S/s, S, s, tau0,
     l0 and eps (the delayed yielding and the flow); below it the creep is a
     slow fluidity-limited rise, and S, s are poorly determined. nu is held at
     2. See :func:`fit_joint` for `kw`."""
-    return fit_joint([CreepCurve(times, strain, stress)], **kw)
+    return fit_joint([CreepCurve(times, strain, stress)], **kw)  # type: ignore[arg-type]
 
 
-def fit_probe(readings, *, rate: float, t_train: float, **kw):
+def fit_probe(readings: Iterable[Any], *, rate: float, t_train: float, **kw):
     """Fit residual-stress-probe readings: each (times [s], stress [Pa], step,
     conditioning sign +1/-1/0) after conditioning at ``sign * rate`` [1/s] and
     training for `t_train` [s]; the readings share every parameter. Accepts

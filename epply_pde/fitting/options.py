@@ -19,6 +19,13 @@ from ..accuracy import resolve as resolve_accuracy
 from ..wells import well_parameters
 from .parameters import check_bounds, check_fixed
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from concurrent.futures import Executor
+
+    from ..accuracy import Accuracy
+
 __all__ = ["FitOptions", "resolve_options"]
 
 #: nu of the paper, held where no curve determines the well's incline
@@ -103,10 +110,10 @@ class FitOptions:
     starts: int = 3
     screen: int | None = None
     seed: int = 0
-    executor: object = None
+    executor: Executor | None = None
     progress: Callable[[str], None] | None = None
-    accuracy: object = "fast"
-    check_accuracy: object = "default"
+    accuracy: Accuracy | str = "fast"
+    check_accuracy: Accuracy | str = "default"
     refine_evaluations: int = 6
     points_per_decade: float | None = 30
     rtol: float | None = None
@@ -179,9 +186,11 @@ class FitOptions:
         return dataclasses.replace(self, **changes)
 
     def screen_size(self, default: int) -> int:
+        """The candidates to screen: ``screen`` (or `default`), at least ``starts``."""
         return max(self.screen if self.screen is not None else default, self.starts)
 
     def say(self, line: str) -> None:
+        """Pass one line to ``progress``, if given."""
         if self.progress:
             self.progress(line)
 
@@ -214,7 +223,7 @@ class _Unset:
 UNSET = _Unset()
 
 
-def resolve_options(options=None, **changes) -> FitOptions:
+def resolve_options(options: FitOptions | None = None, **changes) -> FitOptions:
     """`options` (a FitOptions or None), with keyword `changes` applied; changes
     left at :data:`UNSET` (a wrapper's keyword not given) are dropped."""
     if options is None:

@@ -37,6 +37,15 @@ from .parameters import PARAMETERS
 from .problem import Problem
 from .uncertainty import derived_values, max_rate
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+    from typing import Any
+
+    from .options import FitOptions
+    from .result import FitResult
+
 __all__ = ["Posterior", "PosteriorOptions", "attach_posterior"]
 
 NOISE_PRIOR = (1e-4, 1.0)
@@ -65,7 +74,7 @@ class PosteriorOptions:
     burn: int | None = None
     noise: float | None = None
     seed: int = 0
-    pool: object = None
+    pool: Any = None  # anything with a map, as emcee takes
     draws: int = 60
 
     def __post_init__(self):
@@ -152,6 +161,7 @@ class Posterior:
         return float(med), float(lo), float(hi)
 
     def summary(self) -> str:
+        """One line: the walkers, steps, acceptance, autocorrelation and ESS."""
         d = self.diagnostics
         return (
             f"posterior: {len(self.samples)} samples ({d['walkers']} walkers x "
@@ -167,8 +177,10 @@ class Posterior:
         )
 
     def to_dict(self) -> dict:
+        """The posterior for the JSON: the sampler, likelihood, priors, noise sigma and
+        diagnostics."""
         if self.noise_given:
-            noise = {"value": float(self.noise[0]), "given": True}
+            noise: dict[str, object] = {"value": float(self.noise[0]), "given": True}
         else:
             med, lo, hi = self.interval("noise")
             noise = {"median": med, "credible_95": [lo, hi], "given": False}
@@ -197,7 +209,7 @@ class Posterior:
         data += [self.noise, self.log_prob]
         return cols, np.column_stack(data)
 
-    def band(self, key: str, x, level: float = 95.0):
+    def band(self, key: str, x: np.ndarray, level: float = 95.0):
         """(lo, median, hi, predictive lo, predictive hi) of the model curve at `x`
         (rates [1/s] for "flow_curve", times [s] for "relaxation") over
         `options.draws` posterior draws; the predictive band adds the noise."""
@@ -205,25 +217,27 @@ class Posterior:
         n = min(self.options.draws, len(self.samples))
         pick = rng.choice(len(self.samples), size=n, replace=False)
         prob = self.problem
+        if prob is None:
+            raise ValueError("this posterior keeps no problem to draw curves from")
         curve = next(c for c in prob.curves if c.label == key)
         ctx = prob.evaluation()
-        curves = []
+        drawn = []
         for i in pick:
             vals = prob.natural(self.samples[i])
             if key == "flow_curve":
                 from .curves import flow_log_model
 
                 lf, _ = flow_log_model(ctx.model(vals), vals, np.asarray(x), ctx)
-                curves.append(vals["stress_scale"] * np.exp(lf) + vals["eta_s"] * x)
+                drawn.append(vals["stress_scale"] * np.exp(lf) + vals["eta_s"] * x)
             else:
                 from .readings import relaxation_prediction
 
                 model, scaling, _ = ctx.material(vals)
-                curves.append(relaxation_prediction(
+                drawn.append(relaxation_prediction(
                     model, curve.probe, x, kind=curve.kind, scaling=scaling,
                     accuracy=prob.accuracy, cache=prob.cache,
                 ))  # fmt: skip
-        curves = np.array(curves)
+        curves = np.array(drawn)
         noisy = curves * np.exp(self.noise[pick][:, None]
                                 * rng.standard_normal(curves.shape))  # fmt: skip
         q = [(100 - level) / 2, 50, (100 + level) / 2]
@@ -232,7 +246,8 @@ class Posterior:
         return lo, mid, hi, plo, phi
 
 
-def resolve_posterior_options(spec) -> PosteriorOptions:
+def resolve_posterior_options(spec: bool | PosteriorOptions) -> PosteriorOptions:
+    """The PosteriorOptions of ``posterior=`` (True: the defaults)."""
     if spec is True:
         return PosteriorOptions()
     if isinstance(spec, PosteriorOptions):
@@ -240,14 +255,20 @@ def resolve_posterior_options(spec) -> PosteriorOptions:
     raise TypeError(f"posterior={spec!r}: give True or a PosteriorOptions(...)")
 
 
-def ridge_parameters(sd, span) -> list[int]:
+def ridge_parameters(sd: np.ndarray, span: np.ndarray) -> list[int]:
     """The weakly determined parameters: a linearised standard deviation (in
     transformed coordinates) wider than a twentieth of the prior span, or none."""
     return [j for j in range(len(sd)) if not (0 < sd[j] <= 0.05 * span[j])]
 
 
-def ridge_points(problem: Problem, x_best, weak, s_hat, points: int = RIDGE_POINTS,
-                 reach: float = RIDGE_REACH) -> list[np.ndarray]:  # fmt: skip
+def ridge_points(
+    problem: Problem,
+    x_best: np.ndarray,
+    weak: Sequence[int],
+    s_hat: float,
+    points: int = RIDGE_POINTS,
+    reach: float = RIDGE_REACH,
+) -> list[np.ndarray]:
     """Points along the profile of each weakly determined parameter: the parameter
     stepped across its bounds (`points` values, outward from the optimum, each
     start warm from the last), the others re-fitted by least squares; those within
@@ -293,7 +314,8 @@ def _refit(problem: Problem, x, j: int, v: float):
     z = np.array(x, float)
     z[j] = v
 
-    def res(y):
+    def res(y: np.ndarray):
+        """The stacked residuals with parameter j held at `v` and the others at `y`."""
         z[others] = y
         return problem.residuals(z)
 
@@ -367,8 +389,14 @@ def _diagnostics(
     }
 
 
-def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=None,
-           kind: str = "flow_curve") -> Posterior:  # fmt: skip
+def sample(
+    problem: Problem,
+    x_best: np.ndarray,
+    cov: np.ndarray,
+    options: PosteriorOptions,
+    progress: Callable[[str], None] | None = None,
+    kind: str = "flow_curve",
+) -> Posterior:
     """Run emcee from balls drawn from `cov` around `x_best` and the ridge points of
     its weak parameters (see the module)."""
     try:
@@ -435,11 +463,18 @@ def sample(problem: Problem, x_best, cov, options: PosteriorOptions, progress=No
     )
 
 
-def attach_posterior(result, spec, fit_options, problem: Problem):
+def attach_posterior(
+    result: FitResult,
+    spec: bool | PosteriorOptions,
+    fit_options: FitOptions,
+    problem: Problem,
+):
     """`result` with a posterior sampled around its optimum, and each free and
     derived parameter's median and 95 % credible interval."""
     options = resolve_posterior_options(spec)
     x_best = problem.transformed(result.values)
+    if result.covariance is None:
+        raise ValueError("a posterior is sampled around a fit with its covariance")
     cov = result.covariance[1]
     post = sample(problem, x_best, cov, options, fit_options.progress, result.kind)
     params = dict(result.parameters)

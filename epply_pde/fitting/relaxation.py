@@ -21,23 +21,33 @@ from .curves import FlowCurve, RelaxationCurve, check_curve
 from .options import UNSET, FitOptions
 from .pipeline import fit
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+    from ..protocols import ResidualStressProbe
+    from .curves import Curve
+    from .options import _Unset
+    from .posterior import PosteriorOptions
+
 __all__ = ["fit_relaxation"]
 
 
 def fit_relaxation(
-    times_s,
-    values,
+    times_s: ArrayLike,
+    values: ArrayLike,
     *,
     kind: str = "modulus",
-    probe=None,
-    nu: float | str | None = UNSET,
-    well: str = UNSET,
+    probe: ResidualStressProbe | None = None,
+    nu: float | str | _Unset | None = UNSET,
+    well: str | _Unset = UNSET,
     flow_curve: tuple | None = None,
-    solvent: str | bool = UNSET,
-    fixed: Mapping[str, float] | None = UNSET,
-    bounds: Mapping[str, tuple[float, float]] | None = UNSET,
+    solvent: str | bool | _Unset = UNSET,
+    fixed: Mapping[str, float] | _Unset | None = UNSET,
+    bounds: Mapping[str, tuple[float, float]] | _Unset | None = UNSET,
     options: FitOptions | None = None,
-    posterior=False,
+    posterior: bool | PosteriorOptions = False,
     source: dict | None = None,
 ):
     """Fit EP-PLY to a relaxation curve (stress or G(t)) after a known test.
@@ -79,7 +89,7 @@ def fit_relaxation(
             "rate, t_train, STEP, t_read) (or --step)"
         )
         raise ValueError(msg)
-    curves = [RelaxationCurve(t, v, probe, kind)]
+    curves: list[Curve] = [RelaxationCurve(t, v, probe, kind)]
     if flow_curve is not None:
         try:
             rates, stress = flow_curve

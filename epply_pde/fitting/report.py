@@ -22,16 +22,31 @@ from .readings import accuracy_name
 from .result import FitResult
 from .uncertainty import covariance, derived, parameter_table
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+
+    from .choice import VariantSpec
+    from .pipeline import FitContext, VariantFit
+
 __all__ = ["build_result", "summary_lines"]
 
 
-def build_result(ctx, chosen, fits, specs, solvent_note, source) -> FitResult:
+def build_result(
+    ctx: FitContext,
+    chosen: VariantFit,
+    fits: Mapping[str, VariantFit],
+    specs: Sequence[VariantSpec],
+    solvent_note: str | None,
+    source: dict | None,
+) -> FitResult:
     """The FitResult of the chosen variant, with the model choice, the notes, the
     rows accounted for and the reference models."""
     flow = ctx.flow
     reference = None
     if flow is not None and len(ctx.curves) == 1:
-        reference = hb_reference(ctx.hb, flow.raw.rates, flow.raw.stress)
+        reference = hb_reference(ctx.hb, flow.raw.rates, flow.raw.stress)  # type: ignore[arg-type, attr-defined]
     table = {n: (variant_result(ctx, v, source), v.bic, v.aic, v.problem.names)
              for n, v in fits.items()}  # fmt: skip
     choice = choose(table, specs, ctx.rows, reference)
@@ -58,8 +73,10 @@ def build_result(ctx, chosen, fits, specs, solvent_note, source) -> FitResult:
     return result
 
 
-def variant_result(ctx, vf, source) -> FitResult:
+def variant_result(ctx: FitContext, vf: VariantFit, source: dict | None) -> FitResult:
     """The FitResult of one variant at its optimum (see :mod:`.uncertainty`)."""
+    from .curves import RelaxationCurve
+
     problem, x = vf.check, vf.x
     cov, at = covariance(problem, x, vf.r, vf.J)
     params, poor, corr = parameter_table(problem, x, cov, at, vf.notes)
@@ -68,7 +85,7 @@ def variant_result(ctx, vf, source) -> FitResult:
     }
     every = np.concatenate(vf.raw_residuals)
     single = ctx.raw[0] if len(ctx.raw) == 1 else None
-    relax = single if single is not None and single.label == "relaxation" else None
+    relax = single if isinstance(single, RelaxationCurve) else None
     return FitResult(
         kind=single.label if single is not None else "joint",
         well=problem.well,
@@ -78,7 +95,7 @@ def variant_result(ctx, vf, source) -> FitResult:
         rms_by_curve=rms_by,
         correlation=corr,
         poorly_determined=poor,
-        herschel_bulkley=ctx.hb,
+        herschel_bulkley=ctx.hb,  # type: ignore[arg-type]  # FitContext.hb: an HBFit
         starts=tuple(_starts(problem, vf)),
         data=_data(ctx),
         probe=None if relax is None else relax.probe,
@@ -194,7 +211,7 @@ def _flow_notes(ctx, vf) -> list[str]:
     return out
 
 
-def solvent_implication(fit) -> str | None:
+def solvent_implication(fit: FitResult) -> str | None:
     """What a fitted eta_s implies: the linear high-rate term, where it takes over."""
     eta = fit.parameters["eta_s"]
     if eta.value <= 0 or "rates" not in fit.data:

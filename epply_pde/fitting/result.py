@@ -12,13 +12,28 @@ import numpy as np
 from ..model import EPPLY
 from ..wells import well_parameters
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
+
+    from numpy.typing import ArrayLike
+
+    from ..accuracy import Accuracy
+    from ..protocols import ResidualStressProbe
+    from ..units import HBFit
+    from .curves import Curve
+    from .posterior import Posterior
+
 METHOD = (
     "least squares on ln(model) - ln(data); 1-sigma errors from the Jacobian at the "
     "optimum scaled by the residual variance"
 )
 
 
-def nan_to_none(v):
+def nan_to_none(v: object):
+    """`v`, or None if it is a float that is not finite (for the JSON)."""
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
@@ -75,9 +90,11 @@ class FitParameter:
 
     @property
     def determined(self) -> bool:
+        """Whether the data determine the parameter (fixed, or no reason against)."""
         return self.fixed or self.why is None
 
     def to_dict(self) -> dict:
+        """The parameter for the JSON (value and error None where undetermined)."""
         out = {
             "value": nan_to_none(float(self.value)) if self.determined else None,
             "uncertainty": None
@@ -96,7 +113,7 @@ class FitParameter:
             )
         if self.median is not None:
             out["median"] = nan_to_none(float(self.median))
-            out["credible_95"] = [nan_to_none(float(v)) for v in self.credible_95]
+            out["credible_95"] = [nan_to_none(float(v)) for v in self.credible_95 or ()]
         return out
 
     def __str__(self) -> str:
@@ -139,9 +156,11 @@ class Variant:
 
     @property
     def k(self) -> int:
+        """The number of free parameters, the noise variance included."""
         return len(self.free) + 1  # the noise variance is estimated too
 
     def to_dict(self, best_bic: float, chosen: bool) -> dict:
+        """The variant for the JSON, its BIC difference to the best (`best_bic`)."""
         out = {
             "description": self.description,
             "free": list(self.free),
@@ -182,8 +201,9 @@ class ModelChoice:
     solvent: str | None = None
 
     def to_dict(self) -> dict:
+        """The model choice for the JSON (each variant with its criteria)."""
         best = self.variants[self.chosen].bic
-        out = {
+        out: dict[str, object] = {
             "criterion": self.criterion,
             "definition": (
                 "BIC = N ln(RSS/N) + k ln N on the log residuals (Gaussian errors "
@@ -248,10 +268,10 @@ class FitResult:
     rms_by_curve: dict[str, float]
     correlation: tuple[tuple[str, ...], np.ndarray]
     poorly_determined: dict[str, str]
-    herschel_bulkley: object | None
+    herschel_bulkley: HBFit | None
     starts: tuple[dict, ...]
     data: dict[str, np.ndarray]
-    probe: object | None = None
+    probe: ResidualStressProbe | None = None
     kind_of_values: str | None = None
     notes: tuple[str, ...] = ()
     seed: int = 0
@@ -259,7 +279,7 @@ class FitResult:
     source: dict | None = None
     covariance: tuple[tuple[str, ...], np.ndarray] | None = None
     model_choice: ModelChoice | None = None
-    posterior: object | None = None
+    posterior: Posterior | None = None
     curves: tuple = ()
     predictions: dict = dataclasses.field(default_factory=dict)
     references: dict = dataclasses.field(default_factory=dict)
@@ -269,10 +289,12 @@ class FitResult:
 
     # -- the fitted material --------------------------------------------------------
     def value(self, name: str) -> float:
+        """The fitted value of parameter `name` (natural units)."""
         return self.parameters[name].value
 
     @property
     def values(self) -> dict[str, float]:
+        """{name: fitted value} of every parameter (natural units)."""
         return {k: p.value for k, p in self.parameters.items()}
 
     @property
@@ -292,7 +314,7 @@ class FitResult:
             strain_scale=self.value("strain_scale"),
         )
 
-    def flow_stress(self, rates_per_s) -> np.ndarray:
+    def flow_stress(self, rates_per_s: ArrayLike) -> np.ndarray:
         """The fitted steady stress [Pa] at `rates_per_s` (exact), solvent included."""
         from .readings import model_flow_curve
 
@@ -303,11 +325,13 @@ class FitResult:
             + self.value("eta_s") * g
         )
 
-    def relaxation(self, times_s, accuracy="default") -> np.ndarray:
+    def relaxation(
+        self, times_s: ArrayLike, accuracy: Accuracy | str = "default"
+    ) -> np.ndarray:
         """The fitted relaxation curve [Pa] at `times_s` for the fitted probe."""
         from .readings import relaxation_prediction
 
-        if self.probe is None:
+        if self.probe is None or self.kind_of_values is None:
             raise ValueError("this fit has no relaxation probe")
         return relaxation_prediction(
             self.model,
@@ -318,7 +342,9 @@ class FitResult:
             accuracy=accuracy,
         )
 
-    def curve_prediction(self, curve, accuracy="default") -> np.ndarray:
+    def curve_prediction(
+        self, curve: Curve, accuracy: Accuracy | str = "default"
+    ) -> np.ndarray:
         """The fitted model's prediction of one of :attr:`curves` (SI units; SAOS:
         G' then G'')."""
         return curve.predict(self.model, self.scaling, self.value("eta_s"), accuracy)
@@ -412,9 +438,15 @@ class FitResult:
         return out
 
     def to_json(self) -> str:
+        """The result as JSON text (no NaN)."""
         return json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"
 
-    def plot(self, axes=None, title: str | None = None, band: bool = True):
+    def plot(
+        self,
+        axes: Sequence[Any] | None = None,
+        title: str | None = None,
+        band: bool = True,
+    ):
         """Data against the fit, with the residuals below (log axes); with a
         posterior and `band`, its 95 % posterior-predictive band.
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -29,8 +29,16 @@ from ..response import relaxation_modulus, rest_response, survivor_stress
 from ..steady import flow_curve
 from ..wells import check_parameter, finite
 from .result import Result
-from .runner import Protocol, initial_lattice
+from .runner import Initial, Protocol, initial_lattice
 from .steps import LOG, Hold, Oscillate, Record, Relax, Shear, StepStrain
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+    from pde import CartesianGrid
+
+    from ..accuracy import Accuracy
+    from ..cache import ResultCache
+    from .steps import Step
 
 
 def _positive(name, value, strict=True) -> float:
@@ -100,6 +108,7 @@ class ResidualStressProbe:
 
     @property
     def notation(self) -> str:
+        """The probe's sign notation, (conditioning, step) as "(+,-)"."""
         sign = "+" if self.rate > 0 else "-" if self.rate < 0 else "0"
         step = "?" if self.step is None else "+" if self.step >= 0 else "-"
         return f"({sign},{step})"
@@ -107,7 +116,7 @@ class ResidualStressProbe:
     @property
     def before_step(self) -> list:
         """Conditioning and training: the steps before the step strain."""
-        steps = []
+        steps: list[Step] = []
         if self.rate != 0:
             steps.append(Shear(self.rate, until_steady=True, shortcut=self.shortcut))
             if self.t_train > 0:
@@ -116,6 +125,7 @@ class ResidualStressProbe:
 
     @property
     def protocol(self) -> Protocol:
+        """The probe as a :class:`Protocol` of steps (it needs a step strain)."""
         if self.step is None:
             msg = "the probe has no step strain (step=None); give one to run it"
             raise ValueError(msg)
@@ -138,6 +148,7 @@ class ResidualStressProbe:
         from ..cache import cached
 
         def make():
+            """The exact lattice just before the step (conditioned and trained)."""
             g = grid if grid is not None else proto.grid_for(model, accuracy)
             before = self.before_step
             if not before or self._relaxed_by_training(model, g):
@@ -164,12 +175,12 @@ class ResidualStressProbe:
     def reading_stress(
         self,
         model: EPPLY,
-        times,
+        times: ArrayLike,
         *,
-        steps=None,
-        accuracy="default",
-        grid=None,
-        cache=None,
+        steps: ArrayLike | None = None,
+        accuracy: Accuracy | str = "default",
+        grid: CartesianGrid | None = None,
+        cache: ResultCache | None = None,
     ) -> np.ndarray:
         """The reading stress at `times` after the step, without time-stepping the
         reading: the exact survivor sum over the state at the step (symmetric wells,
@@ -212,7 +223,13 @@ class ResidualStressProbe:
         return out if many else out[0]
 
     def reading_modulus(
-        self, model: EPPLY, times, *, accuracy="default", grid=None, cache=None
+        self,
+        model: EPPLY,
+        times: ArrayLike,
+        *,
+        accuracy: Accuracy | str = "default",
+        grid: CartesianGrid | None = None,
+        cache: ResultCache | None = None,
     ) -> np.ndarray:
         """The linear response of the state at the step: G(t) = d sigma(t)/d gamma
         at zero step (units of the modulus), for readings whose step is not known.
@@ -242,7 +259,7 @@ class StartUp:
 
     rate: float
     strain: float
-    initial: object = "rest"
+    initial: Initial = "rest"
     points: int = 400
 
     quantities: ClassVar[dict] = {"rate": "rate", "strain": "strain"}
@@ -309,7 +326,7 @@ class FlowCurveSweep:
     dwell_strain: float | None = 10.0
     dwell_time: float | None = None
     direction: str = "up"
-    initial: object = "rest"
+    initial: Initial = "rest"
 
     def __post_init__(self):
         if self.direction not in ("up", "down", "up-down"):
@@ -327,6 +344,7 @@ class FlowCurveSweep:
         object.__setattr__(self, "rates", rates)
 
     def sequence(self) -> list[float]:
+        """The rates in the order they are swept (up, down or up then down)."""
         up = list(self.rates)
         return {"up": up, "down": up[::-1], "up-down": up + up[::-1]}[self.direction]
 
@@ -338,7 +356,7 @@ class FlowCurveSweep:
             d = (
                 self.dwell_time
                 if self.dwell_time is not None
-                else self.dwell_strain / abs(r)
+                else float(self.dwell_strain or 0.0) / abs(r)  # one of them is given
             )
             steps.append(Shear(r, d, record=Record(spacing="linear", points=20)))
         return Protocol(steps, initial=self.initial).run(model, **options)
@@ -359,7 +377,7 @@ class Creep:
 
     stress: float
     duration: float
-    initial: object = "rest"
+    initial: Initial = "rest"
     record: Record = LOG
 
     quantities: ClassVar[dict] = {"stress": "stress", "duration": "time"}
@@ -402,7 +420,7 @@ class LAOS:
     amplitude: float
     omega: float
     cycles: float = 10.0
-    initial: object = "rest"
+    initial: Initial = "rest"
     points_per_cycle: int = 128
 
     quantities: ClassVar[dict] = {

@@ -31,6 +31,13 @@ from collections.abc import Mapping
 from ..quantities import QuantityError, parse_quantity
 from .steps import LOG, Hold, Oscillate, Record, Relax, Shear, Step, StepStrain
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from typing import NoReturn
+
+    from ..units import Scaling
+
 __all__ = [
     "FORMS",
     "KINDS",
@@ -95,7 +102,7 @@ PHYSICAL_FORMS = (
 _UNIT = {"time": "s", "rate": "1/s", "stress": "Pa", "strain": "", "frequency": "rad/s"}
 
 
-def _fail(where: str, msg: str):
+def _fail(where: str, msg: str) -> NoReturn:
     raise StepError(f"{where}: {msg}" if where else msg)
 
 
@@ -232,7 +239,13 @@ def _record(table, where: str, scaling, duration) -> Record:
         _fail(where, str(err))
 
 
-def parse_step(spec, *, scaling=None, where: str = "", **options) -> Step:
+def parse_step(
+    spec: str | Mapping[str, object] | Step,
+    *,
+    scaling: Scaling | None = None,
+    where: str = "",
+    **options,
+) -> Step:
     """Parse one step into a step object (model units).
 
     Args:
@@ -270,7 +283,7 @@ def parse_step(spec, *, scaling=None, where: str = "", **options) -> Step:
     if "until_steady" in raw:
         values["until_steady"] = raw["until_steady"]
     _required(kind, values, where, physical)
-    if physical:
+    if scaling is not None:  # physical
         _check_physical(kind, values, where)
         for key, dim in cls.quantities.items():
             if key in values:
@@ -280,7 +293,9 @@ def parse_step(spec, *, scaling=None, where: str = "", **options) -> Step:
     if "record" in opts:
         dur_si = None
         if duration is not None:
-            dur_si = float(scaling.to_si(duration, "time")) if physical else duration
+            dur_si = (
+                duration if scaling is None else float(scaling.to_si(duration, "time"))
+            )
         opts["record"] = _record(opts["record"], where, scaling, dur_si)
     for key in ("shortcut",):
         if key in opts and not isinstance(opts[key], bool):
@@ -357,7 +372,7 @@ def _required(kind: str, values: dict, where: str, physical: bool) -> None:
 # ---------------------------------------------------------------- and back
 
 
-def step_table(step: Step, scaling=None) -> dict:
+def step_table(step: Step, scaling: Scaling | None = None) -> dict:
     """The explicit-key table of a step, in SI with a scaling (else model units)."""
     out: dict = {"kind": step.kind}
     for key, dim in type(step).quantities.items():
@@ -368,7 +383,8 @@ def step_table(step: Step, scaling=None) -> dict:
     if isinstance(step, Shear) and step.until_steady:
         out["until_steady"] = True
     rec = getattr(step, "record", None)
-    default = {f.name: f.default for f in dataclasses.fields(step)}.get("record")
+    fields = dataclasses.fields(step)  # type: ignore[arg-type]  # steps: dataclasses
+    default = {f.name: f.default for f in fields}.get("record")
     if isinstance(rec, Record) and rec != default:
         table = {}
         for key in RECORD_KEYS:
@@ -388,7 +404,7 @@ def step_table(step: Step, scaling=None) -> dict:
     return out
 
 
-def describe(step: Step, scaling=None) -> str:
+def describe(step: Step, scaling: Scaling | None = None) -> str:
     """A readable description, in physical units with a scaling (the step's
     :meth:`~.steps.Step.describe`)."""
     return step.describe(scaling)

@@ -31,6 +31,16 @@ import numpy as np
 from ..engine.stepper import node_arrays
 from ..grid import FLOWS_FAR
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from ..engine import Lattice
+    from ..model import EPPLY
+    from ..units import Scaling
+    from .steps import Step
+
 __all__ = [
     "FLOW_TOL",
     "LONG_SHEAR",
@@ -63,7 +73,7 @@ the step-size control, which moves the yield rate at a chunk's end by ~1e-2 rtol
 (measured: 1e-6 to 1e-5 at the fast level's rtol = 1e-3)."""
 
 
-def settle_time(model, lat, t0: float) -> float:
+def settle_time(model: EPPLY, lat: Lattice, t0: float) -> float:
     """The time from which a relaxation or hold that began at `t0` is stationary:
     ``t0 + SETTLE / r_min`` (inf if some node never yields, r_min = 0)."""
     r = node_arrays(model, lat.x, lat.dl)[0]
@@ -71,7 +81,7 @@ def settle_time(model, lat, t0: float) -> float:
     return t0 + SETTLE / rmin if rmin > 0 else math.inf
 
 
-def hold_steady_rate(model, stress: float) -> float:
+def hold_steady_rate(model: EPPLY, stress: float) -> float:
     """The exact steady shear rate of a held `stress` (the inverse flow curve,
     :func:`~epply_pde.grid.steady_rate`), continued linearly below the lowest rate
     whose steady state is computed (with eps > 0 the flow curve is Newtonian
@@ -89,7 +99,7 @@ def hold_steady_rate(model, stress: float) -> float:
     return lo * stress / steady_state(model, lo, rtol=1e-7).stress
 
 
-def flows_far_stress(model, duration: float) -> float:
+def flows_far_stress(model: EPPLY, duration: float) -> float:
     """The stress above which a hold of `duration` flows far (steady flow strains
     by more than FLOWS_FAR l_y), also where that rate lies below the range the
     steady state is computed in (there the flow curve is Newtonian, eps > 0, or
@@ -119,21 +129,24 @@ the time) apart (see check_steps)."""
 BIG = sys.float_info.max
 
 
-def step_offsets(step) -> np.ndarray | None:
+def step_offsets(step: Step) -> np.ndarray | None:
     """The record offsets of a time-stepped step (None for jumps and steady
     shortcuts), as its ``apply`` makes them."""
     duration = getattr(step, "duration", None)
     if duration is None:
         return None
-    record = step.record
+    record = getattr(step, "record", None)  # every timed step has one
     if record is None:  # an oscillation: 64 points a cycle (Oscillate.apply)
         from .steps import Record
 
-        record = Record(spacing="linear", points=max(1, int(round(64 * step.cycles))))
+        cycles = float(getattr(step, "cycles", 1.0))
+        record = Record(spacing="linear", points=max(1, int(round(64 * cycles))))
     return record.offsets(duration)
 
 
-def check_steps(steps, *, where: str = "", scaling=None) -> None:
+def check_steps(
+    steps: Sequence[Step], *, where: str = "", scaling: Scaling | None = None
+) -> None:
     """Refuse, before any work, a protocol beyond the stated limits: more than
     MAX_ROWS recorded rows, an oscillation of more than MAX_CYCLES cycles, or a
     step whose records its start time cannot tell apart (the protocol's clock is
@@ -156,7 +169,8 @@ def check_steps(steps, *, where: str = "", scaling=None) -> None:
                 "reached within a few)"
             )
             raise ValueError(msg)
-        if getattr(step, "record", None) is not None and step.duration is not None:
+        duration = getattr(step, "duration", None)
+        if getattr(step, "record", None) is not None and duration is not None:
             _check_record_size(step, name)
         offsets = step_offsets(step)
         if offsets is None:
@@ -168,7 +182,7 @@ def check_steps(steps, *, where: str = "", scaling=None) -> None:
                 f"limit of {MAX_ROWS}; record fewer points (record = {{points = ...}})"
             )
             raise ValueError(msg)
-        end = t + step.duration
+        end = t + float(getattr(step, "duration", 0.0))  # timed: offsets above
         if not math.isfinite(end):
             msg = (
                 f"{name}: the protocol lasts beyond the float range ({BIG:g} model "

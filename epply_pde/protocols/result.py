@@ -11,6 +11,18 @@ from ..atomic import save_figure, write_csv
 from ..engine import Lattice
 from ..trackers import COLUMNS, UNITS, log_time_derivative
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Sequence
+
+    from matplotlib.axes import Axes
+    from pde.storage.base import StorageBase
+
+    from ..gap import Gap
+    from ..model import EPPLY
+
 
 @dataclasses.dataclass(frozen=True)
 class StepRecord:
@@ -68,18 +80,18 @@ class Result:
     ``shear_rate`` the wall's (the apparent ones in a Couette cell).
     """
 
-    model: object
+    model: EPPLY
     protocol: object
     columns: dict[str, np.ndarray]
     steps: list[StepRecord]
     final: Lattice
     snapshots: list[Snapshot]
-    kymographs: dict[int, object]
+    kymographs: dict[int, StorageBase]
     info: dict
     grid: CartesianGrid | None = None
     profiles: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)
     positions: np.ndarray | None = None
-    gap: object = None
+    gap: Gap | None = None
 
     units = UNITS
 
@@ -109,7 +121,7 @@ class Result:
             msg = f"step {step!r} does not exist; there are {len(self.steps)} steps"
             raise KeyError(msg) from None
 
-    def step_table(self, step) -> dict[str, np.ndarray]:
+    def step_table(self, step: int | str | StepRecord) -> dict[str, np.ndarray]:
         """The rows of one step (index, kind, or record), with ``step_time``."""
         s = self._step(step)
         out = {c: v[s.rows] for c, v in self.columns.items()}
@@ -127,11 +139,18 @@ class Result:
         """The final P on a grid whose cells are the exact lattice nodes."""
         lat = self.final
         lo = lat.x0 - 0.5 * lat.dl
-        grid = CartesianGrid([[lo, lo + len(lat.P) * lat.dl]], [len(lat.P)])
+        grid = CartesianGrid([(lo, lo + len(lat.P) * lat.dl)], [len(lat.P)])
         return ScalarField(grid, lat.P.copy(), label="P")
 
     # -------------------------------------------------------------------- output
-    def to_csv(self, path, *, step=None, columns=None, force=True):
+    def to_csv(
+        self,
+        path: str | os.PathLike[str],
+        *,
+        step: int | str | StepRecord | None = None,
+        columns: Sequence[str] | None = None,
+        force: bool = True,
+    ):
         """Write the table (or one step's rows, with ``step_time``) as CSV."""
         tab = self.columns if step is None else self.step_table(step)
         cols = list(columns) if columns is not None else list(tab)
@@ -142,7 +161,14 @@ class Result:
         rows = zip(*[tab[c].tolist() for c in cols])
         return write_csv(path, cols, rows, force=force)
 
-    def plot(self, path=None, *, y="stress", logx=True, ax=None):
+    def plot(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        y: str = "stress",
+        logx: bool = True,
+        ax: Axes | None = None,
+    ):
         """Plot a column against the time since each step's start, step by step."""
         from ..plotting import _pyplot
 
@@ -167,7 +193,9 @@ class Result:
             save_figure(fig, path)
         return fig
 
-    def plot_snapshots(self, path=None, *, ax=None):
+    def plot_snapshots(
+        self, path: str | os.PathLike[str] | None = None, *, ax: Axes | None = None
+    ):
         """P(l) before and after every step (Fig. 1b of the paper)."""
         from ..plotting import _pyplot
 
@@ -192,7 +220,9 @@ class Result:
             save_figure(fig, path)
         return fig
 
-    def kymograph_data(self, step=None, quantity="P"):
+    def kymograph_data(
+        self, step: int | str | StepRecord | None = None, quantity: str = "P"
+    ):
         """(times since step start > 0, l, values) of a stored kymograph.
 
         Args:
@@ -205,7 +235,10 @@ class Result:
             raise KeyError(msg)
         times = np.asarray(storage.times) - s.t_start
         frames = np.asarray(storage.data)
-        x = storage.grid.cell_coords[:, 0]
+        grid = storage.grid
+        if grid is None:  # pragma: no cover - a kymograph always has its grid
+            raise KeyError(f"the kymograph of step {s.index} has no grid")
+        x = grid.cell_coords[:, 0]
         keep = times > 0
         times, frames = times[keep], frames[keep]
         if quantity == "P":
@@ -219,7 +252,15 @@ class Result:
             raise ValueError(msg)
         return times, x, values
 
-    def kymograph(self, path=None, *, step=None, quantity="P", track_max=True, ax=None):
+    def kymograph(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        step: int | str | StepRecord | None = None,
+        quantity: str = "P",
+        track_max: bool = True,
+        ax: Axes | None = None,
+    ):
         """Draw a kymograph on a log time axis (py-pde's assumes equal spacing)."""
         from ..plotting import plot_kymograph
 

@@ -32,6 +32,18 @@ from ..engine import Lattice
 from ..protocols import Result, Snapshot, StepRecord
 from .schema import Scene, fail, known_yield_stress
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from pde.storage.base import StorageBase
+
+    from ..model import EPPLY
+    from ..protocols import Protocol
+    from ..protocols.result import Result
+    from ..units import Scaling
+
 UNFINISHED = ".unfinished"
 LOCK = ".epply-lock"
 CHECKPOINT = "checkpoint.npz"
@@ -139,6 +151,8 @@ def save_checkpoint(path: Path, result: Result, meta: dict) -> None:
     snapshots, grid), atomically."""
     lat = result.final
     grid = result.grid
+    if grid is None:  # pragma: no cover - a run's result has its grid
+        raise ValueError("a checkpoint needs the result's grid")
     arrays = {
         "P": lat.P,
         "lattice": np.array([lat.x0, lat.dl, lat.anchor, lat.strain, lat.t]),
@@ -171,7 +185,7 @@ def save_checkpoint(path: Path, result: Result, meta: dict) -> None:
     }
     arrays["meta"] = np.array(json.dumps(meta, default=float))
     buf = io.BytesIO()
-    np.savez(buf, **arrays)
+    np.savez(buf, **arrays)  # type: ignore[arg-type]  # numpy's stub: allow_pickle
     data = _sealed(buf.getvalue())
     if path.exists():  # the one before stays, in case this one is damaged later
         os.replace(path, path.with_name(PREVIOUS))
@@ -220,7 +234,7 @@ def read_checkpoint(path: Path) -> bytes:
     return blob
 
 
-def load_checkpoint(path: Path, model, protocol, staging: Path):
+def load_checkpoint(path: Path, model: EPPLY, protocol: Protocol, staging: Path):
     """The Result (and the stored meta) of a checkpoint, verified first (its
     checksum, and those of the kymograph files of its steps).
 
@@ -248,11 +262,11 @@ def load_checkpoint(path: Path, model, protocol, staging: Path):
         rec = dict(rec)
         rec["rows"] = slice(*rec["rows"])
         steps.append(StepRecord(**rec))
-    kymographs = {}
+    kymographs: dict[int, StorageBase] = {}
     for s in steps:
         f = staging / f"kymograph_step{s.index}.h5"
         if f.exists():
-            kymographs[s.index] = FileStorage(f, write_mode="read_only")
+            kymographs[s.index] = FileStorage(f, write_mode="readonly")
     result = Result(
         model=model,
         protocol=protocol,
@@ -262,7 +276,7 @@ def load_checkpoint(path: Path, model, protocol, staging: Path):
         snapshots=snaps,
         kymographs=kymographs,
         info=meta["info"],
-        grid=CartesianGrid([[lo, hi]], [int(n)]),
+        grid=CartesianGrid([(lo, hi)], [int(n)]),
     )
     return result, meta
 
@@ -315,7 +329,7 @@ def estimated_bytes(scene: Scene, cells: int) -> float:
     return out + len(scene.to_toml()) * 2 + 65_536
 
 
-def physical_table(result, scaling) -> dict[str, np.ndarray]:
+def physical_table(result: Result, scaling: Scaling) -> dict[str, np.ndarray]:
     """The columns of a :class:`Result` in physical units, named with their units:
     ``time_s, step, step_time_s, strain, stress_Pa, shear_rate_1/s,
     yield_rate_1/s, mass``."""
@@ -335,7 +349,13 @@ def physical_table(result, scaling) -> dict[str, np.ndarray]:
     }
 
 
-def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
+def write_outputs(
+    scene: Scene,
+    result: Result,
+    folder: Path,
+    staging: Path,
+    planned: Mapping[str, Path],
+) -> dict:
     """Build the whole set in staging, then commit it into `folder` (see module)."""
     from pde.storage import FileStorage
 
@@ -346,7 +366,8 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
     build.mkdir()
     made = {}
 
-    def target(role):
+    def target(role: str):
+        """The staging path of output `role` (recorded as made)."""
         made[role] = build / planned[role].name
         return made[role]
 
@@ -368,10 +389,10 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
             # so a build that is interrupted can be made again
             made[key] = staging / f"{key}.h5"
             old = result.kymographs.get(i)
-            if hasattr(old, "close"):  # opened for reading by a resumed run
+            if old is not None and hasattr(old, "close"):  # read by a resumed run
                 old.close()
             _stamp_kymograph(made[key], scene, i)
-            result.kymographs[i] = FileStorage(made[key], write_mode="read_only")
+            result.kymographs[i] = FileStorage(made[key], write_mode="readonly")
     for role, plot in (("png", _plot_scene), ("kymograph_png", _plot_kymograph)):
         if role in planned:
             _save_closed(plot(scene, result), target(role))
@@ -391,7 +412,7 @@ def write_outputs(scene, result, folder: Path, staging: Path, planned) -> dict:
     for i in range(len(scene.steps)):
         key = f"kymograph_step{i}"
         if key in planned:
-            result.kymographs[i] = FileStorage(planned[key], write_mode="read_only")
+            result.kymographs[i] = FileStorage(planned[key], write_mode="readonly")
     return dict(planned)
 
 
@@ -459,7 +480,7 @@ def _digest(path: Path) -> dict:
     return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}
 
 
-def check_outputs(folder) -> dict:
+def check_outputs(folder: str | os.PathLike[str]) -> dict:
     """Check that `folder` holds one complete, consistent set of outputs.
 
     Returns the summary. Raises :class:`SceneError` if there is no summary.json

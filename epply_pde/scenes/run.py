@@ -46,6 +46,7 @@ from .schema import Scene, fail
 
 if TYPE_CHECKING:
     from pde import CartesianGrid
+    from pde.trackers.base import TrackerBase
 
     from ..accuracy import Accuracy
     from ..protocols import Protocol, Result
@@ -67,7 +68,7 @@ class SceneResult:
     """
 
     scene: Scene
-    result: object
+    result: Result
     folder: Path | None
     files: dict
     resumed_from: int = 0
@@ -84,16 +85,16 @@ class SceneResult:
 
 
 def run_scene(
-    scene,
-    out=None,
+    scene: Scene | str | os.PathLike[str],
+    out: str | os.PathLike[str] | None = None,
     *,
     force: bool = False,
     resume: bool = False,
-    accuracy=None,
+    accuracy: str | Accuracy | None = None,
     rtol: float | None = None,
     progress: bool | None = None,
     write: bool = True,
-    log=None,
+    log: Callable[[str], None] | None = None,
 ) -> SceneResult:
     """Run a whole scene, checkpointing after every step, and write its outputs.
 
@@ -131,7 +132,7 @@ def run_scene(
     progress = scene.run_options["progress"] if progress is None else progress
     protocol = scene.protocol()
     folder = Path(out if out is not None else scene.output["folder"])
-    trackers = ["progress"] if progress else []
+    trackers: list[str | TrackerBase] = ["progress"] if progress else []
     live = scene.run_options["live_plot"]
     if not write:
         if resume:
@@ -271,7 +272,8 @@ def _checkpointer(scene, staging: Path, manifest: dict, log):
     """The run's on_step: save the checkpoint, and log the step in units."""
     labels = scene.labels()
 
-    def checkpoint(part):
+    def checkpoint(part: Result):
+        """Save the run so far (`part`) as the checkpoint, and log its last step."""
         save_checkpoint(staging / CHECKPOINT, part, manifest)
         if log is not None:
             rec = part.steps[-1]

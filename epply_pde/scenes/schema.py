@@ -67,6 +67,14 @@ from ..quantities import QuantityError, parse_quantity, si_unit
 from ..units import Scaling
 from ..wells import available_wells, well_parameters
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+
+if TYPE_CHECKING:
+    import os
+    from typing import Any, NoReturn
+
+    from ..gap import Gap
+
 __all__ = [
     "Scene",
     "SceneError",
@@ -76,7 +84,15 @@ __all__ = [
 ]
 
 SECTIONS = ("scene", "material", "protocol", "run", "output", "geometry")
-MATERIAL_KEYS = ("well", "l0", "l_y", "modulus", "tau0", "sigma_y", "stress_scale")
+MATERIAL_KEYS: tuple[str, ...] = (
+    "well",
+    "l0",
+    "l_y",
+    "modulus",
+    "tau0",
+    "sigma_y",
+    "stress_scale",
+)
 MATERIAL_KEYS += ("strain_scale", "alpha")
 RUN_KEYS = ("accuracy", "preset", "rtol", "progress", "live_plot")
 OUTPUT_KEYS = ("folder", "csv", "png", "kymograph")
@@ -93,7 +109,8 @@ class SceneError(ValueError):
     """A scene that cannot be read or run; the message is one line with the fix."""
 
 
-def fail(where: str, msg: str):
+def fail(where: str, msg: str) -> NoReturn:
+    """Raise a :class:`SceneError` of `msg`, prefixed by `where` if given."""
     raise SceneError(f"{where}: {msg}" if where else msg)
 
 
@@ -123,7 +140,7 @@ def _check_keys(table, known, where: str) -> None:
         )
 
 
-def _section(data, name, where, required=False) -> dict:
+def _section(data, name, where, required=False) -> Mapping:
     if name not in data:
         if required:
             fail(
@@ -149,7 +166,7 @@ def _float_param(table, key, where, *, dim=None, strict=True):
     return _positive(value, where, key, strict=strict)
 
 
-def model_yield_stress(model, where="") -> float:
+def model_yield_stress(model: EPPLY, where: str = "") -> float:
     r"""The model yield stress that ``sigma_y`` is matched to.
 
     :math:`\sigma_{y,model} = G\,\ell_y\,\sigma_y(\ell_0/\ell_y)` with the
@@ -179,7 +196,7 @@ def model_yield_stress(model, where="") -> float:
     )
 
 
-def known_yield_stress(model) -> float | None:
+def known_yield_stress(model: EPPLY) -> float | None:
     """The model yield stress of :func:`model_yield_stress`, or None where it has
     no closed form (other wells; noise other than HL's)."""
     from ..analytic import yield_stress
@@ -233,11 +250,18 @@ class Scene:
     output: dict
     source: str | None = None
     text: str | None = dataclasses.field(default=None, repr=False, compare=False)
-    gap: object = None
+    gap: Gap | None = None
 
     # --------------------------------------------------------------- reading
     @classmethod
-    def from_dict(cls, data, *, name="scene", source=None, text=None) -> Scene:
+    def from_dict(
+        cls,
+        data: Mapping[str, Any],
+        *,
+        name: str = "scene",
+        source: str | os.PathLike[str] | None = None,
+        text: str | None = None,
+    ) -> Scene:
         """Validate a scene given as nested dicts (the parsed TOML).
 
         Raises:
