@@ -13,7 +13,7 @@ process far less), the baseline and the current code interleaved call by call.
 --baseline REF: also times the march of git commit REF (`git archive` into a
 temporary folder, imported as `epply_base`): the paired before/after figures.
 --box N: the march's rows over N random models anywhere in the fits' box
-(fitting.problem.PARAMETERS), 12 rates each in 1e-6..1e4, against the panels at
+(fitting.parameters.PARAMETERS), 12 rates each in 1e-6..1e4, against the panels at
 1e-14: the largest error over sqrt(spread) per row, the bound E of
 steady_kernels._TABLE (the figures quoted there; N = 800 took ~40 min).
 """
@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import epply_pde as ep
-from epply_pde.fitting.problem import PARAMETERS
+from epply_pde.fitting.parameters import PARAMETERS
 from epply_pde.steady_kernels import _TABLE, march_terms
 
 MODELS = {

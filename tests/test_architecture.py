@@ -95,9 +95,18 @@ def _peers(text: str) -> set[tuple[str, str]]:
 
 
 def _imports(path: Path, module: str, is_package: bool):
-    """The epply_pde modules `path` imports (dotted names), lazy ones included."""
+    """The epply_pde modules `path` imports at run time (dotted names), lazy ones
+    included; those only a type checker reads (under ``if TYPE_CHECKING:``) are
+    not a dependency and may name any layer."""
     package = module if is_package else module.rpartition(".")[0]
-    for node in ast.walk(ast.parse(path.read_text())):
+    tree = ast.parse(path.read_text())
+    typing_only = set()  # imports under `if TYPE_CHECKING:`: no runtime dependency
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", "") == "TYPE_CHECKING":
+            typing_only.update(id(n) for b in node.body for n in ast.walk(b))
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
         if isinstance(node, ast.Import):
             yield from (a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):

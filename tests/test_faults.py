@@ -80,13 +80,15 @@ def consistent_or_absent(folder: Path) -> bool:
     return True
 
 
-def same_table(text: str, reference: str) -> bool:
-    """Two CSV texts with the same header and the same numbers to 1e-12, relative
-    to each column's scale: a run resumed, or made in another process, agrees
-    with an uninterrupted one to round-off. (The first steps of a step run in
-    the numpy loop or in the compiled one, whichever numba's cache offers the
-    process; the two agree to ~1e-15, not bit for bit. Accuracy's
-    interpreted_steps=0 makes every run compiled, bit for bit.)"""
+def same_table(text: str, reference: str, rtol: float = 1e-6) -> bool:
+    """Two CSV texts with the same rows and header and the same numbers to `rtol`,
+    relative to each column's scale: a run resumed, or made in another process,
+    agrees with an uninterrupted one far inside the step tolerance (1e-3 at
+    "fast"). Not bit for bit: the first steps of a step run in the numpy loop
+    or in the compiled one, whichever numba's cache offers the process; the two
+    agree to round-off, which can turn an adaptive step's accept or reject the
+    other way. Accuracy's interpreted_steps=0 (the fits) makes every run compiled,
+    bit for bit."""
     head, *rows = text.splitlines()
     ref_head, *ref_rows = reference.splitlines()
     if head != ref_head or len(rows) != len(ref_rows):
@@ -94,7 +96,7 @@ def same_table(text: str, reference: str) -> bool:
     a = np.array([[float(v) for v in r.split(",")] for r in rows])
     b = np.array([[float(v) for v in r.split(",")] for r in ref_rows])
     scale = np.max(np.abs(b), axis=0, initial=0.0)
-    return bool(np.all(np.abs(a - b) <= 1e-12 * np.maximum(scale, 1e-300)))
+    return bool(np.all(np.abs(a - b) <= rtol * np.maximum(scale, 1e-300)))
 
 
 @pytest.fixture(scope="module")
@@ -264,7 +266,7 @@ def test_sweep_workers_never_outlive_their_parent(tmp_path, sig):
     assert again.reused >= kept
     serial = sweep(scene, grid, workers=1, accuracy="fast")
     a, b = (np.asarray(t.table["stress_Pa"], float) for t in (again, serial))
-    assert np.allclose(a, b, rtol=1e-12, atol=0.0)  # (round-off: see same_table)
+    assert np.allclose(a, b, rtol=1e-6, atol=0.0)  # (not bit for bit: see same_table)
 
 
 def test_file_names_near_the_limit(tmp_path):

@@ -316,7 +316,7 @@ def test_relabelling_keeps_mass_that_leaves_the_grid():
     ],
 )
 def test_engine_order(young_foam, name, drive, T):
-    """Fixed steps h = 0.2 ... 0.05 against h = 1e-4: the error (L1 of P, and the
+    """Fixed steps h = 0.2 ... 0.05 against h = 1e-3: the error (L1 of P, and the
     strain) falls at the declared order engine.ORDER."""
     grid = ep.make_grid((-6, 6), 600)
     base = _lattice(ep.steady_state(young_foam, 0.01, grid).field)
@@ -324,12 +324,15 @@ def test_engine_order(young_foam, name, drive, T):
 
     def run(h):
         lat = base.copy()
-        E.Engine(young_foam, drive, E.Controls(rtol=1e300, h_max=h, h_first=h)).advance(
-            lat, T
-        )
+        eng = E.Engine(young_foam, drive, E.Controls(rtol=1e300, h_max=h, h_first=h))
+        eng.interpreted_steps = 0  # one loop for every h: round-off alike (~1e-13)
+        eng.advance(lat, T)
         return lat
 
-    ref = run(1e-4)
+    # h = 1e-3: its truncation error is (1e-3/0.05)^3 or ^4 of the finest's, below
+    # 1e-13; a finer reference only adds the round-off of its many steps (~1e-12
+    # after 2e4 steps, the size of a fourth-order error at h = 0.05)
+    ref = run(1e-3)
     errs = []
     for h in (0.2, 0.1, 0.05):
         lat = run(h)

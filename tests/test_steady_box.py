@@ -1,7 +1,7 @@
 """The exact steady flow curve over the whole box the fits accept (issue 19, item 2).
 
 Every built-in well, every parameter within the fits' bounds
-(:data:`epply_pde.fitting.problem.PARAMETERS`: nu 0.1-6, eps 0 and 1e-7-3, tau
+(:data:`epply_pde.fitting.parameters.PARAMETERS`: nu 0.1-6, eps 0 and 1e-7-3, tau
 1e-3-1e3, width 1e-3-1, l0 0.03-3), both signs, 1e-6 <= |gdot| <= 1e4 and every
 rtol offered (the fits search at 1e-8..1e-3 and report at 1e-12). References, none
 of them the method under test: the panels at rtol 1e-12 for the march; the top
@@ -20,7 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import epply_pde as ep
-from epply_pde.fitting.problem import PARAMETERS
+from epply_pde.fitting.parameters import PARAMETERS
 
 RATES = (1e-6, 1e4)
 FIT_RTOLS = (1e-3, 1e-4, 1e-6, 1e-8)

@@ -290,7 +290,10 @@ class Engine:
         Y = float((r[lo:hi] * window).sum() * dl)
         ctl = self.controls
         t, h, steps, rej = lat.t, self.h, 0, 0
-        first = 0 if alpha else _interpreted(relax_loop, hi - lo) - self.steps
+        first = self.interpreted_steps  # (None: the numpy loop until it is compiled)
+        if first is None:
+            first = _interpreted(relax_loop, hi - lo)
+        first = 0 if alpha else first - self.steps
         if first > 0:
             t, h, Y, steps, rej = vectorised.relax(
                 window, r[lo:hi], q[lo:hi], Y, t, t_end, h, ctl.rtol, ctl.h_max, dl,
