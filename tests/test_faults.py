@@ -245,7 +245,9 @@ def test_sweep_workers_never_outlive_their_parent(tmp_path, sig):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
     )
-    for _ in range(400):  # until the first point is done
+    # until the first point is done (a cold numba cache compiles in each worker
+    # first: a fresh CI environment needs tens of seconds)
+    for _ in range(3600):
         if out.is_dir() and list((out / "points").glob("*.json")):
             break
         time.sleep(0.05)
