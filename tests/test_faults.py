@@ -239,6 +239,11 @@ def test_sweep_workers_never_outlive_their_parent(tmp_path, sig):
 
     token = f"epply-fault-{os.getpid()}-{sig}"
     scene, out = write(tmp_path), tmp_path / "sweep"
+    grid = {"l0": [0.5, 0.6, 0.7, 0.8]}
+    # first, the uninterrupted serial sweep: it also fills numba's cache, so that
+    # the interrupt finds the parent and its workers computing, not compiling (in
+    # a fresh environment each process would compile for tens of seconds first)
+    serial = sweep(scene, grid, workers=1, accuracy="fast")
     code = SWEEP.format(token=token)
     proc = subprocess.Popen(
         [sys.executable, "-c", code, str(scene), str(out)],
@@ -263,10 +268,8 @@ def test_sweep_workers_never_outlive_their_parent(tmp_path, sig):
         time.sleep(0.1)
     assert _workers_of(token) == []
     assert len(list((out / "points").glob("*.json"))) >= kept >= 1
-    grid = {"l0": [0.5, 0.6, 0.7, 0.8]}
     again = sweep(scene, grid, out=out, workers=1, accuracy="fast")
     assert again.reused >= kept
-    serial = sweep(scene, grid, workers=1, accuracy="fast")
     a, b = (np.asarray(t.table["stress_Pa"], float) for t in (again, serial))
     assert np.allclose(a, b, rtol=1e-6, atol=0.0)  # (not bit for bit: see same_table)
 
